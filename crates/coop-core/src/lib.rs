@@ -1,0 +1,29 @@
+//! coop-core: the engine behind `coop`.
+//!
+//! It models the book chapter "Cooperative control design for uninhabited
+//! air vehicles" (Polycarpou, Passino, Yang, Liu): cooperative search by
+//! vehicles that learn a search map and plan with a multi-objective cost and a
+//! rivaling force (sections 2-4, [`search`]), and M-dimensional asynchronous
+//! swarms with sensing delays (section 5, [`swarm`]).
+//!
+//! Determinism: a run is a pure function of its scenario, master seed and
+//! step count. Every random stream is derived from the master seed by name
+//! ([`rng::Stream`]); nothing reads a clock or a thread-local generator; and
+//! parallel work (variants, vehicles, sweep runs) only ever reads shared state
+//! and writes its own, with results combined in a fixed order. The same
+//! scenario and seed therefore give the same bytes on 1 or N threads.
+//!
+//! The crate is pure: no printing, no files, no global state. Seed, thread
+//! count, cancellation and progress come in through [`RunOptions`].
+
+pub mod geom;
+pub mod map;
+pub mod record;
+pub mod rng;
+mod run;
+pub mod scenario;
+pub mod search;
+pub mod swarm;
+
+pub use run::{run, sweep, Control, ProgressFn, RunError, RunOptions, SweepRow};
+pub use scenario::{Scenario, ScenarioError};

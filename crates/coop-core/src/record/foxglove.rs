@@ -1,0 +1,174 @@
+//! JSON messages on Foxglove's well-known schemas (foxglove.SceneUpdate,
+//! foxglove.Grid), built to validate against the JSON Schemas Foxglove
+//! publishes, with every required field present. All scenes use the frame
+//! `map`, whose x-y plane is the search region.
+
+use base64::Engine;
+use serde_json::{json, Value};
+
+/// The frame every message is expressed in.
+pub const FRAME: &str = "map";
+
+/// `{sec, nsec}` for a time in nanoseconds.
+pub fn time(ns: u64) -> Value {
+    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+}
+
+/// A Foxglove RGBA colour.
+pub fn color(r: f64, g: f64, b: f64, a: f64) -> Value {
+    json!({"r": r, "g": g, "b": b, "a": a})
+}
+
+/// A distinct colour per index.
+pub fn palette(i: usize) -> Value {
+    const P: [(f64, f64, f64); 8] = [
+        (0.90, 0.10, 0.10),
+        (0.10, 0.45, 0.90),
+        (0.10, 0.70, 0.20),
+        (0.95, 0.60, 0.05),
+        (0.60, 0.20, 0.80),
+        (0.05, 0.75, 0.75),
+        (0.85, 0.30, 0.60),
+        (0.45, 0.45, 0.45),
+    ];
+    let (r, g, b) = P[i % P.len()];
+    color(r, g, b, 1.0)
+}
+
+/// A pose at `(x, y, z)` with yaw `yaw` (radians).
+pub fn pose(x: f64, y: f64, z: f64, yaw: f64) -> Value {
+    json!({
+        "position": {"x": x, "y": y, "z": z},
+        "orientation": {"x": 0.0, "y": 0.0, "z": (yaw / 2.0).sin(), "w": (yaw / 2.0).cos()},
+    })
+}
+
+/// A point3.
+pub fn point(x: f64, y: f64, z: f64) -> Value {
+    json!({"x": x, "y": y, "z": z})
+}
+
+/// Line type constants (foxglove.LineType).
+pub const LINE_STRIP: u8 = 0;
+/// Closed polygon.
+pub const LINE_LOOP: u8 = 1;
+/// Separate segments.
+pub const LINE_LIST: u8 = 2;
+
+/// A foxglove.LinePrimitive.
+pub fn line(kind: u8, points: Vec<Value>, thickness: f64, color: Value) -> Value {
+    json!({
+        "type": kind,
+        "pose": pose(0.0, 0.0, 0.0, 0.0),
+        "thickness": thickness,
+        "scale_invariant": false,
+        "points": points,
+        "color": color,
+        "colors": [],
+        "indices": [],
+    })
+}
+
+/// A foxglove.ArrowPrimitive at `pose`.
+pub fn arrow(pose: Value, length: f64, color: Value) -> Value {
+    json!({
+        "pose": pose,
+        "shaft_length": length * 0.7,
+        "shaft_diameter": length * 0.15,
+        "head_length": length * 0.3,
+        "head_diameter": length * 0.35,
+        "color": color,
+    })
+}
+
+/// A foxglove.SpherePrimitive of diameter `d`.
+pub fn sphere(pose: Value, d: f64, color: Value) -> Value {
+    json!({"pose": pose, "size": {"x": d, "y": d, "z": d}, "color": color})
+}
+
+/// A foxglove.TextPrimitive.
+pub fn text(pose: Value, text: &str, color: Value) -> Value {
+    json!({
+        "pose": pose,
+        "billboard": true,
+        "font_size": 14.0,
+        "scale_invariant": true,
+        "color": color,
+        "text": text,
+    })
+}
+
+/// The parts of a foxglove.SceneEntity that vary.
+#[derive(Default)]
+pub struct Entity {
+    /// Unique id within the topic.
+    pub id: String,
+    /// Lifetime in ns (0: until replaced or deleted).
+    pub lifetime_ns: u64,
+    /// Arrow primitives.
+    pub arrows: Vec<Value>,
+    /// Sphere primitives.
+    pub spheres: Vec<Value>,
+    /// Line primitives.
+    pub lines: Vec<Value>,
+    /// Text primitives.
+    pub texts: Vec<Value>,
+    /// Key-value metadata.
+    pub metadata: Vec<(String, String)>,
+}
+
+impl Entity {
+    /// The entity as foxglove.SceneEntity JSON at time `ns`.
+    pub fn to_json(self, ns: u64) -> Value {
+        let metadata: Vec<Value> = self
+            .metadata
+            .into_iter()
+            .map(|(k, v)| json!({"key": k, "value": v}))
+            .collect();
+        json!({
+            "timestamp": time(ns),
+            "frame_id": FRAME,
+            "id": self.id,
+            "lifetime": time(self.lifetime_ns),
+            "frame_locked": false,
+            "metadata": metadata,
+            "arrows": self.arrows,
+            "cubes": [],
+            "spheres": self.spheres,
+            "cylinders": [],
+            "lines": self.lines,
+            "triangles": [],
+            "texts": self.texts,
+            "models": [],
+        })
+    }
+}
+
+/// A foxglove.SceneUpdate with `entities` and no deletions.
+pub fn scene_update(entities: Vec<Value>) -> Value {
+    json!({"deletions": [], "entities": entities})
+}
+
+/// A foxglove.Grid of one UINT8 field `name` (value = 255 * `values`, clamped).
+pub fn grid_u8(ns: u64, cols: usize, cell: f64, name: &str, values: &[f64]) -> Value {
+    let bytes: Vec<u8> = values
+        .iter()
+        .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+        .collect();
+    json!({
+        "timestamp": time(ns),
+        "frame_id": FRAME,
+        "pose": pose(0.0, 0.0, 0.0, 0.0),
+        "column_count": cols,
+        "cell_size": {"x": cell, "y": cell},
+        "row_stride": cols,
+        "cell_stride": 1,
+        "fields": [{"name": name, "offset": 0, "type": 1}],
+        "data": base64::engine::general_purpose::STANDARD.encode(bytes),
+    })
+}
+
+/// The JSON Schema of `/VARIANT/metrics` messages (schema name `coop.Metrics`).
+pub fn metrics_schema() -> &'static str {
+    r#"{"title":"coop.Metrics","description":"Per-step metrics of one coop variant","type":"object","properties":{"step":{"type":"integer","minimum":0}},"required":["step"],"additionalProperties":{"type":["number","integer","null","array"]}}"#
+}

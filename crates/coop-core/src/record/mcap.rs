@@ -1,0 +1,215 @@
+//! MCAP logs that open and play in Foxglove: JSON message encoding on
+//! Foxglove's well-known schemas (schema encoding `jsonschema`), `log_time` =
+//! simulated time in ns, and two metadata records that make a run repeatable
+//! from its log alone: `coop` (the resolved scenario TOML, seed, steps, kind
+//! and coop version) and `coop.summary` (the `--json` summary).
+//!
+//! Output is deterministic: messages are merged by (log time, variant order,
+//! emission order), and zstd compresses on the calling thread.
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+use super::{foxglove, RunResult, Topic};
+
+/// The coop version written into logs.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+const SCENE_UPDATE_SCHEMA: &str = include_str!("../../schemas/SceneUpdate.json");
+const GRID_SCHEMA: &str = include_str!("../../schemas/Grid.json");
+
+/// Errors writing or reading a log.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    /// The MCAP layer failed (I/O or a malformed file).
+    #[error("MCAP error: {0}")]
+    Mcap(#[from] ::mcap::McapError),
+    /// The file is MCAP but not a coop log.
+    #[error("not a coop log: {0}")]
+    NotCoop(String),
+}
+
+/// Writes `result` (whose variants carry log messages) as MCAP to `w`.
+pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<(), LogError> {
+    let options = ::mcap::WriteOptions::new()
+        .compression(Some(::mcap::Compression::Zstd))
+        .compression_threads(0)
+        .library(format!("coop-{VERSION}"))
+        .profile("");
+    let mut out = options.create(w)?;
+    let mut schema_ids = BTreeMap::new();
+    for (name, text) in [
+        ("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA),
+        ("foxglove.Grid", GRID_SCHEMA),
+        ("coop.Metrics", foxglove::metrics_schema()),
+    ] {
+        schema_ids.insert(name, out.add_schema(name, "jsonschema", text.as_bytes())?);
+    }
+    let mut channels: BTreeMap<(usize, Topic), (u16, u32)> = BTreeMap::new();
+    let mut order: Vec<(u64, usize, usize)> = Vec::new();
+    for (vi, v) in result.variants.iter().enumerate() {
+        for (mi, m) in v.log.iter().enumerate() {
+            if let std::collections::btree_map::Entry::Vacant(e) = channels.entry((vi, m.topic)) {
+                let topic = format!("/{}/{}", v.name, m.topic.suffix());
+                let id = out.add_channel(
+                    schema_ids[m.topic.schema()],
+                    &topic,
+                    "json",
+                    &BTreeMap::new(),
+                )?;
+                e.insert((id, 0));
+            }
+            order.push((m.log_time, vi, mi));
+        }
+    }
+    order.sort_unstable();
+    for (t, vi, mi) in order {
+        let m = &result.variants[vi].log[mi];
+        let entry = channels
+            .get_mut(&(vi, m.topic))
+            .expect("channel added above");
+        out.write_to_known_channel(
+            &::mcap::records::MessageHeader {
+                channel_id: entry.0,
+                sequence: entry.1,
+                log_time: t,
+                publish_time: t,
+            },
+            &m.data,
+        )?;
+        entry.1 += 1;
+    }
+    let mut meta = BTreeMap::new();
+    meta.insert("scenario_toml".to_owned(), result.resolved_toml.clone());
+    meta.insert("scenario".to_owned(), result.scenario.clone());
+    meta.insert("kind".to_owned(), result.kind.clone());
+    meta.insert("seed".to_owned(), result.seed.to_string());
+    meta.insert("steps".to_owned(), result.steps.to_string());
+    meta.insert("coop_version".to_owned(), VERSION.to_owned());
+    out.write_metadata(&::mcap::records::Metadata {
+        name: "coop".to_owned(),
+        metadata: meta,
+    })?;
+    let mut summary = BTreeMap::new();
+    summary.insert("json".to_owned(), result.summary().to_string());
+    out.write_metadata(&::mcap::records::Metadata {
+        name: "coop.summary".to_owned(),
+        metadata: summary,
+    })?;
+    out.finish()?;
+    Ok(())
+}
+
+/// One channel of a log.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ChannelInfo {
+    /// Topic name.
+    pub topic: String,
+    /// Schema name.
+    pub schema: String,
+    /// Schema encoding.
+    pub schema_encoding: String,
+    /// Message encoding.
+    pub message_encoding: String,
+    /// Number of messages.
+    pub count: u64,
+}
+
+/// One message of a log.
+#[derive(Clone, Debug)]
+pub struct LoggedMessage {
+    /// Index into [`LogContents::channels`].
+    pub channel: usize,
+    /// log_time, ns.
+    pub log_time: u64,
+    /// The message bytes.
+    pub data: Vec<u8>,
+}
+
+/// What a coop log holds.
+#[derive(Clone, Debug, Default)]
+pub struct LogContents {
+    /// Channels in the order they were defined.
+    pub channels: Vec<ChannelInfo>,
+    /// Metadata records by name.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// Every message (only when asked for).
+    pub messages: Vec<LoggedMessage>,
+    /// Schemas by name: (encoding, data).
+    pub schemas: BTreeMap<String, (String, Vec<u8>)>,
+}
+
+impl LogContents {
+    /// The `coop` metadata value `key`.
+    pub fn coop(&self, key: &str) -> Option<&str> {
+        self.metadata.get("coop")?.get(key).map(String::as_str)
+    }
+
+    /// The summary JSON stored in the log.
+    pub fn summary(&self) -> Result<serde_json::Value, LogError> {
+        let text = self
+            .metadata
+            .get("coop.summary")
+            .and_then(|m| m.get("json"))
+            .ok_or_else(|| LogError::NotCoop("no coop.summary metadata".into()))?;
+        serde_json::from_str(text).map_err(|e| LogError::NotCoop(format!("bad summary JSON: {e}")))
+    }
+}
+
+/// Reads a log's channels, metadata and (with `with_messages`) messages.
+pub fn read_log(bytes: &[u8], with_messages: bool) -> Result<LogContents, LogError> {
+    use ::mcap::records::Record;
+    let mut out = LogContents::default();
+    let mut schema_names: BTreeMap<u16, String> = BTreeMap::new();
+    let mut channel_index: BTreeMap<u16, usize> = BTreeMap::new();
+    for rec in ::mcap::read::ChunkFlattener::new(bytes)? {
+        match rec? {
+            Record::Schema { header, data } => {
+                schema_names.insert(header.id, header.name.clone());
+                out.schemas
+                    .insert(header.name, (header.encoding, data.into_owned()));
+            }
+            Record::Channel(c) => {
+                if let std::collections::btree_map::Entry::Vacant(e) = channel_index.entry(c.id) {
+                    e.insert(out.channels.len());
+                    out.channels.push(ChannelInfo {
+                        topic: c.topic,
+                        schema: schema_names.get(&c.schema_id).cloned().unwrap_or_default(),
+                        schema_encoding: String::new(),
+                        message_encoding: c.message_encoding,
+                        count: 0,
+                    });
+                }
+            }
+            Record::Message { header, data } => {
+                let Some(&idx) = channel_index.get(&header.channel_id) else {
+                    return Err(LogError::NotCoop(format!(
+                        "message on unknown channel {}",
+                        header.channel_id
+                    )));
+                };
+                out.channels[idx].count += 1;
+                if with_messages {
+                    out.messages.push(LoggedMessage {
+                        channel: idx,
+                        log_time: header.log_time,
+                        data: data.into_owned(),
+                    });
+                }
+            }
+            Record::Metadata(m) => {
+                out.metadata.insert(m.name, m.metadata);
+            }
+            _ => {}
+        }
+    }
+    for c in &mut out.channels {
+        if let Some((enc, _)) = out.schemas.get(&c.schema) {
+            c.schema_encoding = enc.clone();
+        }
+    }
+    if !out.metadata.contains_key("coop") {
+        return Err(LogError::NotCoop("no coop metadata record".into()));
+    }
+    Ok(out)
+}

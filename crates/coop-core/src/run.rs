@@ -1,0 +1,189 @@
+//! Running scenarios: all variants side by side, and sweeps over seeds, on a
+//! thread pool of a given size, with results in a fixed order.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use indexmap::IndexMap;
+use rayon::prelude::*;
+use serde_json::Value;
+
+use crate::record::{RunResult, VariantResult};
+use crate::scenario::Scenario;
+
+/// Progress callback: (steps done, steps in total), over all variants.
+pub type ProgressFn = dyn Fn(u64, u64) + Sync;
+
+/// How to run a scenario.
+#[derive(Clone, Copy, Default)]
+pub struct RunOptions<'a> {
+    /// Master seed (default: the scenario's).
+    pub seed: Option<u64>,
+    /// Step count (default: the scenario's).
+    pub steps: Option<u64>,
+    /// Worker threads (0: one per core). Results do not depend on it.
+    pub threads: usize,
+    /// Whether to build log messages.
+    pub log: bool,
+    /// Set to stop the run early with [`RunError::Cancelled`].
+    pub cancel: Option<&'a AtomicBool>,
+    /// Called as steps complete.
+    pub progress: Option<&'a ProgressFn>,
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RunError {
+    /// The cancel flag was set.
+    #[error("the run was interrupted")]
+    Cancelled,
+    /// The thread pool could not be built.
+    #[error("cannot start {threads} worker threads: {message}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// The reason.
+        message: String,
+    },
+    /// The step count is zero.
+    #[error("steps must be >= 1 (got 0)")]
+    NoSteps,
+}
+
+/// What a variant runner sees of the run: logging, cancellation, progress.
+pub struct Control<'a> {
+    /// Whether to build log messages.
+    pub log: bool,
+    cancel: Option<&'a AtomicBool>,
+    progress: Option<&'a ProgressFn>,
+    done: AtomicU64,
+    total: u64,
+}
+
+impl<'a> Control<'a> {
+    /// A control with nothing attached.
+    pub fn quiet(log: bool) -> Self {
+        Self {
+            log,
+            cancel: None,
+            progress: None,
+            done: AtomicU64::new(0),
+            total: 0,
+        }
+    }
+
+    /// Called once per step: reports progress, fails if cancelled.
+    pub fn tick(&self) -> Result<(), RunError> {
+        if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Err(RunError::Cancelled);
+        }
+        if let Some(p) = self.progress {
+            let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+            p(done, self.total);
+        }
+        Ok(())
+    }
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool, RunError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| RunError::Threads {
+            threads,
+            message: e.to_string(),
+        })
+}
+
+fn run_one(
+    scenario: &Scenario,
+    variant: &str,
+    seed: u64,
+    steps: u64,
+    ctl: &Control<'_>,
+) -> Result<VariantResult, RunError> {
+    match scenario {
+        Scenario::Search(o) => crate::search::run_variant(o, variant, seed, steps, ctl),
+        Scenario::Swarm(o) => crate::swarm::run_variant(o, variant, seed, steps, ctl),
+    }
+}
+
+/// Runs every variant of `scenario`.
+pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
+    let seed = opts.seed.unwrap_or_else(|| scenario.seed());
+    let steps = opts.steps.unwrap_or_else(|| scenario.steps());
+    if steps == 0 {
+        return Err(RunError::NoSteps);
+    }
+    let names = scenario.variant_names();
+    let ctl = Control {
+        log: opts.log,
+        cancel: opts.cancel,
+        progress: opts.progress,
+        done: AtomicU64::new(0),
+        total: steps * names.len() as u64,
+    };
+    let variants = pool(opts.threads)?.install(|| {
+        names
+            .par_iter()
+            .map(|name| run_one(scenario, name, seed, steps, &ctl))
+            .collect::<Result<Vec<_>, _>>()
+    })?;
+    Ok(RunResult {
+        scenario: scenario.name().to_owned(),
+        kind: scenario.kind().to_owned(),
+        seed,
+        steps,
+        resolved_toml: scenario.resolved_toml(),
+        variants,
+    })
+}
+
+/// One row of a sweep: a seed, a variant and its final metrics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRow {
+    /// Master seed.
+    pub seed: u64,
+    /// Variant name.
+    pub variant: String,
+    /// Final metrics.
+    pub metrics: IndexMap<String, Value>,
+}
+
+/// Runs every variant of `scenario` for each seed, `threads` at a time.
+/// Rows come in (seed order, variant order) whatever the thread count.
+pub fn sweep(
+    scenario: &Scenario,
+    seeds: &[u64],
+    steps: Option<u64>,
+    threads: usize,
+    cancel: Option<&AtomicBool>,
+) -> Result<Vec<SweepRow>, RunError> {
+    let steps = steps.unwrap_or_else(|| scenario.steps());
+    if steps == 0 {
+        return Err(RunError::NoSteps);
+    }
+    let names = scenario.variant_names();
+    let jobs: Vec<(u64, &String)> = seeds
+        .iter()
+        .flat_map(|&s| names.iter().map(move |n| (s, n)))
+        .collect();
+    let ctl = Control {
+        log: false,
+        cancel,
+        progress: None,
+        done: AtomicU64::new(0),
+        total: 0,
+    };
+    pool(threads)?.install(|| {
+        jobs.par_iter()
+            .map(|&(seed, name)| {
+                let r = run_one(scenario, name, seed, steps, &ctl)?;
+                Ok(SweepRow {
+                    seed,
+                    variant: name.clone(),
+                    metrics: r.final_metrics,
+                })
+            })
+            .collect()
+    })
+}

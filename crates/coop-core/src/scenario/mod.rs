@@ -1,0 +1,133 @@
+//! Scenario loading: TOML text (plus `--set` overrides) into a validated
+//! [`Scenario`], every problem reported with its key path and line.
+//!
+//! A scenario says which simulation it is with its top-level `kind`:
+//! `"search"` (sections 2-4) or `"swarm"` (section 5).
+
+mod doc;
+pub mod error;
+pub mod search;
+pub mod swarm;
+
+pub use error::{Checker, Problem, ScenarioError};
+pub use search::SearchOptions;
+pub use swarm::SwarmOptions;
+
+use doc::Source;
+
+/// A validated scenario of either kind.
+#[derive(Clone, Debug)]
+pub enum Scenario {
+    /// Cooperative search (sections 2-4).
+    Search(SearchOptions),
+    /// Asynchronous swarm (section 5).
+    Swarm(SwarmOptions),
+}
+
+/// The kinds a scenario may name.
+pub const KINDS: [&str; 2] = ["search", "swarm"];
+
+/// Parses a `--set KEY=VALUE` argument into its key path and raw value.
+pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {
+    match arg.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_owned(), v.trim().to_owned())),
+        _ => Err(ScenarioError::one(
+            arg,
+            "an override must look like KEY.PATH=VALUE",
+        )),
+    }
+}
+
+impl Scenario {
+    /// Loads a scenario from TOML text with `(key.path, value)` overrides.
+    pub fn load(text: &str, overrides: &[(String, String)]) -> Result<Self, ScenarioError> {
+        let src = Source::new(text, overrides)?;
+        let kind = src.top_str("kind");
+        let scenario = match kind.as_deref() {
+            Some("search") => Scenario::Search(src.deserialize::<SearchOptions>()?),
+            Some("swarm") => Scenario::Swarm(src.deserialize::<SwarmOptions>()?),
+            Some(other) => {
+                let mut e = ScenarioError::one(
+                    "kind",
+                    format!("unknown kind `{other}`, expected one of `search`, `swarm`"),
+                );
+                e = src.locate(e);
+                return Err(e);
+            }
+            None => {
+                return Err(src.locate(ScenarioError::one(
+                    "kind",
+                    "missing required key: kind = \"search\" or \"swarm\"",
+                )))
+            }
+        };
+        let mut c = Checker::default();
+        match &scenario {
+            Scenario::Search(o) => o.check(&mut c),
+            Scenario::Swarm(o) => o.check(&mut c),
+        }
+        c.finish().map_err(|e| src.locate(e))?;
+        Ok(scenario)
+    }
+
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Scenario::Search(o) => &o.name,
+            Scenario::Swarm(o) => &o.name,
+        }
+    }
+
+    /// Sets the name when the file gave none.
+    pub fn set_default_name(&mut self, name: &str) {
+        let n = match self {
+            Scenario::Search(o) => &mut o.name,
+            Scenario::Swarm(o) => &mut o.name,
+        };
+        if n.is_empty() {
+            *n = name.to_owned();
+        }
+    }
+
+    /// `"search"` or `"swarm"`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Scenario::Search(_) => "search",
+            Scenario::Swarm(_) => "swarm",
+        }
+    }
+
+    /// The scenario's default seed.
+    pub fn seed(&self) -> u64 {
+        match self {
+            Scenario::Search(o) => o.seed,
+            Scenario::Swarm(o) => o.seed,
+        }
+    }
+
+    /// The scenario's default step count.
+    pub fn steps(&self) -> u64 {
+        match self {
+            Scenario::Search(o) => o.steps,
+            Scenario::Swarm(o) => o.steps,
+        }
+    }
+
+    /// The variant names, in file order.
+    pub fn variant_names(&self) -> Vec<String> {
+        match self {
+            Scenario::Search(o) => o.variants.keys().cloned().collect(),
+            Scenario::Swarm(o) => o.variants.keys().cloned().collect(),
+        }
+    }
+
+    /// The scenario with every default filled in, as TOML that loads back
+    /// to the same scenario.
+    pub fn resolved_toml(&self) -> String {
+        let r = match self {
+            Scenario::Search(o) => toml::to_string(o),
+            Scenario::Swarm(o) => toml::to_string(o),
+        };
+        r.expect("scenario options always serialise to TOML")
+    }
+}

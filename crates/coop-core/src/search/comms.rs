@@ -1,0 +1,152 @@
+//! Inter-vehicle communication: every T_c steps each vehicle sends what it
+//! sensed since its last message and its plan point (p_j(k+q), h_j(k+q)) to
+//! every other vehicle. Each (sender, receiver) message may be refused by the
+//! range limit, lost with probability `loss`, and delivered `delay` +
+//! U{0..=delay_jitter} steps later; all draws come from one seeded stream per
+//! variant, in sender-then-receiver order, whatever the outcome.
+
+use std::sync::Arc;
+
+use crate::geom::Vec2;
+use crate::rng::Stream;
+
+use super::rivaling::KnownPath;
+
+/// One message from `sender` to `receiver`.
+#[derive(Clone, Debug)]
+pub struct Message {
+    /// Step at whose start the message arrives.
+    pub deliver_at: u64,
+    /// Sending vehicle.
+    pub sender: usize,
+    /// Receiving vehicle.
+    pub receiver: usize,
+    /// Cells the sender sensed since its previous message, one entry per visit.
+    pub cells: Arc<Vec<u32>>,
+    /// The sender's plan point and heading.
+    pub path: KnownPath,
+}
+
+/// Link model and in-flight messages.
+#[derive(Clone, Debug)]
+pub struct Comms {
+    /// Steps between exchanges (T_c / T_m).
+    pub period: u64,
+    delay: u64,
+    jitter: u64,
+    range: Option<f64>,
+    loss: f64,
+    rng: Stream,
+    in_flight: Vec<Message>,
+    /// Messages sent, delivered and dropped so far.
+    pub sent: u64,
+    /// Messages refused by range or lost.
+    pub dropped: u64,
+}
+
+impl Comms {
+    /// A link model drawing from `rng`.
+    pub fn new(
+        period: u64,
+        delay: u64,
+        jitter: u64,
+        range: Option<f64>,
+        loss: f64,
+        rng: Stream,
+    ) -> Self {
+        Self {
+            period,
+            delay,
+            jitter,
+            range,
+            loss,
+            rng,
+            in_flight: Vec::new(),
+            sent: 0,
+            dropped: 0,
+        }
+    }
+
+    /// Whether step `k` (just completed) ends with an exchange.
+    pub fn exchange_after(&self, completed_steps: u64) -> bool {
+        completed_steps % self.period == 0
+    }
+
+    /// Queues the broadcast of `sender` at position `pos` to all `positions`.
+    pub fn broadcast(
+        &mut self,
+        now: u64,
+        sender: usize,
+        pos: Vec2,
+        cells: Arc<Vec<u32>>,
+        path: KnownPath,
+        positions: &[Vec2],
+    ) {
+        for (receiver, other) in positions.iter().enumerate() {
+            if receiver == sender {
+                continue;
+            }
+            let lost = self.rng.chance(self.loss);
+            let extra = if self.jitter > 0 {
+                self.rng.below(self.jitter + 1)
+            } else {
+                0
+            };
+            let out_of_range = self.range.is_some_and(|r| (other - pos).norm() > r);
+            self.sent += 1;
+            if lost || out_of_range {
+                self.dropped += 1;
+                continue;
+            }
+            self.in_flight.push(Message {
+                deliver_at: now + self.delay + extra,
+                sender,
+                receiver,
+                cells: Arc::clone(&cells),
+                path,
+            });
+        }
+    }
+
+    /// Removes and returns the messages due at the start of step `now`, in
+    /// the order they were sent.
+    pub fn due(&mut self, now: u64) -> Vec<Message> {
+        if self.in_flight.is_empty() {
+            return Vec::new();
+        }
+        let (due, keep): (Vec<Message>, Vec<Message>) = std::mem::take(&mut self.in_flight)
+            .into_iter()
+            .partition(|m| m.deliver_at <= now);
+        self.in_flight = keep;
+        due
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn path() -> KnownPath {
+        KnownPath {
+            point: Vec2::zeros(),
+            heading: 0.0,
+        }
+    }
+
+    #[test]
+    fn delay_range_and_loss() {
+        let pos = [Vec2::zeros(), Vec2::new(10.0, 0.0), Vec2::new(100.0, 0.0)];
+        let mut c = Comms::new(5, 3, 0, Some(50.0), 0.0, Stream::derive(0, "c", 0));
+        c.broadcast(5, 0, pos[0], Arc::new(vec![1, 2]), path(), &pos);
+        assert_eq!(c.sent, 2);
+        assert_eq!(c.dropped, 1, "vehicle 2 is out of range");
+        assert!(c.due(7).is_empty());
+        let d = c.due(8);
+        assert_eq!(d.len(), 1);
+        assert_eq!(d[0].receiver, 1);
+        let mut c = Comms::new(5, 0, 0, None, 1.0, Stream::derive(0, "c", 0));
+        c.broadcast(5, 0, pos[0], Arc::new(vec![]), path(), &pos);
+        assert_eq!(c.dropped, 2);
+        assert!(c.due(100).is_empty());
+    }
+}

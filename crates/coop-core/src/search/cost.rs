@@ -1,0 +1,146 @@
+//! The multi-objective cost J (section 4.1, eqs. 4-7).
+//!
+//! - J_S1 (eq. 4): the certainty gain sum over the sweep rectangle of a move.
+//! - J_S2 (eq. 5): the uncertainty sum 1 - S over the triangle ahead of it.
+//! - J_C1 (eqs. 3, 6): exp(gamma0 |F_i| cos(theta_i(j) / 2)), theta_i(j) the
+//!   angle between the rivaling force F_i and candidate j's heading.
+//!
+//! Each term is normalised by its maximum over the candidates (J / max_j J).
+//! A term whose maximum is zero (nothing left to gain) normalises to zero for
+//! every candidate. J_C1 is normalised in log space, exp(gamma0 |F| (c_j -
+//! max c)), which is the same ratio but cannot overflow for large forces.
+
+use crate::geom::{heading_of, wrap_angle, Vec2};
+use crate::map::SearchMap;
+
+use super::sensor::{for_each_sweep_cell, for_each_triangle_cell};
+
+/// The raw and normalised terms for one candidate.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Terms {
+    /// J_S1, raw.
+    pub s1: f64,
+    /// J_S2, raw.
+    pub s2: f64,
+    /// cos(theta_i(j) / 2), the exponent's angular factor in J_C1.
+    pub c1_cos: f64,
+}
+
+/// J_S1 (eq. 4) for the move `p0` -> `p1`.
+pub fn j_s1(map: &impl SearchMap, p0: Vec2, p1: Vec2, swath: f64) -> f64 {
+    let mut s = 0.0;
+    for_each_sweep_cell(map.geometry(), p0, p1, swath, |c| s += map.visit_gain(c));
+    s
+}
+
+/// J_S2 (eq. 5) for the triangle ahead of `apex` along `heading`.
+pub fn j_s2(map: &impl SearchMap, apex: Vec2, heading: f64, length: f64, half_angle: f64) -> f64 {
+    let mut s = 0.0;
+    for_each_triangle_cell(map.geometry(), apex, heading, length, half_angle, |c| {
+        s += 1.0 - map.certainty(c)
+    });
+    s
+}
+
+/// cos(theta_i(j) / 2) for a candidate heading under force `force` (1 without force).
+pub fn c1_cos(force: Vec2, heading: f64) -> f64 {
+    if force.norm() == 0.0 {
+        return 1.0;
+    }
+    let theta = wrap_angle(heading - heading_of(force));
+    (theta / 2.0).cos()
+}
+
+/// J_C1 (eq. 6), unnormalised.
+pub fn j_c1(force: Vec2, heading: f64, gamma0: f64) -> f64 {
+    (gamma0 * force.norm() * c1_cos(force, heading)).exp()
+}
+
+/// The weighted, normalised cost J (eq. 7) of each candidate, written into `out`.
+pub fn weighted(
+    terms: &[Terms],
+    weights: [f64; 3],
+    force_norm: f64,
+    gamma0: f64,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    let max1 = terms.iter().map(|t| t.s1).fold(0.0, f64::max);
+    let max2 = terms.iter().map(|t| t.s2).fold(0.0, f64::max);
+    let maxc = terms
+        .iter()
+        .map(|t| t.c1_cos)
+        .fold(f64::NEG_INFINITY, f64::max);
+    for t in terms {
+        let n1 = if max1 > 0.0 { t.s1 / max1 } else { 0.0 };
+        let n2 = if max2 > 0.0 { t.s2 / max2 } else { 0.0 };
+        let nc = (gamma0 * force_norm * (t.c1_cos - maxc)).exp();
+        out.push(weights[0] * n1 + weights[1] * n2 + weights[2] * nc);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::{Grid, GridGeometry};
+
+    #[test]
+    fn s1_sums_gain_over_the_sweep() {
+        let g = GridGeometry::new(20.0, 20.0, 1.0);
+        let m = Grid::new(g, vec![0.0; 400], 0.5, 0.0);
+        // 2 x 8 cells, each gains 0.5.
+        let s = j_s1(&m, Vec2::new(5.0, 10.0), Vec2::new(7.0, 10.0), 8.0);
+        assert_eq!(s, 8.0);
+    }
+
+    #[test]
+    fn c1_prefers_the_candidate_aligned_with_the_force() {
+        let force = Vec2::new(0.0, -5.0); // pushes toward -y
+        let headings = [-15f64.to_radians(), 0.0, 15f64.to_radians()];
+        let terms: Vec<Terms> = headings
+            .iter()
+            .map(|&h| Terms {
+                s1: 1.0,
+                s2: 1.0,
+                c1_cos: c1_cos(force, h),
+            })
+            .collect();
+        let mut j = Vec::new();
+        weighted(&terms, [0.0, 0.0, 1.0], force.norm(), 1.0, &mut j);
+        assert!(j[0] > j[1] && j[1] > j[2], "{j:?}");
+        assert_eq!(j[0], 1.0);
+        // The normalised value is the ratio of eq. 6 values.
+        let ratio = j_c1(force, headings[1], 1.0) / j_c1(force, headings[0], 1.0);
+        assert!((j[1] - ratio).abs() < 1e-12);
+        // Without force every candidate scores the same.
+        let flat: Vec<Terms> = headings
+            .iter()
+            .map(|_| Terms {
+                s1: 1.0,
+                s2: 1.0,
+                c1_cos: 1.0,
+            })
+            .collect();
+        weighted(&flat, [0.0, 0.0, 1.0], 0.0, 1.0, &mut j);
+        assert_eq!(j, vec![1.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn normalisation_divides_by_the_maximum() {
+        let terms = [
+            Terms {
+                s1: 2.0,
+                s2: 0.0,
+                c1_cos: 1.0,
+            },
+            Terms {
+                s1: 4.0,
+                s2: 0.0,
+                c1_cos: 1.0,
+            },
+        ];
+        let mut j = Vec::new();
+        weighted(&terms, [0.5, 0.25, 0.25], 0.0, 1.0, &mut j);
+        assert_eq!(j, vec![0.5 * 0.5 + 0.25, 0.5 + 0.25]);
+    }
+}

@@ -1,0 +1,480 @@
+//! One search variant, step by step.
+//!
+//! Each step k: (1) messages due at k are delivered: receivers apply the
+//! sender's sensed cells to their own maps and store its plan point;
+//! (2) every vehicle decides its move from its own state only (so deciding
+//! in parallel cannot change results), moves p(k) -> p(k+1) and senses the
+//! sweep rectangle into its own map; (3) in vehicle-id order the sensed cells
+//! update the team's combined map and the metrics; (4) maps decay; (5) every
+//! T_c steps each vehicle broadcasts.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use indexmap::IndexMap;
+use rayon::prelude::*;
+use serde_json::{json, Value};
+
+use crate::geom::{unit, Vec2};
+use crate::map::{prior, Grid, GridGeometry, SearchMap};
+use crate::record::{Array, Column, VariantResult};
+use crate::rng::Stream;
+use crate::scenario::search::{SearchOptions, Strategy};
+use crate::Control;
+
+use super::baseline::{random_move, Zamboni};
+use super::comms::Comms;
+use super::frames;
+use super::planner::{LookaheadPlanner, Scratch};
+use super::rivaling::{KnownPath, RivalingForce};
+use super::sensor::for_each_sweep_cell;
+use super::vehicle::{Candidate, Kinematics, Pose};
+
+/// Vehicle counts from which decisions run in parallel.
+const PARALLEL_FROM: usize = 32;
+
+const NOBODY: u32 = u32::MAX;
+
+/// One vehicle's state.
+#[derive(Clone, Debug)]
+pub struct Vehicle {
+    /// Vehicle id (0-based).
+    pub id: usize,
+    /// p(k), h(k).
+    pub pose: Pose,
+    /// p(k+1), ..., p(k+q) for the planner; empty for the baselines.
+    pub plan: VecDeque<Pose>,
+    /// The vehicle's own search map.
+    pub map: Grid,
+    /// The last plan point received from each other vehicle.
+    pub known: Vec<Option<KnownPath>>,
+    /// F_i at the last decision.
+    pub force: Vec2,
+    /// The last move, p(k-1) -> p(k).
+    pub last_move: (Vec2, Vec2),
+    outbox: Vec<u32>,
+    sensed: Vec<u32>,
+    rng: Stream,
+    zamboni: Option<Zamboni>,
+    scratch: Scratch,
+    cands: Vec<Candidate>,
+}
+
+impl Vehicle {
+    /// The plan point others learn: p(k+q) and its heading (p(k) for baselines).
+    pub fn plan_point(&self) -> KnownPath {
+        let p = self.plan.back().copied().unwrap_or(self.pose);
+        KnownPath {
+            point: p.pos,
+            heading: p.heading,
+        }
+    }
+}
+
+/// Shared, read-only parameters of a variant.
+#[derive(Clone, Debug)]
+struct Params {
+    kin: Kinematics,
+    strategy: Strategy,
+    planner: LookaheadPlanner,
+    swath: f64,
+}
+
+/// A search variant in progress.
+#[derive(Clone, Debug)]
+pub struct SearchSim {
+    params: Params,
+    geometry: GridGeometry,
+    /// The vehicles, by id.
+    pub vehicles: Vec<Vehicle>,
+    team: Grid,
+    lambda: f64,
+    decay: f64,
+    uncertainty_sum: f64,
+    target_p: Vec<f64>,
+    target_total: f64,
+    has_targets: bool,
+    first_visitor: Vec<u32>,
+    comms: Comms,
+    step: u64,
+    visits: u64,
+    overlap_visits: u64,
+    gain: f64,
+}
+
+impl SearchSim {
+    /// The variant `variant` of `o` under master seed `seed`.
+    pub fn new(o: &SearchOptions, variant: &str, seed: u64) -> Self {
+        let v = &o.vehicles;
+        let turn_limit = v.turn_limit_deg.to_radians();
+        let kin = Kinematics::new(
+            v.speed,
+            v.dt,
+            turn_limit,
+            v.headings as usize,
+            o.region.width,
+            o.region.height,
+        );
+        let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
+        let target_p = prior::target_field(&geometry, &o.map);
+        let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p);
+        let var = &o.variants[variant];
+        let weights = var.weights.unwrap_or(o.planner.weights);
+        let r = &o.rivaling;
+        let planner = LookaheadPlanner {
+            weights,
+            swath: v.swath,
+            ahead_length: o.planner.ahead_length,
+            ahead_half_angle: o.planner.ahead_half_angle_deg.to_radians(),
+            turn_penalty: o.planner.turn_penalty,
+            gamma0: r.gamma0,
+            rivaling: RivalingForce {
+                k1: r.k1,
+                alpha: r.alpha,
+                max_distance: r.max_distance,
+                max_bearing: r.max_bearing_deg.to_radians(),
+                max_heading_diff: r.max_heading_diff_deg.to_radians(),
+                path_ahead: r.path_ahead,
+                path_behind: r.path_behind,
+            },
+        };
+        let team = Grid::new(
+            geometry.clone(),
+            theta0.clone(),
+            o.map.learning_rate,
+            o.map.decay,
+        );
+        let n = v.count as usize;
+        let q = o.planner.lookahead as usize;
+        let sector = o.region.width / n as f64;
+        let vehicles = (0..n)
+            .map(|i| {
+                let s = v.start[i];
+                let mut jitter = Stream::derive(seed, "start", i as u64);
+                let (dx, dy) = jitter.in_disc(v.start_jitter);
+                let dh = if v.heading_jitter_deg > 0.0 {
+                    jitter.range(-v.heading_jitter_deg, v.heading_jitter_deg)
+                } else {
+                    0.0
+                };
+                let pos = Vec2::new(
+                    (s[0] + dx).clamp(0.0, o.region.width),
+                    (s[1] + dy).clamp(0.0, o.region.height),
+                );
+                let pose = Pose {
+                    pos,
+                    heading: crate::geom::wrap_angle((s[2] + dh).to_radians()),
+                };
+                let plan = match var.strategy {
+                    Strategy::Planner => LookaheadPlanner::initial_plan(&kin, pose, q).into(),
+                    _ => VecDeque::new(),
+                };
+                let zamboni = (var.strategy == Strategy::Zamboni).then(|| {
+                    Zamboni::new(
+                        sector * i as f64,
+                        sector * (i + 1) as f64,
+                        o.region.height,
+                        v.swath,
+                        kin.turn_radius,
+                    )
+                });
+                Vehicle {
+                    id: i,
+                    pose,
+                    plan,
+                    map: Grid::new(
+                        geometry.clone(),
+                        theta0.clone(),
+                        o.map.learning_rate,
+                        o.map.decay,
+                    ),
+                    known: vec![None; n],
+                    force: Vec2::zeros(),
+                    last_move: (pos, pos),
+                    outbox: Vec::new(),
+                    sensed: Vec::new(),
+                    rng: Stream::derive(seed, &format!("random/{variant}"), i as u64),
+                    zamboni,
+                    scratch: Scratch::default(),
+                    cands: Vec::new(),
+                }
+            })
+            .collect();
+        let c = &o.comms;
+        let comms = Comms::new(
+            c.period,
+            c.delay,
+            c.delay_jitter,
+            c.range,
+            c.loss,
+            Stream::derive(seed, "comms", 0),
+        );
+        let uncertainty_sum = theta0.iter().map(|t| 1.0 - t).sum();
+        let target_total: f64 = target_p.iter().sum();
+        Self {
+            params: Params {
+                kin,
+                strategy: var.strategy,
+                planner,
+                swath: v.swath,
+            },
+            first_visitor: vec![NOBODY; geometry.len()],
+            geometry,
+            vehicles,
+            team,
+            lambda: o.map.learning_rate,
+            decay: o.map.decay,
+            uncertainty_sum,
+            target_p,
+            target_total,
+            has_targets: o.map.targets.is_some(),
+            comms,
+            step: 0,
+            visits: 0,
+            overlap_visits: 0,
+            gain: 0.0,
+        }
+    }
+
+    /// Steps completed so far.
+    pub fn step_index(&self) -> u64 {
+        self.step
+    }
+
+    /// The map layout.
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    /// The team's combined map: every visit by any vehicle applied at once.
+    pub fn team_map(&self) -> &Grid {
+        &self.team
+    }
+
+    /// Sensor swath width.
+    pub fn swath(&self) -> f64 {
+        self.params.swath
+    }
+
+    /// Percentage of uncertainty over the region, on the team's combined map (section 4.2).
+    pub fn uncertainty_pct(&self) -> f64 {
+        100.0 * self.uncertainty_sum / self.geometry.len() as f64
+    }
+
+    /// Percentage of target search gain collected (section 4.3); `None` without targets.
+    pub fn target_gain_pct(&self) -> Option<f64> {
+        (self.has_targets && self.target_total > 0.0).then(|| 100.0 * self.gain / self.target_total)
+    }
+
+    /// Percentage of cell visits on cells another vehicle had sensed first.
+    pub fn overlap_pct(&self) -> f64 {
+        if self.visits == 0 {
+            0.0
+        } else {
+            100.0 * self.overlap_visits as f64 / self.visits as f64
+        }
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) {
+        let k = self.step;
+        for m in self.comms.due(k) {
+            let v = &mut self.vehicles[m.receiver];
+            for &c in m.cells.iter() {
+                v.map.visit(c as usize);
+            }
+            v.known[m.sender] = Some(m.path);
+        }
+        let params = &self.params;
+        let geometry = &self.geometry;
+        if self.vehicles.len() >= PARALLEL_FROM {
+            self.vehicles
+                .par_iter_mut()
+                .for_each(|v| decide_and_sense(params, geometry, v));
+        } else {
+            self.vehicles
+                .iter_mut()
+                .for_each(|v| decide_and_sense(params, geometry, v));
+        }
+        for v in &self.vehicles {
+            let id = v.id as u32;
+            for &c in &v.sensed {
+                let c = c as usize;
+                self.uncertainty_sum -= self.team.visit_gain(c);
+                self.team.visit(c);
+                self.visits += 1;
+                let f = &mut self.first_visitor[c];
+                if *f == NOBODY {
+                    *f = id;
+                    self.gain += self.target_p[c];
+                } else if *f != id {
+                    self.overlap_visits += 1;
+                }
+            }
+        }
+        if self.decay > 0.0 {
+            let n = self.geometry.len() as f64;
+            self.uncertainty_sum += self.decay * (n - self.uncertainty_sum);
+            self.team.decay();
+            for v in &mut self.vehicles {
+                v.map.decay();
+            }
+        }
+        let _ = self.lambda;
+        self.step += 1;
+        if self.comms.exchange_after(self.step) {
+            let positions: Vec<Vec2> = self.vehicles.iter().map(|v| v.pose.pos).collect();
+            for v in &mut self.vehicles {
+                let cells = Arc::new(std::mem::take(&mut v.outbox));
+                self.comms.broadcast(
+                    self.step,
+                    v.id,
+                    v.pose.pos,
+                    cells,
+                    v.plan_point(),
+                    &positions,
+                );
+            }
+        }
+    }
+
+    /// The metrics at the current step.
+    pub fn metrics(&self) -> IndexMap<String, Value> {
+        let mut m = IndexMap::new();
+        m.insert("uncertainty_pct".into(), json!(self.uncertainty_pct()));
+        m.insert("target_gain_pct".into(), json!(self.target_gain_pct()));
+        m.insert("overlap_pct".into(), json!(self.overlap_pct()));
+        m
+    }
+
+    /// Messages sent and dropped so far.
+    pub fn message_counts(&self) -> (u64, u64) {
+        (self.comms.sent, self.comms.dropped)
+    }
+}
+
+fn decide_and_sense(p: &Params, geometry: &GridGeometry, v: &mut Vehicle) {
+    let next = match p.strategy {
+        Strategy::Planner => {
+            let origin = *v.plan.back().expect("q >= 1 keeps the plan non-empty");
+            let d = p.planner.decide(
+                &p.kin,
+                &v.map,
+                origin,
+                v.known.iter().flatten(),
+                &mut v.scratch,
+            );
+            v.force = d.force;
+            v.plan.push_back(d.chosen.pose);
+            v.plan.pop_front().expect("plan holds q + 1 poses")
+        }
+        Strategy::Random => {
+            p.kin.candidates(v.pose, &mut v.cands);
+            random_move(&p.kin, v.pose, &v.cands, &mut v.rng).pose
+        }
+        Strategy::Zamboni => {
+            p.kin.candidates(v.pose, &mut v.cands);
+            let z = v.zamboni.as_mut().expect("zamboni vehicles have a pattern");
+            z.next_move(&p.kin, v.pose, &v.cands).pose
+        }
+    };
+    let from = v.pose.pos;
+    v.sensed.clear();
+    let sensed = &mut v.sensed;
+    for_each_sweep_cell(geometry, from, next.pos, p.swath, |c| sensed.push(c as u32));
+    for &c in &v.sensed {
+        v.map.visit(c as usize);
+    }
+    v.outbox.extend_from_slice(&v.sensed);
+    v.last_move = (from, next.pos);
+    v.pose = next;
+}
+
+/// Runs variant `variant` of `o` for `steps` steps.
+pub fn run_variant(
+    o: &SearchOptions,
+    variant: &str,
+    seed: u64,
+    steps: u64,
+    ctl: &Control<'_>,
+) -> Result<VariantResult, crate::RunError> {
+    let mut sim = SearchSim::new(o, variant, seed);
+    let n = sim.vehicles.len();
+    let len = steps as usize + 1;
+    let mut step_col = Vec::with_capacity(len);
+    let mut unc = Vec::with_capacity(len);
+    let mut gain = Vec::with_capacity(len);
+    let mut overlap = Vec::with_capacity(len);
+    let mut traj = vec![0.0; n * len * 2];
+    let mut headings = vec![0.0; n * len];
+    let dt_ns = (o.vehicles.dt * 1e9).round() as u64;
+    let mut log = Vec::new();
+    let mut trails = frames::Trails::new(n);
+    let mut record = |sim: &SearchSim, log: &mut Vec<_>, trails: &mut frames::Trails| {
+        let k = sim.step_index();
+        step_col.push(k);
+        unc.push(Some(sim.uncertainty_pct()));
+        gain.push(sim.target_gain_pct());
+        overlap.push(Some(sim.overlap_pct()));
+        for (i, v) in sim.vehicles.iter().enumerate() {
+            let at = i * len + k as usize;
+            traj[2 * at] = v.pose.pos.x;
+            traj[2 * at + 1] = v.pose.pos.y;
+            headings[at] = v.pose.heading;
+        }
+        if ctl.log {
+            let t = k * dt_ns;
+            frames::agents(sim, t, trails, log);
+            frames::metrics(sim, t, log);
+            if k % o.record.map_every == 0 || k == steps {
+                frames::search_map(sim, t, log);
+            }
+        }
+    };
+    record(&sim, &mut log, &mut trails);
+    for _ in 0..steps {
+        ctl.tick()?;
+        sim.step();
+        record(&sim, &mut log, &mut trails);
+    }
+    let mut series = IndexMap::new();
+    series.insert("step".into(), Column::Int(step_col));
+    series.insert("uncertainty_pct".into(), Column::Float(unc));
+    series.insert("target_gain_pct".into(), Column::Float(gain));
+    series.insert("overlap_pct".into(), Column::Float(overlap));
+    let mut final_metrics = sim.metrics();
+    let (sent, dropped) = sim.message_counts();
+    final_metrics.insert("messages_sent".into(), json!(sent));
+    final_metrics.insert("messages_dropped".into(), json!(dropped));
+    let g = sim.geometry().clone();
+    let mut arrays = IndexMap::new();
+    arrays.insert(
+        "trajectories".into(),
+        Array {
+            shape: vec![n, len, 2],
+            data: traj,
+        },
+    );
+    arrays.insert(
+        "headings".into(),
+        Array {
+            shape: vec![n, len],
+            data: headings,
+        },
+    );
+    arrays.insert(
+        "final_map".into(),
+        Array {
+            shape: vec![g.rows, g.cols],
+            data: sim.team_map().values().to_vec(),
+        },
+    );
+    let _ = unit;
+    Ok(VariantResult {
+        name: variant.to_owned(),
+        final_metrics,
+        series,
+        arrays,
+        log,
+    })
+}

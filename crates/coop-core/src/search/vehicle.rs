@@ -1,0 +1,248 @@
+//! Vehicle kinematics (section 2.2): constant speed mu, movement sampling
+//! time T_m, turn limit theta_m and m candidate headings spread evenly over
+//! +-theta_m; and the boundary rule every strategy obeys.
+//!
+//! Boundary rule: a candidate next position is *feasible* when it lies in the
+//! region and at least one of its two full-turn circles (the circle a vehicle
+//! traces turning theta_m every step, left or right) lies in the region too.
+//! A vehicle that only takes feasible moves can always keep turning on such
+//! a circle, so it never has to leave the region. If no candidate is feasible
+//! (a start too close to the edge) the vehicle takes the candidate heading
+//! closest to the bearing of the region centre, its position clamped inside.
+
+use crate::geom::{heading_of, unit, wrap_angle, Vec2};
+
+/// A vehicle's position and heading (radians).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Position, region units.
+    pub pos: Vec2,
+    /// Heading, radians counter-clockwise from +x.
+    pub heading: f64,
+}
+
+/// One candidate move from a pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// Index j in 0..m, from the hardest right turn to the hardest left turn.
+    pub index: usize,
+    /// Turn from the current heading, radians.
+    pub turn: f64,
+    /// The pose after the move.
+    pub pose: Pose,
+    /// Whether the move obeys the boundary rule.
+    pub feasible: bool,
+}
+
+/// Kinematic limits shared by all vehicles of a scenario.
+#[derive(Clone, Debug)]
+pub struct Kinematics {
+    /// Distance per step, mu * T_m.
+    pub step: f64,
+    /// theta_m, radians.
+    pub turn_limit: f64,
+    /// The m turn offsets, right to left.
+    pub turns: Vec<f64>,
+    /// Radius of the full-turn circle (infinite without turning).
+    pub turn_radius: f64,
+    /// Region width.
+    pub width: f64,
+    /// Region height.
+    pub height: f64,
+}
+
+impl Kinematics {
+    /// Limits for speed `mu`, sampling time `dt`, `turn_limit` (radians), `m` headings.
+    pub fn new(mu: f64, dt: f64, turn_limit: f64, m: usize, width: f64, height: f64) -> Self {
+        let step = mu * dt;
+        let turns = if m == 1 {
+            vec![0.0]
+        } else {
+            (0..m)
+                .map(|j| -turn_limit + 2.0 * turn_limit * j as f64 / (m - 1) as f64)
+                .collect()
+        };
+        let turn_radius = if m >= 2 && turn_limit > 0.0 {
+            step / (2.0 * (turn_limit / 2.0).sin())
+        } else {
+            f64::INFINITY
+        };
+        Self {
+            step,
+            turn_limit,
+            turns,
+            turn_radius,
+            width,
+            height,
+        }
+    }
+
+    /// Number of candidate headings m.
+    pub fn m(&self) -> usize {
+        self.turns.len()
+    }
+
+    fn inside(&self, p: Vec2) -> bool {
+        p.x >= 0.0 && p.x <= self.width && p.y >= 0.0 && p.y <= self.height
+    }
+
+    fn circle_inside(&self, c: Vec2) -> bool {
+        let r = self.turn_radius;
+        c.x - r >= 0.0 && c.x + r <= self.width && c.y - r >= 0.0 && c.y + r <= self.height
+    }
+
+    /// Whether a vehicle at `pose` (heading = direction of the move that
+    /// brought it there) satisfies the boundary rule.
+    pub fn feasible(&self, pose: Pose) -> bool {
+        if !self.inside(pose.pos) {
+            return false;
+        }
+        if !self.turn_radius.is_finite() {
+            return true;
+        }
+        let half = self.turn_limit / 2.0;
+        let r = self.turn_radius;
+        let left = pose.pos + unit(pose.heading + half + std::f64::consts::FRAC_PI_2) * r;
+        let right = pose.pos + unit(pose.heading - half - std::f64::consts::FRAC_PI_2) * r;
+        self.circle_inside(left) || self.circle_inside(right)
+    }
+
+    /// The m candidate moves from `pose`, right to left.
+    pub fn candidates(&self, pose: Pose, out: &mut Vec<Candidate>) {
+        out.clear();
+        for (index, &turn) in self.turns.iter().enumerate() {
+            let heading = wrap_angle(pose.heading + turn);
+            let next = Pose {
+                pos: pose.pos + unit(heading) * self.step,
+                heading,
+            };
+            out.push(Candidate {
+                index,
+                turn,
+                pose: next,
+                feasible: self.feasible(next),
+            });
+        }
+    }
+
+    /// The fallback move when no candidate is feasible: the heading closest
+    /// to the bearing of the region centre, clamped into the region.
+    pub fn fallback(&self, pose: Pose, cands: &[Candidate]) -> Candidate {
+        let centre = Vec2::new(self.width / 2.0, self.height / 2.0);
+        let bearing = heading_of(centre - pose.pos);
+        let mut best = cands[0];
+        let mut best_err = f64::INFINITY;
+        for c in cands {
+            let err = wrap_angle(c.pose.heading - bearing).abs();
+            if err < best_err {
+                best = *c;
+                best_err = err;
+            }
+        }
+        best.pose.pos = Vec2::new(
+            best.pose.pos.x.clamp(0.0, self.width),
+            best.pose.pos.y.clamp(0.0, self.height),
+        );
+        best
+    }
+}
+
+/// Picks the best feasible candidate by `score` (larger wins); exact ties go
+/// to the smaller |turn|, then the lower index. Falls back as the module says.
+pub fn choose(
+    kin: &Kinematics,
+    pose: Pose,
+    cands: &[Candidate],
+    score: impl Fn(&Candidate) -> f64,
+) -> Candidate {
+    let mut best: Option<(f64, &Candidate)> = None;
+    for c in cands.iter().filter(|c| c.feasible) {
+        let s = score(c);
+        best = match best {
+            None => Some((s, c)),
+            Some((bs, bc)) => {
+                let better = match s.total_cmp(&bs) {
+                    std::cmp::Ordering::Greater => true,
+                    std::cmp::Ordering::Less => false,
+                    std::cmp::Ordering::Equal => c.turn.abs() < bc.turn.abs(),
+                };
+                if better {
+                    Some((s, c))
+                } else {
+                    Some((bs, bc))
+                }
+            }
+        };
+    }
+    match best {
+        Some((_, c)) => *c,
+        None => kin.fallback(pose, cands),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    fn kin() -> Kinematics {
+        Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 200.0, 200.0)
+    }
+
+    #[test]
+    fn candidates_spread_over_the_turn_limit() {
+        let k = kin();
+        let mut c = Vec::new();
+        k.candidates(
+            Pose {
+                pos: Vec2::new(100.0, 100.0),
+                heading: 0.0,
+            },
+            &mut c,
+        );
+        assert_eq!(c.len(), 3);
+        assert!((c[0].turn + 15f64.to_radians()).abs() < 1e-12);
+        assert_eq!(c[1].turn, 0.0);
+        for x in &c {
+            assert!(((x.pose.pos - Vec2::new(100.0, 100.0)).norm() - 2.0).abs() < 1e-12);
+            assert!(x.feasible);
+        }
+    }
+
+    #[test]
+    fn boundary_rule_refuses_moves_that_cannot_turn_back() {
+        let k = kin();
+        // Heading straight at the top wall, 3 units away: no full turn fits.
+        let p = Pose {
+            pos: Vec2::new(100.0, 197.0),
+            heading: FRAC_PI_2,
+        };
+        assert!(!k.feasible(p));
+        // Parallel to the wall at the same distance: the turn away fits.
+        let p = Pose {
+            pos: Vec2::new(100.0, 197.0),
+            heading: 0.0,
+        };
+        assert!(k.feasible(p));
+    }
+
+    #[test]
+    fn a_vehicle_that_always_turns_left_stays_inside() {
+        let k = kin();
+        let mut pose = Pose {
+            pos: Vec2::new(10.0, 100.0),
+            heading: FRAC_PI_2,
+        };
+        let mut c = Vec::new();
+        for _ in 0..500 {
+            k.candidates(pose, &mut c);
+            pose = choose(&k, pose, &c, |x| x.pose.pos.y).pose;
+            assert!(
+                pose.pos.x >= 0.0
+                    && pose.pos.x <= 200.0
+                    && pose.pos.y >= 0.0
+                    && pose.pos.y <= 200.0
+            );
+        }
+    }
+}

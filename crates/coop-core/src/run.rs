@@ -11,7 +11,7 @@ use crate::record::{RunResult, VariantResult};
 use crate::scenario::Scenario;
 
 /// Progress callback: (steps done, steps in total), over all variants.
-pub type ProgressFn = dyn Fn(u64, u64) + Sync;
+pub type ProgressFn<'a> = dyn Fn(u64, u64) + Sync + 'a;
 
 /// How to run a scenario.
 #[derive(Clone, Copy, Default)]
@@ -27,7 +27,7 @@ pub struct RunOptions<'a> {
     /// Set to stop the run early with [`RunError::Cancelled`].
     pub cancel: Option<&'a AtomicBool>,
     /// Called as steps complete.
-    pub progress: Option<&'a ProgressFn>,
+    pub progress: Option<&'a ProgressFn<'a>>,
 }
 
 /// Why a run stopped.
@@ -54,7 +54,7 @@ pub struct Control<'a> {
     /// Whether to build log messages.
     pub log: bool,
     cancel: Option<&'a AtomicBool>,
-    progress: Option<&'a ProgressFn>,
+    progress: Option<&'a ProgressFn<'a>>,
     done: AtomicU64,
     total: u64,
 }

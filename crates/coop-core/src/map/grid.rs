@@ -65,7 +65,7 @@ fn axis_range(lo: f64, hi: f64, cell: f64, n: usize) -> std::ops::Range<usize> {
     let a = (lo / cell - 0.5).ceil().max(0.0);
     let b = (hi / cell - 0.5).floor() + 1.0;
     let b = b.min(n as f64);
-    if !(a < b) {
+    if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
         return 0..0;
     }
     a as usize..b as usize

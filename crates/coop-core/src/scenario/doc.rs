@@ -106,11 +106,6 @@ impl Source {
         })
     }
 
-    /// The text with overrides applied.
-    pub fn merged(&self) -> &str {
-        &self.merged
-    }
-
     /// The string value at top-level `key`, if it is one.
     pub fn top_str(&self, key: &str) -> Option<String> {
         let doc: DocumentMut = self.merged.parse().ok()?;

@@ -17,6 +17,7 @@ use doc::Source;
 
 /// A validated scenario of either kind.
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one scenario per run: boxing would buy nothing
 pub enum Scenario {
     /// Cooperative search (sections 2-4).
     Search(SearchOptions),

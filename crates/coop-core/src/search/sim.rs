@@ -15,7 +15,7 @@ use indexmap::IndexMap;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use crate::geom::{unit, Vec2};
+use crate::geom::Vec2;
 use crate::map::{prior, Grid, GridGeometry, SearchMap};
 use crate::record::{Array, Column, VariantResult};
 use crate::rng::Stream;
@@ -88,7 +88,6 @@ pub struct SearchSim {
     /// The vehicles, by id.
     pub vehicles: Vec<Vehicle>,
     team: Grid,
-    lambda: f64,
     decay: f64,
     uncertainty_sum: f64,
     target_p: Vec<f64>,
@@ -222,7 +221,6 @@ impl SearchSim {
             geometry,
             vehicles,
             team,
-            lambda: o.map.learning_rate,
             decay: o.map.decay,
             uncertainty_sum,
             target_p,
@@ -320,7 +318,6 @@ impl SearchSim {
                 v.map.decay();
             }
         }
-        let _ = self.lambda;
         self.step += 1;
         if self.comms.exchange_after(self.step) {
             let positions: Vec<Vec2> = self.vehicles.iter().map(|v| v.pose.pos).collect();
@@ -469,7 +466,6 @@ pub fn run_variant(
             data: sim.team_map().values().to_vec(),
         },
     );
-    let _ = unit;
     Ok(VariantResult {
         name: variant.to_owned(),
         final_metrics,

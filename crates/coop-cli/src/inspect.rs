@@ -1,0 +1,84 @@
+//! `coop inspect`: what a coop log holds.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use coop_core::record::mcap::read_log;
+use serde_json::Value;
+
+use crate::output::{align, cell};
+use crate::Failure;
+
+/// `coop inspect`.
+#[derive(Args)]
+pub struct InspectArgs {
+    /// The MCAP log written by `coop run -o`.
+    pub log: PathBuf,
+    /// Print only the resolved scenario TOML stored in the log (feed it back
+    /// to `coop run` with the printed seed to repeat the run).
+    #[arg(long)]
+    pub scenario: bool,
+}
+
+pub fn inspect(args: InspectArgs) -> Result<(), Failure> {
+    let bytes = std::fs::read(&args.log)
+        .map_err(|e| Failure::input(format!("cannot read {}: {e}", args.log.display())))?;
+    let log = read_log(&bytes, false)
+        .map_err(|e| Failure::input(format!("{}: {e}", args.log.display())))?;
+    if args.scenario {
+        print!("{}", log.coop("scenario_toml").unwrap_or_default());
+        return Ok(());
+    }
+    let g = |k: &str| log.coop(k).unwrap_or("?").to_owned();
+    println!("log:      {}", args.log.display());
+    println!("written by coop {}", g("coop_version"));
+    println!("scenario: {} ({})", g("scenario"), g("kind"));
+    println!("seed:     {}", g("seed"));
+    println!("steps:    {}", g("steps"));
+    println!(
+        "repeat:   coop inspect {} --scenario > s.toml && coop run s.toml --seed {}",
+        args.log.display(),
+        g("seed")
+    );
+    println!();
+    let mut rows = vec![vec![
+        "channel".to_owned(),
+        "schema".into(),
+        "encoding".into(),
+        "messages".into(),
+    ]];
+    for c in &log.channels {
+        rows.push(vec![
+            c.topic.clone(),
+            c.schema.clone(),
+            format!("{}/{}", c.schema_encoding, c.message_encoding),
+            c.count.to_string(),
+        ]);
+    }
+    print!("{}", align(&rows));
+    if let Ok(summary) = log.summary() {
+        println!();
+        println!("final metrics:");
+        let mut keys: Vec<String> = Vec::new();
+        let variants = summary["variants"].as_object().cloned().unwrap_or_default();
+        for v in variants.values() {
+            for k in v["final"].as_object().into_iter().flat_map(|o| o.keys()) {
+                if !keys.contains(k) {
+                    keys.push(k.clone());
+                }
+            }
+        }
+        let mut rows = vec![std::iter::once("variant".to_owned())
+            .chain(keys.iter().cloned())
+            .collect::<Vec<_>>()];
+        for (name, v) in &variants {
+            let mut row = vec![name.clone()];
+            for k in &keys {
+                row.push(cell(v["final"].get(k).unwrap_or(&Value::Null)));
+            }
+            rows.push(row);
+        }
+        print!("{}", align(&rows));
+    }
+    Ok(())
+}

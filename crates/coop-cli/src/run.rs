@@ -1,0 +1,232 @@
+//! `coop run` and `coop validate`.
+
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use clap::Args;
+use coop_core::{RunError, RunOptions, Scenario};
+
+use crate::output;
+use crate::Failure;
+
+/// Arguments shared by the commands that load a scenario.
+#[derive(Args, Clone)]
+pub struct ScenarioArgs {
+    /// The scenario TOML file.
+    pub scenario: PathBuf,
+    /// Override a scenario value by key path, e.g. --set vehicles.speed=3 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// `coop run`.
+#[derive(Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Write an MCAP log (Foxglove-ready) to this path.
+    #[arg(short, long, value_name = "LOG.mcap")]
+    pub output: Option<PathBuf>,
+    /// Master seed (default: the scenario's `seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Number of steps (default: the scenario's `steps`).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Worker threads (default: one per core); results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Print one JSON object on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `coop validate`.
+#[derive(Args)]
+pub struct ValidateArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+}
+
+/// Reads and validates a scenario, naming the file in every problem.
+pub fn load(args: &ScenarioArgs) -> Result<Scenario, Failure> {
+    let path = &args.scenario;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::input(format!("cannot read scenario {}: {e}", path.display())))?;
+    let mut overrides = Vec::new();
+    for s in &args.set {
+        overrides.push(
+            coop_core::scenario::parse_override(s)
+                .map_err(|e| Failure::input(format!("--set {s}: {}", e.problems[0].message)))?,
+        );
+    }
+    let mut scenario = Scenario::load(&text, &overrides).map_err(|e| {
+        let lines: Vec<String> = e
+            .problems
+            .iter()
+            .map(|p| format!("{}: {p}", path.display()))
+            .collect();
+        Failure::input(lines.join("\n"))
+    })?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    scenario.set_default_name(&stem);
+    Ok(scenario)
+}
+
+/// Sets `flag` on Ctrl-C (once per process).
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = Arc::clone(&flag);
+    // A second handler cannot be installed; without one Ctrl-C simply kills
+    // the process, which still leaves no file at the output path.
+    let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
+    flag
+}
+
+pub fn run(args: RunArgs) -> Result<(), Failure> {
+    let scenario = load(&args.scenario)?;
+    if args.steps == Some(0) {
+        return Err(Failure::input("--steps must be >= 1 (got 0)"));
+    }
+    if let Some(out) = &args.output {
+        check_output_dir(out)?;
+    }
+    let cancel = interrupt_flag();
+    let steps = args.steps.unwrap_or_else(|| scenario.steps());
+    let total = steps * scenario.variant_names().len() as u64;
+    let bar = progress_bar(total);
+    let bar_ref = bar.as_ref();
+    let progress = move |done: u64, _total: u64| {
+        if let Some(b) = bar_ref {
+            if done % 64 == 0 || done == total {
+                b.set_position(done);
+            }
+        }
+    };
+    let opts = RunOptions {
+        seed: args.seed,
+        steps: args.steps,
+        threads: args.threads,
+        log: args.output.is_some(),
+        cancel: Some(&cancel),
+        progress: Some(&progress),
+    };
+    let result = coop_core::run(&scenario, &opts);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let result = match result {
+        Ok(r) => r,
+        Err(RunError::Cancelled) => return Err(Failure::interrupted()),
+        Err(e @ RunError::NoSteps) => return Err(Failure::input(e.to_string())),
+        Err(e) => return Err(Failure::runtime(e.to_string())),
+    };
+    if let Some(out) = &args.output {
+        write_atomically(out, &cancel, |w| {
+            coop_core::record::mcap::write_log(w, &result).map_err(|e| e.to_string())
+        })?;
+    }
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    let text = if args.json {
+        format!("{}\n", result.summary())
+    } else {
+        output::table(&result)
+    };
+    lock.write_all(text.as_bytes())
+        .map_err(|e| Failure::runtime(format!("cannot write to stdout: {e}")))?;
+    Ok(())
+}
+
+pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
+    let s = load(&args.scenario)?;
+    println!(
+        "{}: ok ({} scenario `{}`, {} variants: {}, {} steps)",
+        args.scenario.scenario.display(),
+        s.kind(),
+        s.name(),
+        s.variant_names().len(),
+        s.variant_names().join(", "),
+        s.steps()
+    );
+    Ok(())
+}
+
+fn check_output_dir(out: &Path) -> Result<(), Failure> {
+    let dir = parent_dir(out);
+    if !dir.is_dir() {
+        return Err(Failure::input(format!(
+            "cannot write {}: directory {} does not exist",
+            out.display(),
+            dir.display()
+        )));
+    }
+    if out.is_dir() {
+        return Err(Failure::input(format!(
+            "cannot write {}: it is a directory",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+fn parent_dir(out: &Path) -> PathBuf {
+    match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Writes through a temporary file beside `out`, renamed into place only
+/// when `write` succeeded and no interrupt arrived.
+pub fn write_atomically(
+    out: &Path,
+    cancel: &AtomicBool,
+    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> Result<(), String>,
+) -> Result<(), Failure> {
+    let dir = parent_dir(out);
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".coop-")
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| Failure::runtime(format!("cannot create a file in {}: {e}", dir.display())))?;
+    {
+        let mut w = BufWriter::new(tmp.as_file_mut());
+        write(&mut w)
+            .map_err(|e| Failure::runtime(format!("cannot write {}: {e}", out.display())))?;
+        w.flush()
+            .map_err(|e| Failure::runtime(format!("cannot write {}: {e}", out.display())))?;
+    }
+    if cancel.load(Ordering::SeqCst) {
+        return Err(Failure::interrupted());
+    }
+    // tempfile creates 0600 files; a log is an ordinary document.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = tmp
+            .as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    tmp.persist(out)
+        .map_err(|e| Failure::runtime(format!("cannot write {}: {}", out.display(), e.error)))?;
+    Ok(())
+}
+
+fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {
+    // Only worth a bar when a person is watching a long run.
+    if !std::io::stderr().is_terminal() || total < 20_000 {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Some(bar)
+}

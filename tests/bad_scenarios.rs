@@ -1,0 +1,199 @@
+//! Bad input is refused before anything runs: exit code 2 and one message
+//! per problem that names the key path (and the line where the key stands),
+//! never a panic or a backtrace.
+
+mod common;
+
+use coop_core::Scenario;
+
+/// Loads `text` and returns the first problem as (path, line, message).
+fn first_problem(text: &str) -> (String, Option<usize>, String) {
+    let e = Scenario::load(text, &[]).expect_err("the scenario must be refused");
+    let p = &e.problems[0];
+    (p.path.clone(), p.line, p.message.clone())
+}
+
+fn with(old: &str, new: &str) -> String {
+    assert!(
+        common::SMALL_SEARCH.contains(old),
+        "test setup: `{old}` not in the base scenario"
+    );
+    common::SMALL_SEARCH.replacen(old, new, 1)
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle in text")
+        + 1
+}
+
+#[test]
+fn the_base_scenario_is_valid() {
+    Scenario::load(common::SMALL_SEARCH, &[]).unwrap();
+}
+
+#[test]
+fn unknown_key_names_the_key_and_its_line() {
+    let t = with(
+        "learning_rate = 0.5",
+        "learning_rate = 0.5\nlearning_rat = 0.5",
+    );
+    let (path, line, msg) = first_problem(&t);
+    assert_eq!(path, "map.learning_rat");
+    assert_eq!(line, Some(line_of(&t, "learning_rat =")));
+    assert!(msg.contains("unknown field"), "{msg}");
+}
+
+#[test]
+fn wrong_type_names_the_key_and_its_line() {
+    let t = with("count = 3", "count = \"three\"");
+    let (path, line, _) = first_problem(&t);
+    assert_eq!(path, "vehicles.count");
+    assert_eq!(line, Some(line_of(&t, "count = \"three\"")));
+}
+
+#[test]
+fn missing_required_value_names_the_key() {
+    let t = with("count = 3\n", "");
+    let (path, _, msg) = first_problem(&t);
+    assert_eq!(path, "vehicles.count");
+    assert!(msg.contains("missing"), "{msg}");
+    let t = common::SMALL_SEARCH.replacen("kind = \"search\"\n", "", 1);
+    assert_eq!(first_problem(&t).0, "kind");
+}
+
+#[test]
+fn impossible_values_name_their_keys_and_lines() {
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "[variants.cooperative]\nstrategy = \"planner\"",
+            "[variants.cooperative]\nstrategy = \"planner\"\nweights = [1.5, -0.25, -0.25]",
+            "variants.cooperative.weights[0]",
+        ),
+        (
+            "[variants.cooperative]\nstrategy = \"planner\"",
+            "[variants.cooperative]\nstrategy = \"planner\"\nweights = [0.5, 0.5, 0.5]",
+            "variants.cooperative.weights",
+        ),
+        ("count = 3", "count = 3\nspeed = 0.0", "vehicles.speed"),
+        ("count = 3", "count = 3\nspeed = -2", "vehicles.speed"),
+        ("count = 3", "count = 3\nheadings = 0", "vehicles.headings"),
+        ("[comms]\nperiod = 5", "[comms]\nperiod = 0", "comms.period"),
+        ("steps = 60", "steps = 0", "steps"),
+        (
+            "vertices = [[5, 5], [20, 5], [12, 20]]",
+            "vertices = [[5, 5], [20, 5]]",
+            "map.polygons[0].vertices",
+        ),
+        (
+            "[10.0, 30.0, 0.0]",
+            "[100.0, 30.0, 0.0]",
+            "vehicles.start[0]",
+        ),
+        ("width = 60.0", "width = 0.0", "region.width"),
+        ("height = 50.0", "height = nan", "region.height"),
+        (
+            "learning_rate = 0.5",
+            "learning_rate = inf",
+            "map.learning_rate",
+        ),
+        ("loss = 0.2", "loss = 1.5", "comms.loss"),
+        (
+            "certainty = 1.0",
+            "certainty = 2.0",
+            "map.polygons[0].certainty",
+        ),
+    ];
+    for (old, new, key) in cases {
+        let t = with(old, new);
+        let (path, line, msg) = first_problem(&t);
+        assert_eq!(&path, key, "for `{new}`: {msg}");
+        assert!(line.is_some(), "no line for `{key}`");
+    }
+    // q = 0 with an explicit planner table.
+    let t = format!("{}\n[planner]\nlookahead = 0\n", common::SMALL_SEARCH);
+    let (path, line, _) = first_problem(&t);
+    assert_eq!(path, "planner.lookahead");
+    assert_eq!(line, Some(line_of(&t, "lookahead = 0")));
+}
+
+#[test]
+fn toml_syntax_errors_give_the_line() {
+    let t = with("count = 3", "count = = 3");
+    let (_, line, msg) = first_problem(&t);
+    assert_eq!(line, Some(line_of(&t, "count = = 3")));
+    assert!(msg.contains("TOML"), "{msg}");
+}
+
+#[test]
+fn unknown_strategy_and_kind_are_named() {
+    let t = with("strategy = \"zamboni\"", "strategy = \"lawnmower\"");
+    assert_eq!(first_problem(&t).0, "variants.standard.strategy");
+    let t = with("kind = \"search\"", "kind = \"flock\"");
+    assert_eq!(first_problem(&t).0, "kind");
+}
+
+#[test]
+fn bad_overrides_are_named_as_overrides() {
+    let o = vec![("vehicles.speed".to_owned(), "-1".to_owned())];
+    let e = Scenario::load(common::SMALL_SEARCH, &o).unwrap_err();
+    assert_eq!(e.problems[0].path, "vehicles.speed");
+    assert!(e.problems[0].from_override);
+    let o = vec![("vehicles.sped".to_owned(), "3".to_owned())];
+    let e = Scenario::load(common::SMALL_SEARCH, &o).unwrap_err();
+    assert_eq!(e.problems[0].path, "vehicles.sped");
+}
+
+fn assert_refused(args: &[&str], expect_in_message: &str) {
+    let o = common::coop_run(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "args {args:?}: {err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace"),
+        "{err}"
+    );
+    assert!(
+        err.contains(expect_in_message),
+        "`{expect_in_message}` not in: {err}"
+    );
+    assert!(o.stdout.is_empty(), "nothing runs for bad input");
+}
+
+#[test]
+fn the_cli_refuses_bad_files_with_exit_code_2() {
+    let dir = common::tempdir();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, with("count = 3", "count = 3\nspeeed = 2")).unwrap();
+    let b = bad.to_str().unwrap();
+    assert_refused(&["run", b], "vehicles.speeed");
+    assert_refused(&["validate", b], "line ");
+    let o = common::coop_run(&["run", b]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.lines().count(), 1, "one message: {err}");
+
+    let missing = dir.path().join("missing.toml");
+    assert_refused(&["run", missing.to_str().unwrap()], "cannot read scenario");
+    let empty = dir.path().join("empty.toml");
+    std::fs::write(&empty, "  \n").unwrap();
+    assert_refused(&["run", empty.to_str().unwrap()], "empty");
+    assert_refused(
+        &["run", dir.path().to_str().unwrap()],
+        "cannot read scenario",
+    );
+    let binary = dir.path().join("binary.toml");
+    std::fs::write(&binary, [0xff, 0xfe, 0x00, 0x01]).unwrap();
+    assert_refused(&["run", binary.to_str().unwrap()], "cannot read scenario");
+
+    let good = common::scenario("low_uncertainty.toml");
+    let g = good.to_str().unwrap();
+    assert_refused(&["run", g, "--set", "vehicles.speed=0"], "vehicles.speed");
+    assert_refused(&["run", g, "--set", "nonsense"], "--set");
+    assert_refused(&["run", g, "--steps", "0"], "steps");
+    assert_refused(
+        &["run", g, "-o", "/nonexistent-dir/x.mcap"],
+        "does not exist",
+    );
+    assert_refused(&["inspect", missing.to_str().unwrap()], "cannot read");
+    assert_refused(&["inspect", g], "");
+}

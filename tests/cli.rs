@@ -1,0 +1,231 @@
+//! The `coop` command line: the --json summary's shape, overrides, seeds,
+//! validate, inspect, sweep, and no partial file after an interrupt.
+
+mod common;
+
+use std::time::Duration;
+
+use serde_json::Value;
+
+fn json_run(args: &[&str]) -> Value {
+    let o = common::coop_run(args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("--json prints one JSON object")
+}
+
+#[test]
+fn json_summary_has_the_documented_shape() {
+    let s = common::scenario("low_uncertainty.toml");
+    let v = json_run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--json",
+        "--steps",
+        "40",
+        "--seed",
+        "5",
+    ]);
+    assert_eq!(v["scenario"], "low_uncertainty");
+    assert_eq!(v["seed"], 5);
+    assert_eq!(v["steps"], 40);
+    let variants = v["variants"].as_object().unwrap();
+    let names: Vec<&String> = variants.keys().collect();
+    assert_eq!(
+        names,
+        ["cooperative", "weakly_cooperative", "non_cooperative"]
+    );
+    for (name, var) in variants {
+        let f = &var["final"];
+        let gain = f["target_gain_pct"].as_f64().unwrap();
+        assert!((0.0..=100.0).contains(&gain), "{name}: {gain}");
+        let series = &var["series"];
+        assert_eq!(series["step"].as_array().unwrap().len(), 41);
+        assert_eq!(series["step"][40], 40);
+        let g = series["target_gain_pct"].as_array().unwrap();
+        assert_eq!(g.len(), 41);
+        assert_eq!(g[0].as_f64(), Some(0.0));
+        assert_eq!(g[40].as_f64(), Some(gain), "final is the last series value");
+        // Gain never falls.
+        let g: Vec<f64> = g.iter().map(|x| x.as_f64().unwrap()).collect();
+        assert!(g.windows(2).all(|w| w[1] >= w[0]));
+    }
+    // A metric that does not apply is null.
+    let s = common::scenario("high_uncertainty_2.toml");
+    let v = json_run(&["run", s.to_str().unwrap(), "--json", "--steps", "20"]);
+    assert!(v["variants"]["cooperative"]["final"]["target_gain_pct"].is_null());
+    let u0 = v["variants"]["cooperative"]["series"]["uncertainty_pct"][0]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (84.0..86.0).contains(&u0),
+        "about 85 % initial uncertainty (got {u0})"
+    );
+}
+
+#[test]
+fn overrides_and_seeds_change_results() {
+    let s = common::scenario("low_uncertainty.toml");
+    let p = s.to_str().unwrap();
+    let base = json_run(&["run", p, "--json", "--steps", "30"]);
+    let again = json_run(&["run", p, "--json", "--steps", "30"]);
+    let other_seed = json_run(&["run", p, "--json", "--steps", "30", "--seed", "1"]);
+    let slower = json_run(&[
+        "run",
+        p,
+        "--json",
+        "--steps",
+        "30",
+        "--set",
+        "vehicles.speed=1.0",
+    ]);
+    assert_eq!(base, again);
+    assert_ne!(base["variants"], other_seed["variants"]);
+    assert_ne!(base["variants"], slower["variants"]);
+}
+
+#[test]
+fn validate_and_the_table() {
+    let s = common::scenario("high_uncertainty_5.toml");
+    let o = common::coop_run(&["validate", s.to_str().unwrap()]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("ok") && out.contains("cooperative, standard, random"),
+        "{out}"
+    );
+    let o = common::coop_run(&["run", s.to_str().unwrap(), "--steps", "10"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    for w in [
+        "variant",
+        "uncertainty_pct",
+        "cooperative",
+        "standard",
+        "random",
+    ] {
+        assert!(out.contains(w), "{w} missing from table:\n{out}");
+    }
+}
+
+#[test]
+fn inspect_tells_what_a_log_holds_and_it_repeats_the_run() {
+    let dir = common::tempdir();
+    let log = dir.path().join("run.mcap");
+    let s = common::scenario("low_uncertainty.toml");
+    let first = json_run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--json",
+        "--steps",
+        "25",
+        "--seed",
+        "9",
+        "--set",
+        "vehicles.swath=6",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    let o = common::coop_run(&["inspect", log.to_str().unwrap()]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    for w in [
+        "/cooperative/agents",
+        "foxglove.SceneUpdate",
+        "/cooperative/search_map",
+        "foxglove.Grid",
+        "/non_cooperative/metrics",
+        "seed:     9",
+        "target_gain_pct",
+    ] {
+        assert!(out.contains(w), "{w} missing:\n{out}");
+    }
+    // The resolved scenario in the log repeats the run exactly.
+    let o = common::coop_run(&["inspect", log.to_str().unwrap(), "--scenario"]);
+    let toml = dir.path().join("resolved.toml");
+    std::fs::write(&toml, &o.stdout).unwrap();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("swath = 6"));
+    let again = json_run(&[
+        "run",
+        toml.to_str().unwrap(),
+        "--json",
+        "--steps",
+        "25",
+        "--seed",
+        "9",
+    ]);
+    assert_eq!(first, again);
+}
+
+#[test]
+fn sweep_summarises_and_lists_rows() {
+    let s = common::scenario("low_uncertainty.toml");
+    let o = common::coop_run(&[
+        "sweep",
+        s.to_str().unwrap(),
+        "--seeds",
+        "0..3",
+        "--steps",
+        "20",
+        "--csv",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 1 + 9, "{out}");
+    assert!(lines[0].starts_with("seed,variant,"));
+    // Each row equals the single run with that seed.
+    let one = json_run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--json",
+        "--steps",
+        "20",
+        "--seed",
+        "2",
+    ]);
+    let gain = one["variants"]["weakly_cooperative"]["final"]["target_gain_pct"]
+        .as_f64()
+        .unwrap();
+    let row = lines
+        .iter()
+        .find(|l| l.starts_with("2,weakly_cooperative,"))
+        .unwrap();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = header.iter().position(|h| *h == "target_gain_pct").unwrap();
+    let v: f64 = row.split(',').nth(col).unwrap().parse().unwrap();
+    assert_eq!(v, gain);
+    let o = common::coop_run(&["sweep", s.to_str().unwrap(), "--seeds", "x"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn an_interrupted_run_leaves_no_file() {
+    let dir = common::tempdir();
+    let out = dir.path().join("never.mcap");
+    let s = common::scenario("high_uncertainty_5.toml");
+    let mut child = common::coop()
+        .args([
+            "run",
+            s.to_str().unwrap(),
+            "--steps",
+            "100000000",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let code = child.wait().unwrap().code();
+    assert_eq!(code, Some(130));
+    assert!(!out.exists(), "no file at the output path");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert!(
+        leftovers.is_empty(),
+        "no temporary file left behind: {leftovers:?}"
+    );
+}

@@ -1,0 +1,109 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)] // each test crate uses its own subset
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .expect("workspace root")
+}
+
+/// A shipped scenario's path.
+pub fn scenario(name: &str) -> PathBuf {
+    root().join("scenarios").join(name)
+}
+
+/// The `coop` binary.
+pub fn coop() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_coop"))
+}
+
+/// Runs `coop` with `args`.
+pub fn coop_run(args: &[&str]) -> Output {
+    coop().args(args).output().expect("coop runs")
+}
+
+/// A fresh temporary directory.
+pub fn tempdir() -> tempfile_lite::TempDir {
+    tempfile_lite::TempDir::new()
+}
+
+/// A minimal temporary directory (the tests avoid extra dependencies).
+pub mod tempfile_lite {
+    use std::path::{Path, PathBuf};
+    use std::sync::atomic::{AtomicU64, Ordering};
+
+    static N: AtomicU64 = AtomicU64::new(0);
+
+    /// Removed on drop.
+    pub struct TempDir(PathBuf);
+
+    impl TempDir {
+        pub fn new() -> Self {
+            let p = std::env::temp_dir().join(format!(
+                "coop-test-{}-{}",
+                std::process::id(),
+                N.fetch_add(1, Ordering::SeqCst)
+            ));
+            std::fs::create_dir_all(&p).expect("temp dir");
+            Self(p)
+        }
+
+        pub fn path(&self) -> &Path {
+            &self.0
+        }
+    }
+
+    impl Drop for TempDir {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// A small but complete search scenario, valid as it is.
+pub const SMALL_SEARCH: &str = r#"
+kind = "search"
+name = "small"
+steps = 60
+
+[region]
+width = 60.0
+height = 50.0
+
+[map]
+learning_rate = 0.5
+
+[[map.polygons]]
+certainty = 1.0
+vertices = [[5, 5], [20, 5], [12, 20]]
+
+[map.targets]
+centers = [[40.0, 30.0]]
+
+[vehicles]
+count = 3
+start = [[10.0, 30.0, 0.0], [20.0, 25.0, 90.0], [30.0, 40.0, 180.0]]
+start_jitter = 3.0
+heading_jitter_deg = 10.0
+
+[comms]
+period = 5
+delay = 2
+delay_jitter = 3
+loss = 0.2
+range = 40.0
+
+[variants.cooperative]
+strategy = "planner"
+
+[variants.standard]
+strategy = "zamboni"
+
+[variants.random]
+strategy = "random"
+"#;

@@ -1,0 +1,141 @@
+//! The determinism contract: a run is a pure function of (scenario, seed,
+//! steps). The same seed twice gives identical log bytes and summaries; one
+//! thread and several threads give identical bytes; another seed gives
+//! different results.
+
+mod common;
+
+use std::io::Cursor;
+
+use coop_core::{record::mcap::write_log, RunOptions, Scenario};
+
+fn log_bytes(s: &Scenario, seed: u64, threads: usize) -> Vec<u8> {
+    let r = coop_core::run(
+        s,
+        &RunOptions {
+            seed: Some(seed),
+            threads,
+            log: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut buf = Cursor::new(Vec::new());
+    write_log(&mut buf, &r).unwrap();
+    buf.into_inner()
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_bytes() {
+    let s = Scenario::load(common::SMALL_SEARCH, &[]).unwrap();
+    let a = log_bytes(&s, 7, 1);
+    let b = log_bytes(&s, 7, 1);
+    let c = log_bytes(&s, 8, 1);
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    let ra = coop_core::run(
+        &s,
+        &RunOptions {
+            seed: Some(7),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let rc = coop_core::run(
+        &s,
+        &RunOptions {
+            seed: Some(8),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_ne!(ra.summary()["variants"], rc.summary()["variants"]);
+}
+
+#[test]
+fn one_thread_and_two_threads_give_identical_bytes() {
+    let s = Scenario::load(common::SMALL_SEARCH, &[]).unwrap();
+    assert_eq!(log_bytes(&s, 3, 1), log_bytes(&s, 3, 2));
+}
+
+#[test]
+fn parallel_vehicle_decisions_do_not_change_results() {
+    // 40 vehicles: decisions run on the thread pool (from 32 vehicles on).
+    let starts: Vec<String> = (0..40)
+        .map(|i| {
+            format!(
+                "[{}.0, {}.0, {}.0]",
+                10 + (i % 8) * 20,
+                10 + (i / 8) * 30,
+                i * 9
+            )
+        })
+        .collect();
+    let text = common::SMALL_SEARCH
+        .replace("width = 60.0", "width = 200.0")
+        .replace("height = 50.0", "height = 200.0")
+        .replace("count = 3", "count = 40")
+        .replace(
+            "start = [[10.0, 30.0, 0.0], [20.0, 25.0, 90.0], [30.0, 40.0, 180.0]]",
+            &format!("start = [{}]", starts.join(", ")),
+        )
+        .replace("steps = 60", "steps = 25");
+    let s = Scenario::load(&text, &[]).unwrap();
+    assert_eq!(log_bytes(&s, 11, 1), log_bytes(&s, 11, 2));
+}
+
+#[test]
+fn the_cli_writes_identical_files_on_one_and_two_threads() {
+    let dir = common::tempdir();
+    let scenario = common::scenario("low_uncertainty.toml");
+    let mut files = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("t{threads}.mcap"));
+        let o = common::coop_run(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--steps",
+            "80",
+            "--threads",
+            threads,
+            "-o",
+            out.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        files.push((std::fs::read(&out).unwrap(), o.stdout));
+    }
+    assert_eq!(
+        files[0].0, files[1].0,
+        "log bytes differ between 1 and 2 threads"
+    );
+    assert_eq!(
+        files[0].1, files[1].1,
+        "--json output differs between 1 and 2 threads"
+    );
+}
+
+#[test]
+fn sweep_rows_do_not_depend_on_threads() {
+    let s = Scenario::load(common::SMALL_SEARCH, &[]).unwrap();
+    let seeds: Vec<u64> = (0..6).collect();
+    let a = coop_core::sweep(&s, &seeds, Some(30), 1, None).unwrap();
+    let b = coop_core::sweep(&s, &seeds, Some(30), 2, None).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.len(), 18);
+    // A sweep row is the same run as `run` with that seed.
+    let r = coop_core::run(
+        &s,
+        &RunOptions {
+            seed: Some(4),
+            steps: Some(30),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let row = a
+        .iter()
+        .find(|x| x.seed == 4 && x.variant == "random")
+        .unwrap();
+    assert_eq!(row.metrics, r.variants[2].final_metrics);
+}

@@ -1,0 +1,1 @@
+//! Swarm tests land with the swarm engine.

@@ -13,7 +13,9 @@
 //! turn radius from the top and bottom edges so the turns fit the region.
 //! The vehicle tracks its lane with pure pursuit: it takes the feasible
 //! candidate whose heading points closest to a carrot one turn diameter
-//! down the lane. When the sector is done, the pattern starts again.
+//! down the lane. A vehicle first flies straight to the start of its
+//! sector's first lane (the end nearer to it). When the sector is done, the
+//! pattern starts again.
 
 use crate::geom::{heading_of, wrap_angle, Vec2};
 use crate::rng::Stream;
@@ -48,6 +50,7 @@ pub struct Zamboni {
     y_lo: f64,
     y_hi: f64,
     lookahead: f64,
+    approaching: bool,
 }
 
 impl Zamboni {
@@ -94,6 +97,7 @@ impl Zamboni {
             y_lo: margin,
             y_hi: height - margin,
             lookahead: (2.0 * radius).max(swath),
+            approaching: true,
         }
     }
 
@@ -104,6 +108,23 @@ impl Zamboni {
 
     /// Chooses the next move and advances along the pattern.
     pub fn next_move(&mut self, kin: &Kinematics, pose: Pose, cands: &[Candidate]) -> Candidate {
+        if self.approaching {
+            // Fly the first lane in the direction that starts nearer the vehicle.
+            let mid = (self.y_lo + self.y_hi) / 2.0;
+            let up = pose.pos.y <= mid;
+            if up != self.lanes[0].up {
+                for l in &mut self.lanes {
+                    l.up = !l.up;
+                }
+            }
+            let lane = self.lanes[0];
+            let start = Vec2::new(lane.x, if lane.up { self.y_lo } else { self.y_hi });
+            if (start - pose.pos).norm() > self.lookahead {
+                let bearing = heading_of(start - pose.pos);
+                return choose(kin, pose, cands, |c| -wrap_angle(c.pose.heading - bearing).abs());
+            }
+            self.approaching = false;
+        }
         let lane = self.lanes[self.current];
         let end = if lane.up { self.y_hi } else { self.y_lo };
         let done = if lane.up {

@@ -36,17 +36,12 @@ pub fn random_move(
     *feasible[rng.below(feasible.len() as u64) as usize]
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Lane {
-    x: f64,
-    up: bool,
-}
-
 /// One vehicle's zamboni pattern over its sector.
 #[derive(Clone, Debug)]
 pub struct Zamboni {
-    lanes: Vec<Lane>,
+    lanes: Vec<f64>,
     current: usize,
+    up: bool,
     y_lo: f64,
     y_hi: f64,
     lookahead: f64,
@@ -82,18 +77,12 @@ impl Zamboni {
             }
             block += 2 * skip;
         }
-        let lanes = order
-            .iter()
-            .enumerate()
-            .map(|(n, &j)| Lane {
-                x: xs[j],
-                up: n % 2 == 0,
-            })
-            .collect();
+        let lanes = order.iter().map(|&j| xs[j]).collect();
         let margin = (radius + 1e-6).min(height / 2.0);
         Self {
             lanes,
             current: 0,
+            up: true,
             y_lo: margin,
             y_hi: height - margin,
             lookahead: (2.0 * radius).max(swath),
@@ -103,47 +92,42 @@ impl Zamboni {
 
     /// The lane x positions in flying order (for tests and drawing).
     pub fn lane_order(&self) -> Vec<f64> {
-        self.lanes.iter().map(|l| l.x).collect()
+        self.lanes.clone()
     }
 
     /// Chooses the next move and advances along the pattern.
     pub fn next_move(&mut self, kin: &Kinematics, pose: Pose, cands: &[Candidate]) -> Candidate {
         if self.approaching {
             // Fly the first lane in the direction that starts nearer the vehicle.
-            let mid = (self.y_lo + self.y_hi) / 2.0;
-            let up = pose.pos.y <= mid;
-            if up != self.lanes[0].up {
-                for l in &mut self.lanes {
-                    l.up = !l.up;
-                }
-            }
-            let lane = self.lanes[0];
-            let start = Vec2::new(lane.x, if lane.up { self.y_lo } else { self.y_hi });
+            self.up = pose.pos.y <= (self.y_lo + self.y_hi) / 2.0;
+            let start = Vec2::new(self.lanes[0], if self.up { self.y_lo } else { self.y_hi });
             if (start - pose.pos).norm() > self.lookahead {
                 let bearing = heading_of(start - pose.pos);
-                return choose(kin, pose, cands, |c| -wrap_angle(c.pose.heading - bearing).abs());
+                return choose(kin, pose, cands, |c| {
+                    -wrap_angle(c.pose.heading - bearing).abs()
+                });
             }
             self.approaching = false;
         }
-        let lane = self.lanes[self.current];
-        let end = if lane.up { self.y_hi } else { self.y_lo };
-        let done = if lane.up {
-            pose.pos.y >= end
+        let x = self.lanes[self.current];
+        let done = if self.up {
+            pose.pos.y >= self.y_hi
         } else {
-            pose.pos.y <= end
+            pose.pos.y <= self.y_lo
         };
-        let near_lane = (pose.pos.x - lane.x).abs() <= kin.step;
-        if done && near_lane {
+        if done && (pose.pos.x - x).abs() <= kin.step {
+            // Passes alternate direction, also across the restart of the pattern.
             self.current = (self.current + 1) % self.lanes.len();
+            self.up = !self.up;
         }
-        let lane = self.lanes[self.current];
-        let dir = if lane.up { 1.0 } else { -1.0 };
+        let x = self.lanes[self.current];
+        let dir = if self.up { 1.0 } else { -1.0 };
         let y = pose.pos.y.clamp(self.y_lo, self.y_hi);
         let carrot_y = (y + dir * self.lookahead).clamp(self.y_lo, self.y_hi);
         let carrot = if (carrot_y - y).abs() < 1e-9 {
-            Vec2::new(lane.x, y + dir * self.lookahead)
+            Vec2::new(x, y + dir * self.lookahead)
         } else {
-            Vec2::new(lane.x, carrot_y)
+            Vec2::new(x, carrot_y)
         };
         let bearing = heading_of(carrot - pose.pos);
         choose(kin, pose, cands, |c| {

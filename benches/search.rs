@@ -1,0 +1,153 @@
+//! Criterion benchmarks of the search engine: one map visit, one vehicle's
+//! candidate evaluation, one step of N vehicles, the whole
+//! high_uncertainty_5 cooperative variant, and sweep throughput.
+//! Run: `cargo bench -p coop-core --bench search`.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use coop_core::geom::Vec2;
+use coop_core::map::{Grid, GridGeometry, SearchMap};
+use coop_core::search::planner::{LookaheadPlanner, Scratch};
+use coop_core::search::rivaling::{KnownPath, RivalingForce};
+use coop_core::search::vehicle::{Kinematics, Pose};
+use coop_core::search::SearchSim;
+use coop_core::{Control, RunOptions, Scenario};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+
+fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    let text = std::fs::read_to_string(path).expect("scenario file");
+    let o: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    Scenario::load(&text, &o).expect("valid scenario")
+}
+
+fn search_options(s: &Scenario) -> &coop_core::scenario::SearchOptions {
+    match s {
+        Scenario::Search(o) => o,
+        Scenario::Swarm(_) => panic!("a search scenario"),
+    }
+}
+
+fn map_visit(c: &mut Criterion) {
+    let g = GridGeometry::new(200.0, 200.0, 1.0);
+    let mut m = Grid::new(g, vec![0.0; 40_000], 0.5, 0.0);
+    let mut cell = 0usize;
+    c.bench_function("map/visit", |b| {
+        b.iter(|| {
+            cell = (cell + 7919) % 40_000;
+            m.visit(black_box(cell));
+        })
+    });
+}
+
+fn candidates(c: &mut Criterion) {
+    let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 200.0, 200.0);
+    let g = GridGeometry::new(200.0, 200.0, 1.0);
+    let theta: Vec<f64> = (0..g.len())
+        .map(|i| ((i * 37) % 100) as f64 / 100.0)
+        .collect();
+    let map = Grid::new(g, theta, 0.5, 0.0);
+    let planner = LookaheadPlanner {
+        weights: [0.3125, 0.375, 0.3125],
+        swath: 8.0,
+        ahead_length: 20.0,
+        ahead_half_angle: 30f64.to_radians(),
+        turn_penalty: 0.0,
+        gamma0: 1.0,
+        rivaling: RivalingForce {
+            k1: 50.0,
+            alpha: 1.0,
+            max_distance: 40.0,
+            max_bearing: 60f64.to_radians(),
+            max_heading_diff: 30f64.to_radians(),
+            path_ahead: 40.0,
+            path_behind: 20.0,
+        },
+    };
+    let others = [
+        KnownPath {
+            point: Vec2::new(110.0, 102.0),
+            heading: 0.1,
+        },
+        KnownPath {
+            point: Vec2::new(90.0, 120.0),
+            heading: 2.0,
+        },
+    ];
+    let origin = Pose {
+        pos: Vec2::new(100.0, 100.0),
+        heading: 0.3,
+    };
+    let mut s = Scratch::default();
+    c.bench_function("planner/decide_m3_S1_S2_C1", |b| {
+        b.iter(|| planner.decide(&kin, &map, black_box(origin), &others, &mut s))
+    });
+}
+
+fn full_step(c: &mut Criterion) {
+    let s = scenario("high_uncertainty_5.toml", &[]);
+    let o = search_options(&s);
+    let mut group = c.benchmark_group("step");
+    group.throughput(Throughput::Elements(5));
+    group.bench_function("hu5_cooperative_5_vehicles", |b| {
+        b.iter_batched(
+            || {
+                let mut sim = SearchSim::new(o, "cooperative", 0);
+                for _ in 0..100 {
+                    sim.step();
+                }
+                sim
+            },
+            |mut sim| sim.step(),
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+fn whole_variant(c: &mut Criterion) {
+    let s = scenario("high_uncertainty_5.toml", &[]);
+    let o = search_options(&s);
+    let mut group = c.benchmark_group("variant");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(5 * 2000));
+    group.bench_function("hu5_cooperative_2000_steps_no_log", |b| {
+        b.iter(|| {
+            coop_core::search::run_variant(o, "cooperative", 0, 2000, &Control::quiet(false))
+                .unwrap()
+        })
+    });
+    group.finish();
+}
+
+fn sweep_throughput(c: &mut Criterion) {
+    let s = scenario("low_uncertainty.toml", &[]);
+    let seeds: Vec<u64> = (0..8).collect();
+    let mut group = c.benchmark_group("sweep");
+    group.sample_size(10);
+    // 8 seeds x 3 variants = 24 runs per iteration.
+    group.throughput(Throughput::Elements(24));
+    for threads in [1usize, 2] {
+        group.bench_function(format!("low_uncertainty_24_runs_{threads}_threads"), |b| {
+            b.iter(|| coop_core::sweep(&s, &seeds, None, threads, None).unwrap())
+        });
+    }
+    group.finish();
+    let _ = RunOptions::default();
+}
+
+criterion_group!(
+    benches,
+    map_visit,
+    candidates,
+    full_step,
+    whole_variant,
+    sweep_throughput
+);
+criterion_main!(benches);

@@ -3,6 +3,7 @@
 //! that [`mcap`] writes as a Foxglove-ready MCAP file.
 
 pub mod foxglove;
+pub mod json;
 pub mod mcap;
 mod summary;
 

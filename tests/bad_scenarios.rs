@@ -81,6 +81,12 @@ fn impossible_values_name_their_keys_and_lines() {
         ("count = 3", "count = 3\nheadings = 0", "vehicles.headings"),
         ("[comms]\nperiod = 5", "[comms]\nperiod = 0", "comms.period"),
         ("steps = 60", "steps = 0", "steps"),
+        ("steps = 60", "steps = 1000000000", "steps"),
+        (
+            "count = 3",
+            "count = 3\nturn_limit_deg = 180",
+            "vehicles.turn_limit_deg",
+        ),
         (
             "vertices = [[5, 5], [20, 5], [12, 20]]",
             "vertices = [[5, 5], [20, 5]]",
@@ -190,6 +196,11 @@ fn the_cli_refuses_bad_files_with_exit_code_2() {
     assert_refused(&["run", g, "--set", "vehicles.speed=0"], "vehicles.speed");
     assert_refused(&["run", g, "--set", "nonsense"], "--set");
     assert_refused(&["run", g, "--steps", "0"], "steps");
+    assert_refused(&["run", g, "--steps", "1000000000"], "steps");
+    assert_refused(
+        &["sweep", g, "--steps", "1000000000", "--seeds", "0..2"],
+        "steps",
+    );
     assert_refused(
         &["run", g, "-o", "/nonexistent-dir/x.mcap"],
         "does not exist",

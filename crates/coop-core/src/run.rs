@@ -44,9 +44,9 @@ pub enum RunError {
         /// The reason.
         message: String,
     },
-    /// The step count is zero.
-    #[error("steps must be >= 1 (got 0)")]
-    NoSteps,
+    /// The step count is zero or above the limit.
+    #[error("steps must be in 1..={max} (got {0})", max = crate::scenario::search::MAX_STEPS)]
+    Steps(u64),
 }
 
 /// What a variant runner sees of the run: logging, cancellation, progress.
@@ -111,8 +111,8 @@ fn run_one(
 pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
     let seed = opts.seed.unwrap_or_else(|| scenario.seed());
     let steps = opts.steps.unwrap_or_else(|| scenario.steps());
-    if steps == 0 {
-        return Err(RunError::NoSteps);
+    if steps == 0 || steps > crate::scenario::search::MAX_STEPS {
+        return Err(RunError::Steps(steps));
     }
     let names = scenario.variant_names();
     let ctl = Control {
@@ -159,8 +159,8 @@ pub fn sweep(
     cancel: Option<&AtomicBool>,
 ) -> Result<Vec<SweepRow>, RunError> {
     let steps = steps.unwrap_or_else(|| scenario.steps());
-    if steps == 0 {
-        return Err(RunError::NoSteps);
+    if steps == 0 || steps > crate::scenario::search::MAX_STEPS {
+        return Err(RunError::Steps(steps));
     }
     let names = scenario.variant_names();
     let jobs: Vec<(u64, &String)> = seeds

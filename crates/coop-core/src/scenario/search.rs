@@ -71,6 +71,9 @@ fn d_map_every() -> u64 {
     10
 }
 
+/// The most steps a run may take: every step's metrics and poses are kept.
+pub const MAX_STEPS: u64 = 100_000_000;
+
 /// A whole search scenario.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -383,6 +386,11 @@ impl SearchOptions {
     pub fn check(&self, c: &mut Checker) {
         if self.steps == 0 {
             c.fail("steps", "must be >= 1 (got 0)");
+        } else if self.steps > MAX_STEPS {
+            c.fail(
+                "steps",
+                format!("must be <= {MAX_STEPS} (got {})", self.steps),
+            );
         }
         let r = &self.region;
         c.positive("region.width", r.width);

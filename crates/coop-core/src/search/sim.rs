@@ -397,13 +397,14 @@ pub fn run_variant(
 ) -> Result<VariantResult, crate::RunError> {
     let mut sim = SearchSim::new(o, variant, seed);
     let n = sim.vehicles.len();
-    let len = steps as usize + 1;
-    let mut step_col = Vec::with_capacity(len);
-    let mut unc = Vec::with_capacity(len);
-    let mut gain = Vec::with_capacity(len);
-    let mut overlap = Vec::with_capacity(len);
-    let mut traj = vec![0.0; n * len * 2];
-    let mut headings = vec![0.0; n * len];
+    // Buffers grow with the steps actually run (no up-front allocation for
+    // the full step count: an interrupted long run holds only what it did).
+    let mut step_col = Vec::new();
+    let mut unc = Vec::new();
+    let mut gain = Vec::new();
+    let mut overlap = Vec::new();
+    // Step-major while running; transposed to vehicle-major at the end.
+    let mut poses: Vec<[f64; 3]> = Vec::new();
     let dt_ns = (o.vehicles.dt * 1e9).round() as u64;
     let mut log = Vec::new();
     let mut trails = frames::Trails::new(n);
@@ -413,12 +414,11 @@ pub fn run_variant(
         unc.push(Some(sim.uncertainty_pct()));
         gain.push(sim.target_gain_pct());
         overlap.push(Some(sim.overlap_pct()));
-        for (i, v) in sim.vehicles.iter().enumerate() {
-            let at = i * len + k as usize;
-            traj[2 * at] = v.pose.pos.x;
-            traj[2 * at + 1] = v.pose.pos.y;
-            headings[at] = v.pose.heading;
-        }
+        poses.extend(
+            sim.vehicles
+                .iter()
+                .map(|v| [v.pose.pos.x, v.pose.pos.y, v.pose.heading]),
+        );
         if ctl.log {
             let t = k * dt_ns;
             frames::agents(sim, t, trails, log);
@@ -434,6 +434,7 @@ pub fn run_variant(
         sim.step();
         record(&sim, &mut log, &mut trails);
     }
+    let len = step_col.len();
     let mut series = IndexMap::new();
     series.insert("step".into(), Column::Int(step_col));
     series.insert("uncertainty_pct".into(), Column::Float(unc));
@@ -443,6 +444,15 @@ pub fn run_variant(
     let (sent, dropped) = sim.message_counts();
     final_metrics.insert("messages_sent".into(), json!(sent));
     final_metrics.insert("messages_dropped".into(), json!(dropped));
+    let mut traj = vec![0.0; n * len * 2];
+    let mut headings = vec![0.0; n * len];
+    for (at, p) in poses.iter().enumerate() {
+        let (k, i) = (at / n, at % n);
+        let dst = i * len + k;
+        traj[2 * dst] = p[0];
+        traj[2 * dst + 1] = p[1];
+        headings[dst] = p[2];
+    }
     let g = sim.geometry().clone();
     let mut arrays = IndexMap::new();
     arrays.insert(

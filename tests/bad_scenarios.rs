@@ -83,6 +83,11 @@ fn impossible_values_name_their_keys_and_lines() {
         ("steps = 60", "steps = 0", "steps"),
         ("steps = 60", "steps = 1000000000", "steps"),
         (
+            "height = 50.0",
+            "height = 50.0\ncell_size = 0.001",
+            "region.cell_size",
+        ),
+        (
             "count = 3",
             "count = 3\nturn_limit_deg = 180",
             "vehicles.turn_limit_deg",

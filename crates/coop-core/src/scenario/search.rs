@@ -74,6 +74,13 @@ fn d_map_every() -> u64 {
 /// The most steps a run may take: every step's metrics and poses are kept.
 pub const MAX_STEPS: u64 = 100_000_000;
 
+/// The most map cells a region may have.
+pub const MAX_CELLS: u64 = 1 << 26;
+
+/// The most map values all vehicles' maps may hold together (each vehicle
+/// keeps its own map, plus the team's combined one).
+pub const MAX_MAP_VALUES: u64 = 1 << 28;
+
 /// A whole search scenario.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -397,6 +404,21 @@ impl SearchOptions {
         c.positive("region.height", r.height);
         c.positive("region.cell_size", r.cell_size);
         if c.is_clean() {
+            let cells = (r.width / r.cell_size).round() * (r.height / r.cell_size).round();
+            if cells > MAX_CELLS as f64 {
+                c.fail(
+                    "region.cell_size",
+                    format!("gives {cells} map cells; at most {MAX_CELLS} are supported"),
+                );
+            } else if cells * (f64::from(self.vehicles.count) + 1.0) > MAX_MAP_VALUES as f64 {
+                c.fail(
+                    "vehicles.count",
+                    format!(
+                        "{} vehicles each keep their own {cells}-cell map: more than {MAX_MAP_VALUES} map values in all",
+                        self.vehicles.count
+                    ),
+                );
+            }
             for (key, len) in [("region.width", r.width), ("region.height", r.height)] {
                 let n = len / r.cell_size;
                 if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {

@@ -126,7 +126,9 @@ impl Formation {
                     )));
                 }
                 Some(orthonormalise(v, &[&h]).ok_or_else(|| {
-                    FormationError::Plane(format!("must not be parallel to the heading (got {v:?})"))
+                    FormationError::Plane(format!(
+                        "must not be parallel to the heading (got {v:?})"
+                    ))
                 })?)
             }
             (2, None) => Some(vec![-h[1], h[0]]),
@@ -251,7 +253,18 @@ mod tests {
         let s = f.slots(&topo, &[0.0, 0.0]);
         let c = 30f64.to_radians().cos();
         let sn = 30f64.to_radians().sin();
-        let want = [0.0, 0.0, -c, sn, -c, -sn, -2.0 * c, 2.0 * sn, -2.0 * c, -2.0 * sn];
+        let want = [
+            0.0,
+            0.0,
+            -c,
+            sn,
+            -c,
+            -sn,
+            -2.0 * c,
+            2.0 * sn,
+            -2.0 * c,
+            -2.0 * sn,
+        ];
         for (a, b) in s.iter().zip(want) {
             assert!((a - b).abs() < 1e-12, "{s:?}");
         }
@@ -280,17 +293,26 @@ mod tests {
             .unwrap_err();
         assert_eq!(e.key(), "heading");
         // A line formation over a V topology puts both arms on the same places.
-        let e = Formation::new(&spec(FormationShape::Line, &[1.0, 0.0]), &v, 2, 1.0, 0.1)
-            .unwrap_err();
-        assert!(matches!(e, FormationError::Overlap { a: 2, b: 3, .. }), "{e}");
+        let e =
+            Formation::new(&spec(FormationShape::Line, &[1.0, 0.0]), &v, 2, 1.0, 0.1).unwrap_err();
+        assert!(
+            matches!(e, FormationError::Overlap { a: 2, b: 3, .. }),
+            "{e}"
+        );
         let mut sp = spec(FormationShape::V, &[1.0, 0.0]);
         sp.half_angle_deg = 2.0;
         let e = Formation::new(&sp, &v, 2, 1.0, 0.1).unwrap_err();
         assert_eq!(e.key(), "");
         sp.half_angle_deg = 90.0;
-        assert_eq!(Formation::new(&sp, &v, 2, 1.0, 0.1).unwrap_err().key(), "half_angle_deg");
+        assert_eq!(
+            Formation::new(&sp, &v, 2, 1.0, 0.1).unwrap_err().key(),
+            "half_angle_deg"
+        );
         sp.half_angle_deg = 30.0;
         sp.plane = Some(&[2.0, 0.0]);
-        assert_eq!(Formation::new(&sp, &v, 2, 1.0, 0.1).unwrap_err().key(), "plane");
+        assert_eq!(
+            Formation::new(&sp, &v, 2, 1.0, 0.1).unwrap_err().key(),
+            "plane"
+        );
     }
 }

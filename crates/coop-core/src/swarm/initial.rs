@@ -13,7 +13,7 @@
 //!   wedge is the whole circle, or the half behind it when it moves, so a
 //!   mobile swarm trails its leader. A line gets one random direction, and
 //!   its walk is monotone along it: non-neighbours are at least
-//!   2 spacing_min d cos(2 spread) apart, not just d.
+//!   2 spacing_min d cos(spread) apart, not just d.
 //! - In a formation, the branch direction of each member is the direction of
 //!   its place in the formation.
 //!
@@ -255,7 +255,9 @@ mod tests {
                 for j in 1..8 {
                     let s = dist(&x[(j - 1) * m..j * m], &x[j * m..(j + 1) * m]);
                     assert!((1.5..=3.0 + 1e-9).contains(&s), "link {j}: {s}");
-                    let proj: f64 = (0..m).map(|k| (x[j * m + k] - x[(j - 1) * m + k]) * b[k]).sum();
+                    let proj: f64 = (0..m)
+                        .map(|k| (x[j * m + k] - x[(j - 1) * m + k]) * b[k])
+                        .sum();
                     assert!(proj > 0.0);
                 }
                 assert!(min_pair(&x, 8, m) >= 1.5 - 1e-9);
@@ -300,7 +302,11 @@ mod tests {
         let star = Topology::new(TopologyShape::Tree, 4, Some(&[1, 1, 1])).unwrap();
         assert!(matches!(
             check(&star, 1, 1.0, 0.1, 0.5, false),
-            Err(LayoutError::OneDimension { member: 1, max: 2, got: 3 })
+            Err(LayoutError::OneDimension {
+                member: 1,
+                max: 2,
+                got: 3
+            })
         ));
         let v = Topology::new(TopologyShape::V, 5, None).unwrap();
         check(&v, 1, 1.0, 0.1, 0.5, false).unwrap();

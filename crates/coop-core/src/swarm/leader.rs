@@ -102,7 +102,10 @@ mod tests {
         p.advance(&mut x);
         assert_eq!(x, [0.75, 0.0]);
         p.advance(&mut x);
-        assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 0.5).abs() < 1e-12, "{x:?}");
+        assert!(
+            (x[0] - 1.0).abs() < 1e-12 && (x[1] - 0.5).abs() < 1e-12,
+            "{x:?}"
+        );
         p.advance(&mut x);
         p.advance(&mut x);
         assert_eq!(x, [1.0, 1.0]);

@@ -6,6 +6,8 @@
 
 use std::collections::BTreeSet;
 
+use super::formation::Formation;
+use super::sim::SwarmSim;
 use super::space::dist;
 use super::topology::Topology;
 
@@ -79,6 +81,7 @@ pub struct Tracker {
     prev_v: Option<f64>,
     /// Steps at which V(t) rose above V(t-1).
     pub v_rises: u64,
+    initial: Option<Vec<f64>>,
 }
 
 impl Tracker {
@@ -102,21 +105,54 @@ impl Tracker {
             scratch: Vec::new(),
             prev_v: None,
             v_rises: 0,
+            initial: None,
         }
     }
 
-    /// Measures the swarm at step `t` (steps come in order from 0).
-    /// `wanted(j)` gives r^j in formation.
-    pub fn observe<'a>(
+    /// A tracker for `sim`'s swarm with radius `w` and `tolerance`.
+    pub fn for_sim(sim: &SwarmSim, w: f64, tolerance: f64) -> Self {
+        let links = sim.members() - 1;
+        Self::new(
+            links,
+            sim.comfortable_distance(),
+            w,
+            tolerance,
+            sim.formation().is_some(),
+        )
+    }
+
+    /// Measures `sim` at its current step.
+    pub fn observe_sim(&mut self, sim: &SwarmSim) {
+        self.observe(
+            sim.step_index(),
+            sim.positions(),
+            sim.dimensions(),
+            sim.topology(),
+            sim.formation(),
+        );
+    }
+
+    /// d.
+    pub fn comfortable_distance(&self) -> f64 {
+        self.d
+    }
+
+    /// |e^j| at the first step observed (empty before any).
+    pub fn initial_distances(&self) -> &[f64] {
+        self.initial.as_deref().unwrap_or(&[])
+    }
+
+    /// Measures the swarm at step `t` (steps come in order from 0), against
+    /// the formation's wanted links r^j if there is one.
+    pub fn observe(
         &mut self,
         t: u64,
         x: &[f64],
         m: usize,
         topo: &Topology,
-        wanted: Option<&dyn Fn(usize, &mut [f64])>,
+        formation: Option<&Formation>,
     ) {
         let n = topo.len();
-        let mut r = vec![0.0; m];
         self.v = 0.0;
         self.max_error = 0.0;
         let mut fmax = 0.0f64;
@@ -127,11 +163,11 @@ impl Tracker {
             self.distances[k] = e;
             self.v += de;
             self.max_error = self.max_error.max(de);
-            self.errors[k] = match wanted {
+            self.errors[k] = match formation {
                 Some(f) => {
-                    f(j, &mut r);
                     let z = (0..m)
-                        .map(|c| (xp[c] - xj[c] - r[c]).powi(2))
+                        .zip(f.link(j))
+                        .map(|(c, r)| (xp[c] - xj[c] - r).powi(2))
                         .sum::<f64>()
                         .sqrt();
                     fmax = fmax.max(z);
@@ -143,7 +179,14 @@ impl Tracker {
         if self.formation_error.is_some() {
             self.formation_error = Some(fmax);
         }
-        if self.errors.iter().any(|&e| !(e <= self.tolerance)) {
+        if self.initial.is_none() {
+            self.initial = Some(self.distances.clone());
+        }
+        if self
+            .errors
+            .iter()
+            .any(|&e| e.is_nan() || e > self.tolerance)
+        {
             self.last_outside = Some(t);
         }
         self.steps_seen = t;
@@ -217,7 +260,14 @@ mod tests {
     fn convergence_is_from_the_last_excursion_and_collisions_count_onsets() {
         let topo = Topology::new(TopologyShape::Line, 2, None).unwrap();
         let mut tr = Tracker::new(1, 1.0, 0.2, 1e-6, false);
-        let frames: [[f64; 2]; 6] = [[0.0, 3.0], [0.0, 1.0], [0.0, 0.3], [0.0, 1.0], [0.0, 0.2], [0.0, 1.0]];
+        let frames: [[f64; 2]; 6] = [
+            [0.0, 3.0],
+            [0.0, 1.0],
+            [0.0, 0.3],
+            [0.0, 1.0],
+            [0.0, 0.2],
+            [0.0, 1.0],
+        ];
         for (t, f) in frames.iter().enumerate() {
             tr.observe(t as u64, f, 1, &topo, None);
         }

@@ -123,10 +123,13 @@ mod tests {
 
     fn trace(mode: Asynchrony, member: usize, steps: u64) -> Vec<(u64, u64)> {
         let mut s = Schedule::new(mode, 11, member);
-        (0..steps)
-            .filter(|&t| s.updates_at(t))
-            .map(|t| (t, s.update(t)))
-            .collect()
+        let mut out = Vec::new();
+        for t in 0..steps {
+            if s.updates_at(t) {
+                out.push((t, s.update(t)));
+            }
+        }
+        out
     }
 
     #[test]

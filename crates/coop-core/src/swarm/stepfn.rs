@@ -57,7 +57,12 @@ pub struct StepFunction {
 impl StepFunction {
     /// The member of the family with these parameters (`gain` `None`: the
     /// midpoint of (1/beta, 1)). `eta` is only used by g_f but must be valid.
-    pub fn new(kind: StepKind, beta: f64, eta: f64, gain: Option<f64>) -> Result<Self, StepFnError> {
+    pub fn new(
+        kind: StepKind,
+        beta: f64,
+        eta: f64,
+        gain: Option<f64>,
+    ) -> Result<Self, StepFnError> {
         if !(beta.is_finite() && beta > 1.0) {
             return Err(StepFnError::Beta(beta));
         }
@@ -198,12 +203,18 @@ mod tests {
     #[test]
     fn bad_parameters_are_named() {
         let k = StepKind::Gf;
-        assert_eq!(StepFunction::new(k, 1.0, 0.5, None), Err(StepFnError::Beta(1.0)));
+        assert_eq!(
+            StepFunction::new(k, 1.0, 0.5, None),
+            Err(StepFnError::Beta(1.0))
+        );
         assert!(matches!(
             StepFunction::new(k, f64::NAN, 0.5, None),
             Err(StepFnError::Beta(_))
         ));
-        assert_eq!(StepFunction::new(k, 2.0, 0.0, None), Err(StepFnError::Eta(0.0)));
+        assert_eq!(
+            StepFunction::new(k, 2.0, 0.0, None),
+            Err(StepFnError::Eta(0.0))
+        );
         assert!(matches!(
             StepFunction::new(k, 2.0, 0.5, Some(0.5)),
             Err(StepFnError::Gain { .. })
@@ -216,9 +227,19 @@ mod tests {
 
     #[test]
     fn a_gain_that_rounds_onto_a_bound_breaks_an_inequality() {
-        let g = 1.0 - f64::EPSILON / 2.0;
-        assert!(g < 1.0);
-        let e = StepFunction::new(StepKind::Ga, 2.0, 0.5, Some(g)).unwrap_err();
-        assert!(matches!(e, StepFnError::Inequality { eq: 9 | 11, .. }), "{e}");
+        // The float just above 1/3 is a valid gain in exact arithmetic, but
+        // c x rounds to the same float as x / 3 for some x.
+        let g = f64::from_bits((1.0f64 / 3.0).to_bits() + 1);
+        assert!(g > 1.0 / 3.0);
+        let e = StepFunction::new(StepKind::Gf, 3.0, 0.5, Some(g)).unwrap_err();
+        assert!(
+            matches!(e, StepFnError::Inequality { eq: 12 | 14, .. }),
+            "{e}"
+        );
+        let e = StepFunction::new(StepKind::Ga, 3.0, 0.5, Some(g)).unwrap_err();
+        assert!(
+            matches!(e, StepFnError::Inequality { eq: 9 | 11, .. }),
+            "{e}"
+        );
     }
 }

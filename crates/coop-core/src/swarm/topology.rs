@@ -184,7 +184,7 @@ impl Topology {
 
     /// The largest number of followers of any one member.
     pub fn max_children(&self) -> usize {
-        self.children.iter().skip(1).map(Vec::len).max().unwrap_or(0)
+        self.children.iter().map(Vec::len).max().unwrap_or(0)
     }
 }
 
@@ -205,7 +205,10 @@ fn find_cycle(parent: &[Option<usize>]) -> Result<(), TopologyError> {
             let from = walk.iter().position(|&w| w == i).expect("i is on the walk");
             let cycle = &walk[from..];
             let first = *cycle.iter().min().expect("a cycle has members");
-            let at = cycle.iter().position(|&c| c == first).expect("first is in it");
+            let at = cycle
+                .iter()
+                .position(|&c| c == first)
+                .expect("first is in it");
             let members: Vec<usize> = cycle[at..]
                 .iter()
                 .chain(&cycle[..at])
@@ -232,13 +235,22 @@ mod tests {
         let l = Topology::new(TopologyShape::Line, 4, None).unwrap();
         assert_eq!(l.links().collect::<Vec<_>>(), [(0, 1), (1, 2), (2, 3)]);
         assert_eq!(l.max_children(), 1);
+        assert_eq!(
+            Topology::new(TopologyShape::V, 3, None)
+                .unwrap()
+                .max_children(),
+            2
+        );
         let v = Topology::new(TopologyShape::V, 6, None).unwrap();
         assert_eq!(
             v.links().collect::<Vec<_>>(),
             [(0, 1), (0, 2), (1, 3), (2, 4), (3, 5)]
         );
         assert_eq!(v.order(), [0, 1, 2, 3, 4, 5]);
-        assert_eq!((0..6).map(|i| v.arm(i)).collect::<Vec<_>>(), [0, 0, 1, 0, 1, 0]);
+        assert_eq!(
+            (0..6).map(|i| v.arm(i)).collect::<Vec<_>>(),
+            [0, 0, 1, 0, 1, 0]
+        );
     }
 
     #[test]
@@ -261,11 +273,21 @@ mod tests {
                 members: vec![3, 4]
             }
         );
-        assert_eq!(e.to_string(), "members 3 -> 4 -> 3 follow each other in a cycle and never reach member 1");
+        assert_eq!(
+            e.to_string(),
+            "members 3 -> 4 -> 3 follow each other in a cycle and never reach member 1"
+        );
         let e = Topology::new(TopologyShape::Tree, 3, Some(&[1, 3])).unwrap_err();
         assert_eq!(e.index(), Some(1), "{e}");
         let e = Topology::new(TopologyShape::Tree, 3, Some(&[1, 7])).unwrap_err();
-        assert!(matches!(e, TopologyError::Unknown { index: 1, parent: 7, .. }));
+        assert!(matches!(
+            e,
+            TopologyError::Unknown {
+                index: 1,
+                parent: 7,
+                ..
+            }
+        ));
         let e = Topology::new(TopologyShape::Tree, 3, Some(&[0, 1])).unwrap_err();
         assert_eq!(e.index(), Some(0));
         assert!(matches!(

@@ -1,0 +1,178 @@
+"""coop: cooperative multi-vehicle search and asynchronous swarms.
+
+A Python front to the Rust engine of the `coop` command line, implementing
+the book chapter *Cooperative Control Design for Uninhabited Air Vehicles*
+(Polycarpou, Passino, Yang, Liu).
+
+>>> import coop
+>>> scenario = coop.load("scenarios/low_uncertainty.toml")
+>>> result = coop.run(scenario, seed=3, steps=50)
+>>> result.summary()["variants"]["cooperative"]["final"]["target_gain_pct"]  # doctest: +SKIP
+>>> result["cooperative"].trajectories.shape
+(5, 51, 2)
+
+Everything `coop run --json` prints is `Result.summary()`; arrays come as
+numpy arrays; `coop.sweep` runs many seeds in parallel inside Rust;
+`coop.distributed.sweep` runs them on a Dask cluster; `coop.plot` draws the
+chapter's figures.
+"""
+
+from __future__ import annotations
+
+import importlib
+import operator
+import os
+from typing import Any, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Union, overload
+
+from . import _coop
+from ._coop import (
+    CoopError,
+    Interrupted,
+    LogError,
+    Problem,
+    Result,
+    RunError,
+    Scenario,
+    ScenarioError,
+    Simulation,
+    Variant,
+    __version__,
+    load,
+    read_log,
+    run,
+)
+
+__all__ = [
+    "CoopError",
+    "Interrupted",
+    "LogError",
+    "Problem",
+    "Result",
+    "RunError",
+    "Scenario",
+    "ScenarioError",
+    "Simulation",
+    "SweepTable",
+    "Variant",
+    "__version__",
+    "load",
+    "read_log",
+    "run",
+    "sweep",
+]
+
+Row = Dict[str, Any]
+Overrides = Union[None, Mapping[str, Any], Sequence[Mapping[str, Any]]]
+
+
+class SweepTable:
+    """The rows of a sweep: one plain dict per (override set, seed, variant).
+
+    Each row holds ``seed``, ``variant``, the override values of its set and
+    the variant's final metrics. Iterate it, index it, take ``len()``, or
+    call ``to_pandas()``.
+    """
+
+    __slots__ = ("_rows",)
+
+    def __init__(self, rows: Iterable[Mapping[str, Any]]) -> None:
+        self._rows: List[Row] = [dict(r) for r in rows]
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def __iter__(self) -> Iterator[Row]:
+        return (dict(r) for r in self._rows)
+
+    @overload
+    def __getitem__(self, i: int) -> Row: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> "SweepTable": ...
+
+    def __getitem__(self, i: Union[int, slice]) -> Union[Row, "SweepTable"]:
+        if isinstance(i, slice):
+            return SweepTable(self._rows[i])
+        return dict(self._rows[i])
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, SweepTable):
+            return _same_rows(self._rows, other._rows)
+        if isinstance(other, list):
+            return _same_rows(self._rows, other)
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        cols = ", ".join(self.columns)
+        return f"SweepTable({len(self._rows)} rows: {cols})"
+
+    @property
+    def columns(self) -> List[str]:
+        """Every key of any row, in first-seen order."""
+        seen: Dict[str, None] = {}
+        for r in self._rows:
+            for k in r:
+                seen.setdefault(k, None)
+        return list(seen)
+
+    def rows(self) -> List[Row]:
+        """The rows as a list of (copied) dicts."""
+        return [dict(r) for r in self._rows]
+
+    def to_pandas(self) -> Any:
+        """The rows as a pandas DataFrame (needs ``coop[pandas]``)."""
+        try:
+            pd: Any = importlib.import_module("pandas")
+        except ImportError as e:  # pragma: no cover - depends on the install
+            raise ImportError("to_pandas() needs pandas: pip install 'coop[pandas]'") from e
+        return pd.DataFrame(self._rows, columns=self.columns)
+
+
+def _same_value(a: Any, b: Any) -> bool:
+    # NaN never equals itself; two NaN metrics are the same result.
+    if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
+        return True
+    return bool(a == b)
+
+
+def _same_rows(a: Sequence[Mapping[str, Any]], b: Sequence[Mapping[str, Any]]) -> bool:
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):
+        if list(x) != list(y) or not all(_same_value(x[k], y[k]) for k in x):
+            return False
+    return True
+
+
+def _seeds(seeds: Iterable[int]) -> List[int]:
+    out = []
+    for s in seeds:
+        if isinstance(s, bool):
+            raise TypeError(f"seeds must be integers (got {s!r})")
+        v = operator.index(s)
+        if v < 0 or v >= 2**64:
+            raise ValueError(f"seeds must be in [0, 2**64) (got {v})")
+        out.append(v)
+    return out
+
+
+def sweep(
+    scenario: Union[Scenario, str, "os.PathLike[str]"],
+    seeds: Iterable[int],
+    overrides: Overrides = None,
+    threads: Optional[int] = None,
+    steps: Optional[int] = None,
+) -> SweepTable:
+    """Runs every variant of ``scenario`` for each seed, in parallel in Rust.
+
+    ``overrides`` is one dict of ``--set`` key paths to values, applied to
+    every run, or a list of such dicts: a grid, each override set run with
+    each seed. Rows come in (override set, seed, variant) order and do not
+    depend on ``threads`` (default: one per core). ``steps`` defaults to
+    the scenario's. The GIL is released while the runs go.
+    """
+    rows = _coop.sweep_rows(scenario, _seeds(seeds), overrides, threads, steps)
+    return SweepTable(rows)
+

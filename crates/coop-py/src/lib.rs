@@ -1,0 +1,173 @@
+//! `coop._coop`: the Python extension behind the `coop` package, a thin layer
+//! over coop-core. Types are newtypes over core types (`scenario`, `result`,
+//! `simulation`), conversions live in `conv`, the exception tree in
+//! `errors`; long calls run off the GIL (`interrupt`).
+
+mod conv;
+mod errors;
+mod interrupt;
+mod log;
+mod result;
+mod scenario;
+mod simulation;
+mod sweep;
+
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use coop_core::record::RunResult;
+use coop_core::{RunError, RunOptions};
+use pyo3::prelude::*;
+
+use crate::errors::{log_error, run_error};
+use crate::interrupt::cancellable;
+use crate::result::{PyRunResult, PyVariant, RunData};
+use crate::scenario::{as_scenario, PyScenario};
+use crate::simulation::PySimulation;
+
+/// Loads and validates a scenario from a file path or TOML text, with
+/// `overrides` (a dict of `--set` key paths to values) applied.
+#[pyfunction]
+#[pyo3(signature = (source, overrides=None))]
+fn load(
+    py: Python<'_>,
+    source: &Bound<'_, PyAny>,
+    overrides: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyScenario> {
+    scenario::load(py, source, overrides)
+}
+
+/// Why `run` failed.
+enum Failure {
+    Run(RunError),
+    Log(String),
+}
+
+fn parent_dir(out: &Path) -> PathBuf {
+    match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+fn check_output(out: &Path) -> Result<(), String> {
+    let dir = parent_dir(out);
+    if !dir.is_dir() {
+        return Err(format!(
+            "cannot write {}: directory {} does not exist",
+            out.display(),
+            dir.display()
+        ));
+    }
+    if out.is_dir() {
+        return Err(format!("cannot write {}: it is a directory", out.display()));
+    }
+    Ok(())
+}
+
+/// Writes the log through a temporary file beside `out`, renamed into place
+/// only when complete and not cancelled (as `coop run -o` does).
+fn write_atomically(out: &Path, r: &RunResult, cancel: &AtomicBool) -> Result<(), Failure> {
+    let dir = parent_dir(out);
+    let fail =
+        |e: &dyn std::fmt::Display| Failure::Log(format!("cannot write {}: {e}", out.display()));
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".coop-")
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| Failure::Log(format!("cannot create a file in {}: {e}", dir.display())))?;
+    {
+        let mut w = BufWriter::new(tmp.as_file_mut());
+        coop_core::record::mcap::write_log(&mut w, r).map_err(|e| fail(&e))?;
+        w.flush().map_err(|e| fail(&e))?;
+    }
+    if cancel.load(Ordering::SeqCst) {
+        return Err(Failure::Run(RunError::Cancelled));
+    }
+    // tempfile creates 0600 files; a log is an ordinary document.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = tmp
+            .as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    tmp.persist(out).map_err(|e| fail(&e.error))?;
+    Ok(())
+}
+
+/// Runs every variant of `scenario` (a `Scenario`, a path or TOML text).
+/// `seed` and `steps` default to the scenario's; `log` writes an MCAP log
+/// there; `threads` (default: one per core) never changes the results.
+#[pyfunction]
+#[pyo3(signature = (scenario, seed=None, steps=None, log=None, threads=None))]
+fn run(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    seed: Option<u64>,
+    steps: Option<u64>,
+    log: Option<PathBuf>,
+    threads: Option<usize>,
+) -> PyResult<PyRunResult> {
+    let sc = as_scenario(py, scenario)?;
+    let inner = &sc.get().inner;
+    if let Some(out) = &log {
+        check_output(out).map_err(|m| log_error(py, m))?;
+    }
+    let out = log.as_deref();
+    let done = cancellable(py, |cancel| {
+        let opts = RunOptions {
+            seed,
+            steps,
+            threads: threads.unwrap_or(0),
+            log: out.is_some(),
+            cancel: Some(cancel),
+            progress: None,
+        };
+        let r = coop_core::run(inner, &opts).map_err(Failure::Run)?;
+        if let Some(out) = out {
+            write_atomically(out, &r, cancel)?;
+        }
+        Ok(r)
+    })?;
+    match done {
+        Ok(r) => Ok(PyRunResult::new(RunData::from_run(
+            r,
+            log.map(|p| p.display().to_string()),
+        ))),
+        Err(Failure::Run(e)) => Err(run_error(py, &e)),
+        Err(Failure::Log(m)) => Err(log_error(py, m)),
+    }
+}
+
+/// Rebuilds a result from an MCAP log written by coop.
+#[pyfunction]
+fn read_log(py: Python<'_>, path: PathBuf) -> PyResult<PyRunResult> {
+    let shown = path.display().to_string();
+    let data = py
+        .detach(|| {
+            let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {shown}: {e}"))?;
+            let c = coop_core::record::mcap::read_log(&bytes, true)
+                .map_err(|e| format!("{shown}: {e}"))?;
+            log::result_from_log(c, shown.clone()).map_err(|e| format!("{shown}: {e}"))
+        })
+        .map_err(|m| log_error(py, m))?;
+    Ok(PyRunResult::new(data))
+}
+
+#[pymodule]
+fn _coop(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    m.add_class::<PyScenario>()?;
+    m.add_class::<PyRunResult>()?;
+    m.add_class::<PyVariant>()?;
+    m.add_class::<PySimulation>()?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::_scenario_from_parts, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,84 @@
+"""Shared fixtures: the repository's scenarios and the `coop` CLI to compare
+against.
+
+The CLI is found through ``COOP_BIN`` if set; otherwise cargo builds it (a
+no-op when it is up to date) and says where it is, so the comparison is
+always with the CLI of this source tree; without cargo, ``cargo run``
+would not work either and the CLI tests are skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+from typing import List
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[3]
+SCENARIOS = REPO / "scenarios"
+
+# Hypothesis keeps its files beside this crate (git-ignored there), not in
+# whatever directory the tests run from.
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", str(Path(__file__).resolve().parents[1] / ".hypothesis"))
+
+
+def scenario_path(name: str) -> str:
+    """``scenarios/NAME.toml`` as a user at the repository root types it
+    (tests run there), so that CLI and Python messages name the same path."""
+    return f"scenarios/{name}.toml"
+
+
+def _cli() -> List[str]:
+    env = os.environ.get("COOP_BIN")
+    if env:
+        return [env]
+    if shutil.which("cargo") is None:
+        pytest.skip("no COOP_BIN and no cargo to build the coop CLI")
+    out = subprocess.run(
+        ["cargo", "build", "-q", "-p", "coop-cli", "--message-format=json"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
+    if out.returncode == 0:
+        for line in out.stdout.splitlines():
+            try:
+                msg = json.loads(line)
+            except ValueError:
+                continue
+            if msg.get("reason") == "compiler-artifact" and msg.get("executable"):
+                if msg["target"]["name"] == "coop":
+                    return [msg["executable"]]
+    return ["cargo", "run", "-q", "-p", "coop-cli", "--"]
+
+
+@pytest.fixture(scope="session")
+def coop_cli() -> List[str]:
+    """The command that runs the `coop` CLI."""
+    return _cli()
+
+
+@pytest.fixture(scope="session")
+def run_cli(coop_cli: List[str]):
+    """Runs the CLI with arguments; returns the CompletedProcess."""
+
+    def go(*args: str, check: bool = True) -> subprocess.CompletedProcess:
+        p = subprocess.run([*coop_cli, *args], capture_output=True, text=True, cwd=Path.cwd())
+        if check and p.returncode != 0:
+            raise AssertionError(f"coop {' '.join(args)} failed ({p.returncode}): {p.stderr}")
+        return p
+
+    return go
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _at_repo_root():
+    """Tests run from the repository root, as the README's commands do."""
+    old = Path.cwd()
+    os.chdir(REPO)
+    yield
+    os.chdir(old)

@@ -1,0 +1,150 @@
+"""Bad input raises an exception of coop's tree (never a crash), and a
+`ScenarioError` names the key, its line, and says what the CLI says."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import threading
+
+import pytest
+
+import coop
+
+from conftest import scenario_path
+
+GOOD = """kind = "swarm"
+steps = 10
+
+[swarm]
+members = 3
+"""
+
+
+def test_the_tree():
+    for cls in (coop.ScenarioError, coop.LogError, coop.RunError, coop.Interrupted):
+        assert issubclass(cls, coop.CoopError)
+        assert cls.__module__ == "coop"
+    assert issubclass(coop.ScenarioError, ValueError)
+    assert issubclass(coop.LogError, OSError)
+    assert issubclass(coop.Interrupted, coop.RunError)
+    assert issubclass(coop.Interrupted, KeyboardInterrupt)
+
+
+@pytest.mark.parametrize(
+    "text,path,line",
+    [
+        ('kind = "search"\nsteps = 3\n[region]\nwidth = 10.0\nheight = 10.0\nwidht = 3\n', "region.widht", 6),
+        ('kind = "swarm"\nsteps = 10\n[swarm]\nmembers = "ten"\n[variants.a]\n', "swarm.members", 4),
+        ('kind = "swarm"\nsteps = 10\n\n[variants.a]\nbeta = 0.5\n', "variants.a.beta", 5),
+        ('kind = "submarine"\nsteps = 1\n', "kind", 1),
+        ('kind = "swarm"\nsteps = = 3\n', "", 2),
+    ],
+)
+def test_scenario_errors_name_the_key_and_line(text, path, line):
+    with pytest.raises(coop.ScenarioError) as e:
+        coop.load(text)
+    p = e.value.problems[0]
+    assert (p.path, p.line, p.from_override) == (path, line, False)
+    assert path in str(e.value)
+    assert str(e.value).splitlines()[0] == str(p)
+
+
+def test_messages_are_the_clis(run_cli, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('kind = "swarm"\nsteps = 0\n[swarm]\nmembers = 1\nradius = -1.0\n[variants.a]\nbound = 0\n')
+    cli = run_cli("validate", str(bad), check=False)
+    assert cli.returncode == 2
+    with pytest.raises(coop.ScenarioError) as e:
+        coop.load(str(bad))
+    expected = [line.removeprefix("error: ") for line in cli.stderr.splitlines()]
+    assert str(e.value).splitlines() == expected
+    assert len(e.value.problems) >= 3
+    assert all(p.line is not None for p in e.value.problems)
+
+
+def test_override_messages_are_the_clis(run_cli):
+    path = scenario_path("low_uncertainty")
+    cli = run_cli("validate", path, "--set", "vehicles.speed=fast", check=False)
+    with pytest.raises(coop.ScenarioError) as e:
+        coop.load(path, {"vehicles.speed": "fast"})
+    assert str(e.value).splitlines() == [line.removeprefix("error: ") for line in cli.stderr.splitlines()]
+    p = e.value.problems[0]
+    assert (p.path, p.line, p.from_override) == ("vehicles.speed", None, True)
+
+
+def test_override_values_without_toml_form():
+    with pytest.raises(coop.ScenarioError) as e:
+        coop.load(GOOD, {"swarm.members": None})
+    assert e.value.problems[0].path == "swarm.members"
+    assert e.value.problems[0].from_override
+    with pytest.raises(coop.ScenarioError, match="swarm.radius"):
+        coop.load(GOOD, {"swarm.radius": object()})
+    with pytest.raises(coop.ScenarioError, match="integer range"):
+        coop.load(GOOD, {"swarm.members": 2**70})
+    with pytest.raises(TypeError):
+        coop.load(GOOD, {1: 2})
+    with pytest.raises(TypeError):
+        coop.load(GOOD, [("swarm.members", 3)])
+
+
+def test_python_values_become_toml():
+    import numpy as np
+
+    s = coop.load(
+        GOOD + "[variants.a]\n",
+        {
+            "swarm.members": np.int64(4),
+            "swarm.radius": np.float32(0.125),
+            "initial.origin": np.array([1.0, 2.0]),
+            "variants.a.asynchrony": "synchronous",
+            "variants.b": {"bound": 3, "step": "g_a"},
+        },
+    )
+    assert s.get("swarm.members") == 4
+    assert s.get("swarm.radius") == 0.125
+    assert s.get("initial.origin") == [1.0, 2.0]
+    assert sorted(s.variants) == ["a", "b"]
+    assert s.get("variants.b.step") == "g_a"
+    assert s.overrides["swarm.members"] == "4"
+
+
+def test_missing_file():
+    with pytest.raises(coop.ScenarioError, match="cannot read scenario scenarios/nope.toml"):
+        coop.load("scenarios/nope.toml")
+    with pytest.raises(TypeError):
+        coop.load(42)
+
+
+def test_run_errors():
+    with pytest.raises(coop.RunError, match="steps must be in 1"):
+        coop.run(coop.load(GOOD + "[variants.a]\n"), steps=0)
+    with pytest.raises(OverflowError):
+        coop.run(coop.load(GOOD + "[variants.a]\n"), seed=-1)
+
+
+def test_errors_pickle():
+    with pytest.raises(coop.ScenarioError) as e:
+        coop.load(GOOD.replace("members = 3", "members = 0"))
+    again = pickle.loads(pickle.dumps(e.value))
+    assert type(again) is coop.ScenarioError and str(again) == str(e.value)
+    assert again.problems == e.value.problems
+    s = coop.load(scenario_path("low_uncertainty"), {"comms.period": 2})
+    back = pickle.loads(pickle.dumps(s))
+    assert back.resolved_toml == s.resolved_toml and back.path == s.path
+
+
+def test_ctrl_c_stops_a_simulation():
+    sim = coop.Simulation(coop.load(scenario_path("high_uncertainty_5")))
+    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sim.step(10**12)
+    finally:
+        timer.cancel()
+    assert 0 < sim.step_index < 10**12
+    k = sim.step_index
+    sim.step()
+    assert sim.step_index == k + 1

@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Regenerates the figures of docs/reproduction.md from runs of the
+repository's scenarios, at each scenario's own seed and step count:
+
+  docs/figures/fig_1_9.png     high_uncertainty_2: paths over the a priori map
+                               (first 500 steps) and uncertainty against time
+  docs/figures/fig_1_10.png    high_uncertainty_5: the same, first 200 steps
+  docs/figures/fig_1_11.png    low_uncertainty: paths over the target prior
+                               (100, 100 and 200 steps, as the chapter shows)
+                               and target search gain against time
+  docs/figures/fig_1_13.png    swarm_async: (a) snapshots, (b) inter-member
+                               distances
+  docs/figures/swarm_formation.png   swarm_formation: the mobile V formation
+
+Needs the Python package with its plot extra:
+
+  pip install "./crates/coop-py[plot]"
+  python scripts/figures.py            # from the repository root
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import coop
+import coop.plot as cp
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def scenario(name: str) -> coop.Scenario:
+    return coop.load(str(ROOT / "scenarios" / f"{name}.toml"))
+
+
+def search(name: str, steps, title: str) -> "cp.Figure":
+    s = scenario(name)
+    r = coop.run(s)
+    return cp.search_figure(r, steps=steps, title=f"{title} ({s.name}, seed {r.seed}, {r.steps} steps)")
+
+
+def swarm(name: str, title: str, until=None) -> "cp.Figure":
+    s = scenario(name)
+    r = coop.run(s)
+    variant = r.variants[0]
+    conv = r[variant].final.get("convergence_step")
+    if until is None and isinstance(conv, int):
+        until = min(r.steps, 2 * conv + 20)
+    return cp.swarm_figure(
+        r, variant, until=until, title=f"{title} ({s.name}, {variant}, seed {r.seed})"
+    )
+
+
+FIGURES = {
+    "fig_1_9": lambda: search(
+        "high_uncertainty_2", 500, "Fig. 1.9: two vehicles, first 500 steps of the paths"
+    ),
+    "fig_1_10": lambda: search(
+        "high_uncertainty_5", 200, "Fig. 1.10: five vehicles, first 200 steps of the paths"
+    ),
+    "fig_1_11": lambda: search(
+        "low_uncertainty",
+        {"cooperative": 100, "weakly_cooperative": 100, "non_cooperative": 200},
+        "Fig. 1.11: five vehicles, three targets",
+    ),
+    "fig_1_13": lambda: swarm("swarm_async", "Fig. 1.13: 10-member asynchronous swarm"),
+    "swarm_formation": lambda: swarm("swarm_formation", "Mobile leader, V formation"),
+}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "figures", help="output folder")
+    ap.add_argument("--dpi", type=int, default=80, help="resolution (default: 80)")
+    ap.add_argument("only", nargs="*", metavar="NAME", help=f"figures to make: {', '.join(FIGURES)} (default: all)")
+    args = ap.parse_args(argv)
+    unknown = [n for n in args.only if n not in FIGURES]
+    if unknown:
+        ap.error(f"unknown figure {', '.join(unknown)}; the figures are {', '.join(FIGURES)}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name in args.only or FIGURES:
+        t = time.perf_counter()
+        fig = FIGURES[name]()
+        path = args.out / f"{name}.png"
+        fig.savefig(path, dpi=args.dpi)
+        kib = path.stat().st_size / 1024
+        print(f"{path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}: "
+              f"{kib:.0f} KiB, {time.perf_counter() - t:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

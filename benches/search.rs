@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use coop_core::geom::Vec2;
-use coop_core::map::{Grid, GridGeometry, SearchMap};
+use coop_core::map::{Grid, GridGeometry, LearningMap};
 use coop_core::search::planner::{LookaheadPlanner, Scratch};
 use coop_core::search::rivaling::{KnownPath, RivalingForce};
 use coop_core::search::vehicle::{Kinematics, Pose};

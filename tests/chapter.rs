@@ -5,7 +5,7 @@
 mod common;
 
 use coop_core::geom::{unit, Vec2};
-use coop_core::map::{Grid, GridGeometry, SearchMap};
+use coop_core::map::{Grid, GridGeometry, LearningMap, SearchMap};
 use coop_core::search::cost::{c1_cos, weighted, Terms};
 use coop_core::search::rivaling::{KnownPath, RivalingForce};
 use coop_core::{RunOptions, Scenario};

@@ -1,6 +1,6 @@
 //! Piecewise-constant search map on a regular grid (section 4.2).
 
-use super::SearchMap;
+use super::{LearningMap, SearchMap};
 use crate::geom::Vec2;
 
 /// A regular grid of square cells over [0, width] x [0, height].
@@ -97,6 +97,19 @@ impl Grid {
         &self.theta
     }
 
+    /// The certainty after one more visit to a cell at `theta`: the learning
+    /// update (1 - lambda) theta + lambda, the one [`SearchMap::visit`] applies.
+    #[inline]
+    pub fn learned(&self, theta: f64) -> f64 {
+        (1.0 - self.lambda) * theta + self.lambda
+    }
+
+    /// The gain one more visit gives a cell at `theta`: lambda (1 - theta).
+    #[inline]
+    pub fn gain_at(&self, theta: f64) -> f64 {
+        self.lambda * (1.0 - theta)
+    }
+
     /// Mean uncertainty 1 - S over the region, in [0, 1].
     pub fn mean_uncertainty(&self) -> f64 {
         let s: f64 = self.theta.iter().map(|t| 1.0 - t).sum();
@@ -116,13 +129,14 @@ impl SearchMap for Grid {
 
     #[inline]
     fn visit_gain(&self, cell: usize) -> f64 {
-        self.lambda * (1.0 - self.theta[cell])
+        self.gain_at(self.theta[cell])
     }
+}
 
+impl LearningMap for Grid {
     #[inline]
     fn visit(&mut self, cell: usize) {
-        let t = &mut self.theta[cell];
-        *t = (1.0 - self.lambda) * *t + self.lambda;
+        self.theta[cell] = self.learned(self.theta[cell]);
     }
 
     fn decay(&mut self) {

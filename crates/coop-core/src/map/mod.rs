@@ -1,7 +1,8 @@
 //! The search map z = S(x, y; theta) (section 2.1): the certainty, in [0, 1],
 //! that a vehicle knows the environment at each point of the region.
 //!
-//! [`SearchMap`] is the interface the planner and the metrics read; [`Grid`]
+//! [`SearchMap`] is the interface the planner and the metrics read,
+//! [`LearningMap`] the one sensing and communication write; [`Grid`]
 //! is the chapter's piecewise-constant map with the learning update
 //! theta <- (1 - lambda) theta + lambda on each visit.
 
@@ -18,6 +19,10 @@ pub trait SearchMap {
     fn certainty(&self, cell: usize) -> f64;
     /// S(theta(k+1)) - S(theta(k)) if `cell` were visited now (the S1 gain, eq. 4).
     fn visit_gain(&self, cell: usize) -> f64;
+}
+
+/// A search map that learns: the learning function L_i of section 2.
+pub trait LearningMap: SearchMap {
     /// Applies one visit's learning update to `cell`.
     fn visit(&mut self, cell: usize);
     /// Applies one step of decay toward uncertainty to every cell.

@@ -77,8 +77,9 @@ pub const MAX_STEPS: u64 = 100_000_000;
 /// The most map cells a region may have.
 pub const MAX_CELLS: u64 = 1 << 26;
 
-/// The most map values all vehicles' maps may hold together (each vehicle
-/// keeps its own map, plus the team's combined one).
+/// The most map values all vehicles' maps may hold together when each
+/// vehicle keeps its own dense map (a lossy, ranged, jittered or decaying
+/// run; an ideal channel shares one map, see `search::knowledge`).
 pub const MAX_MAP_VALUES: u64 = 1 << 28;
 
 /// A whole search scenario.
@@ -410,11 +411,13 @@ impl SearchOptions {
                     "region.cell_size",
                     format!("gives {cells} map cells; at most {MAX_CELLS} are supported"),
                 );
-            } else if cells * (f64::from(self.vehicles.count) + 1.0) > MAX_MAP_VALUES as f64 {
+            } else if !crate::search::sim::shared_knowledge_applies(self)
+                && cells * (f64::from(self.vehicles.count) + 1.0) > MAX_MAP_VALUES as f64
+            {
                 c.fail(
                     "vehicles.count",
                     format!(
-                        "{} vehicles each keep their own {cells}-cell map: more than {MAX_MAP_VALUES} map values in all",
+                        "{} vehicles each keep their own {cells}-cell map (a lossy, ranged, jittered or decaying run): more than {MAX_MAP_VALUES} map values in all",
                         self.vehicles.count
                     ),
                 );

@@ -12,6 +12,9 @@ use crate::rng::Stream;
 
 use super::rivaling::KnownPath;
 
+/// The receiver of a broadcast that reaches every other vehicle at once.
+pub const EVERYONE: usize = usize::MAX;
+
 /// One message from `sender` to `receiver`.
 #[derive(Clone, Debug)]
 pub struct Message {
@@ -64,6 +67,35 @@ impl Comms {
             in_flight: Vec::new(),
             sent: 0,
             dropped: 0,
+        }
+    }
+
+    /// Whether every message reaches every other vehicle at the same step
+    /// (no loss, range limit or delay jitter).
+    pub fn is_ideal(&self) -> bool {
+        self.loss == 0.0 && self.range.is_none() && self.jitter == 0
+    }
+
+    /// Queues one broadcast that reaches all `n - 1` other vehicles at once
+    /// (receiver [`EVERYONE`]); only for an ideal channel.
+    pub fn broadcast_to_all(
+        &mut self,
+        now: u64,
+        sender: usize,
+        n: usize,
+        cells: Arc<Vec<u32>>,
+        path: KnownPath,
+    ) {
+        debug_assert!(self.is_ideal());
+        self.sent += n.saturating_sub(1) as u64;
+        if n > 1 {
+            self.in_flight.push(Message {
+                deliver_at: now + self.delay,
+                sender,
+                receiver: EVERYONE,
+                cells,
+                path,
+            });
         }
     }
 

@@ -7,10 +7,11 @@ pub mod baseline;
 pub mod comms;
 pub mod cost;
 mod frames;
+pub mod knowledge;
 pub mod planner;
 pub mod rivaling;
 pub mod sensor;
 pub mod sim;
 pub mod vehicle;
 
-pub use sim::{run_variant, SearchSim};
+pub use sim::{run_variant, Knowledge, SearchSim};

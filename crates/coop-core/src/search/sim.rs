@@ -16,15 +16,16 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::geom::Vec2;
-use crate::map::{prior, Grid, GridGeometry, SearchMap};
+use crate::map::{prior, Grid, GridGeometry, LearningMap, SearchMap};
 use crate::record::{Array, Column, VariantResult};
 use crate::rng::Stream;
 use crate::scenario::search::{SearchOptions, Strategy};
 use crate::Control;
 
 use super::baseline::{random_move, Zamboni};
-use super::comms::Comms;
+use super::comms::{Comms, EVERYONE};
 use super::frames;
+use super::knowledge::{CellCounts, KnownMap, OwnMap, SharedMap};
 use super::planner::{LookaheadPlanner, Scratch};
 use super::rivaling::{KnownPath, RivalingForce};
 use super::sensor::for_each_sweep_cell;
@@ -44,10 +45,11 @@ pub struct Vehicle {
     pub pose: Pose,
     /// p(k+1), ..., p(k+q) for the planner; empty for the baselines.
     pub plan: VecDeque<Pose>,
-    /// The vehicle's own search map.
-    pub map: Grid,
-    /// The last plan point received from each other vehicle.
-    pub known: Vec<Option<KnownPath>>,
+    /// The vehicle's own knowledge (see [`SearchSim::known_map`]).
+    own: OwnMap,
+    /// The last plan point received from each other vehicle (dense mode;
+    /// in shared mode every vehicle knows the same, see [`SearchSim::known_paths`]).
+    known: Vec<Option<KnownPath>>,
     /// F_i at the last decision.
     pub force: Vec2,
     /// The last move, p(k-1) -> p(k).
@@ -88,6 +90,8 @@ pub struct SearchSim {
     /// The vehicles, by id.
     pub vehicles: Vec<Vehicle>,
     team: Grid,
+    shared: Option<SharedMap>,
+    known_shared: Vec<Option<KnownPath>>,
     decay: f64,
     uncertainty_sum: f64,
     target_p: Vec<f64>,
@@ -104,6 +108,16 @@ pub struct SearchSim {
 impl SearchSim {
     /// The variant `variant` of `o` under master seed `seed`.
     pub fn new(o: &SearchOptions, variant: &str, seed: u64) -> Self {
+        Self::with_knowledge(o, variant, seed, Knowledge::Auto)
+    }
+
+    /// As [`SearchSim::new`], choosing how vehicles store what they know.
+    pub fn with_knowledge(
+        o: &SearchOptions,
+        variant: &str,
+        seed: u64,
+        knowledge: Knowledge,
+    ) -> Self {
         let v = &o.vehicles;
         let turn_limit = v.turn_limit_deg.to_radians();
         let kin = Kinematics::new(
@@ -145,6 +159,25 @@ impl SearchSim {
         );
         let n = v.count as usize;
         let q = o.planner.lookahead as usize;
+        let c = &o.comms;
+        let comms = Comms::new(
+            c.period,
+            c.delay,
+            c.delay_jitter,
+            c.range,
+            c.loss,
+            Stream::derive(seed, "comms", 0),
+        );
+        let use_shared = knowledge == Knowledge::Auto && shared_knowledge_applies(o);
+        let shared = use_shared.then(|| SharedMap {
+            base: Grid::new(
+                geometry.clone(),
+                theta0.clone(),
+                o.map.learning_rate,
+                o.map.decay,
+            ),
+            holders: vec![0; geometry.len()],
+        });
         let sector = o.region.width / n as f64;
         let vehicles = (0..n)
             .map(|i| {
@@ -181,13 +214,21 @@ impl SearchSim {
                     id: i,
                     pose,
                     plan,
-                    map: Grid::new(
-                        geometry.clone(),
-                        theta0.clone(),
-                        o.map.learning_rate,
-                        o.map.decay,
-                    ),
-                    known: vec![None; n],
+                    own: if use_shared {
+                        OwnMap::Pending(CellCounts::default())
+                    } else {
+                        OwnMap::Dense(Grid::new(
+                            geometry.clone(),
+                            theta0.clone(),
+                            o.map.learning_rate,
+                            o.map.decay,
+                        ))
+                    },
+                    known: if use_shared {
+                        Vec::new()
+                    } else {
+                        vec![None; n]
+                    },
                     force: Vec2::zeros(),
                     last_move: (pos, pos),
                     outbox: Vec::new(),
@@ -199,15 +240,6 @@ impl SearchSim {
                 }
             })
             .collect();
-        let c = &o.comms;
-        let comms = Comms::new(
-            c.period,
-            c.delay,
-            c.delay_jitter,
-            c.range,
-            c.loss,
-            Stream::derive(seed, "comms", 0),
-        );
         let uncertainty_sum = theta0.iter().map(|t| 1.0 - t).sum();
         let target_total: f64 = target_p.iter().sum();
         Self {
@@ -221,6 +253,12 @@ impl SearchSim {
             geometry,
             vehicles,
             team,
+            known_shared: if use_shared {
+                vec![None; n]
+            } else {
+                Vec::new()
+            },
+            shared,
             decay: o.map.decay,
             uncertainty_sum,
             target_p,
@@ -277,25 +315,52 @@ impl SearchSim {
     pub fn step(&mut self) {
         let k = self.step;
         for m in self.comms.due(k) {
-            let v = &mut self.vehicles[m.receiver];
-            for &c in m.cells.iter() {
-                v.map.visit(c as usize);
+            if m.receiver == EVERYONE {
+                let shared = self
+                    .shared
+                    .as_mut()
+                    .expect("broadcasts to all only in shared mode");
+                let OwnMap::Pending(pending) = &mut self.vehicles[m.sender].own else {
+                    unreachable!("shared mode keeps pending visits")
+                };
+                shared.deliver(pending, &m.cells);
+                self.known_shared[m.sender] = Some(m.path);
+            } else {
+                let v = &mut self.vehicles[m.receiver];
+                let OwnMap::Dense(map) = &mut v.own else {
+                    unreachable!("per-receiver messages only in dense mode")
+                };
+                for &c in m.cells.iter() {
+                    map.visit(c as usize);
+                }
+                v.known[m.sender] = Some(m.path);
             }
-            v.known[m.sender] = Some(m.path);
         }
         let params = &self.params;
         let geometry = &self.geometry;
+        let shared = self.shared.as_ref();
+        let known_shared = &self.known_shared;
         if self.vehicles.len() >= PARALLEL_FROM {
             self.vehicles
                 .par_iter_mut()
-                .for_each(|v| decide_and_sense(params, geometry, v));
+                .for_each(|v| decide_and_sense(params, geometry, shared, known_shared, v));
         } else {
             self.vehicles
                 .iter_mut()
-                .for_each(|v| decide_and_sense(params, geometry, v));
+                .for_each(|v| decide_and_sense(params, geometry, shared, known_shared, v));
         }
-        for v in &self.vehicles {
+        for v in &mut self.vehicles {
             let id = v.id as u32;
+            match &mut v.own {
+                OwnMap::Dense(map) => v.sensed.iter().for_each(|&c| map.visit(c as usize)),
+                OwnMap::Pending(pending) => {
+                    let shared = self
+                        .shared
+                        .as_mut()
+                        .expect("pending visits need the shared map");
+                    v.sensed.iter().for_each(|&c| shared.sense(pending, c));
+                }
+            }
             for &c in &v.sensed {
                 let c = c as usize;
                 self.uncertainty_sum -= self.team.visit_gain(c);
@@ -304,7 +369,9 @@ impl SearchSim {
                 let f = &mut self.first_visitor[c];
                 if *f == NOBODY {
                     *f = id;
-                    self.gain += self.target_p[c];
+                    if self.has_targets {
+                        self.gain += self.target_p[c];
+                    }
                 } else if *f != id {
                     self.overlap_visits += 1;
                 }
@@ -315,22 +382,30 @@ impl SearchSim {
             self.uncertainty_sum += self.decay * (n - self.uncertainty_sum);
             self.team.decay();
             for v in &mut self.vehicles {
-                v.map.decay();
+                if let OwnMap::Dense(map) = &mut v.own {
+                    map.decay();
+                }
             }
         }
         self.step += 1;
         if self.comms.exchange_after(self.step) {
             let positions: Vec<Vec2> = self.vehicles.iter().map(|v| v.pose.pos).collect();
+            let n = self.vehicles.len();
             for v in &mut self.vehicles {
                 let cells = Arc::new(std::mem::take(&mut v.outbox));
-                self.comms.broadcast(
-                    self.step,
-                    v.id,
-                    v.pose.pos,
-                    cells,
-                    v.plan_point(),
-                    &positions,
-                );
+                if self.shared.is_some() {
+                    self.comms
+                        .broadcast_to_all(self.step, v.id, n, cells, v.plan_point());
+                } else {
+                    self.comms.broadcast(
+                        self.step,
+                        v.id,
+                        v.pose.pos,
+                        cells,
+                        v.plan_point(),
+                        &positions,
+                    );
+                }
             }
         }
     }
@@ -344,23 +419,76 @@ impl SearchSim {
         m
     }
 
+    /// Vehicle `i`'s map as it plans on it.
+    pub fn known_map(&self, i: usize) -> KnownMap<'_> {
+        KnownMap::of(&self.vehicles[i].own, self.shared.as_ref())
+    }
+
+    /// The plan points vehicle `i` knows of the others, in vehicle order.
+    pub fn known_paths(&self, i: usize) -> Vec<KnownPath> {
+        match &self.shared {
+            Some(_) => known_iter(&self.known_shared, Some(i)).copied().collect(),
+            None => known_iter(&self.vehicles[i].known, None).copied().collect(),
+        }
+    }
+
+    /// Whether the team shares one map (see [`crate::search::knowledge`]).
+    pub fn shares_knowledge(&self) -> bool {
+        self.shared.is_some()
+    }
+
     /// Messages sent and dropped so far.
     pub fn message_counts(&self) -> (u64, u64) {
         (self.comms.sent, self.comms.dropped)
     }
 }
 
-fn decide_and_sense(p: &Params, geometry: &GridGeometry, v: &mut Vehicle) {
+/// The known plan points of `known`, skipping vehicle `skip`.
+fn known_iter(
+    known: &[Option<KnownPath>],
+    skip: Option<usize>,
+) -> impl Iterator<Item = &KnownPath> {
+    known
+        .iter()
+        .enumerate()
+        .filter(move |(j, _)| Some(*j) != skip)
+        .filter_map(|(_, k)| k.as_ref())
+}
+
+/// Whether every vehicle's map is the shared map plus its own pending
+/// visits: an ideal channel (no loss, range limit or jitter) and no decay.
+pub fn shared_knowledge_applies(o: &SearchOptions) -> bool {
+    let c = &o.comms;
+    c.loss == 0.0 && c.range.is_none() && c.delay_jitter == 0 && o.map.decay == 0.0
+}
+
+/// How vehicles store what they know.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Knowledge {
+    /// A shared map plus pending visits where that is exact, else dense maps.
+    Auto,
+    /// One dense map per vehicle, always (the reference for tests).
+    Dense,
+}
+
+fn decide_and_sense(
+    p: &Params,
+    geometry: &GridGeometry,
+    shared: Option<&SharedMap>,
+    known_shared: &[Option<KnownPath>],
+    v: &mut Vehicle,
+) {
     let next = match p.strategy {
         Strategy::Planner => {
             let origin = *v.plan.back().expect("q >= 1 keeps the plan non-empty");
-            let d = p.planner.decide(
-                &p.kin,
-                &v.map,
-                origin,
-                v.known.iter().flatten(),
-                &mut v.scratch,
-            );
+            let map = KnownMap::of(&v.own, shared);
+            let others = match shared {
+                Some(_) => known_iter(known_shared, Some(v.id)),
+                None => known_iter(&v.known, None),
+            };
+            let d = p
+                .planner
+                .decide(&p.kin, &map, origin, others, &mut v.scratch);
             v.force = d.force;
             v.plan.push_back(d.chosen.pose);
             v.plan.pop_front().expect("plan holds q + 1 poses")
@@ -379,9 +507,6 @@ fn decide_and_sense(p: &Params, geometry: &GridGeometry, v: &mut Vehicle) {
     v.sensed.clear();
     let sensed = &mut v.sensed;
     for_each_sweep_cell(geometry, from, next.pos, p.swath, |c| sensed.push(c as u32));
-    for &c in &v.sensed {
-        v.map.visit(c as usize);
-    }
     v.outbox.extend_from_slice(&v.sensed);
     v.last_move = (from, next.pos);
     v.pose = next;

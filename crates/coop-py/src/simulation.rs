@@ -4,7 +4,6 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use coop_core::map::SearchMap;
 use coop_core::scenario::swarm::SwarmOptions;
 use coop_core::search::SearchSim;
 use coop_core::swarm::metrics::Tracker;
@@ -267,14 +266,14 @@ impl PySimulation {
     /// rows x cols.
     fn vehicle_map<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
         let s = self.search(py, "vehicle_map")?;
-        let v = s.vehicles.get(i).ok_or_else(|| {
-            PyIndexError::new_err(format!(
+        if i >= s.vehicles.len() {
+            return Err(PyIndexError::new_err(format!(
                 "vehicle {i} does not exist; there are {}",
                 s.vehicles.len()
-            ))
-        })?;
-        let g = v.map.geometry();
-        conv::buffer_to_py(py, v.map.values().to_vec(), &[g.rows, g.cols])
+            )));
+        }
+        let g = s.geometry();
+        conv::buffer_to_py(py, s.known_map(i).to_vec(), &[g.rows, g.cols])
     }
 
     /// Search: every vehicle's own map, vehicles x rows x cols.
@@ -283,8 +282,8 @@ impl PySimulation {
         let s = self.search(py, "vehicle_maps")?;
         let g = s.geometry();
         let mut data = Vec::with_capacity(s.vehicles.len() * g.len());
-        for v in &s.vehicles {
-            data.extend_from_slice(v.map.values());
+        for i in 0..s.vehicles.len() {
+            data.extend(s.known_map(i).to_vec());
         }
         conv::buffer_to_py(py, data, &[s.vehicles.len(), g.rows, g.cols])
     }

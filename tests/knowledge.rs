@@ -67,6 +67,20 @@ fn shared_knowledge_equals_dense_maps_bit_for_bit() {
     let text = std::fs::read_to_string(common::scenario("low_uncertainty.toml")).unwrap();
     let o = options(&text, &[]);
     assert_same(&o, "cooperative", 1, 100);
+    // 40 vehicles in a crowd: the rivaling force comes from the spatial
+    // index in shared mode and from a scan of every vehicle in dense mode.
+    let starts: Vec<String> = (0..40)
+        .map(|i| format!("[{}, {}, {}]", 60 + (i % 8) * 10, 60 + (i / 8) * 10, i * 9))
+        .collect();
+    let o = options(
+        &text,
+        &[
+            ("vehicles.count", "40"),
+            ("vehicles.start", &format!("[{}]", starts.join(", "))),
+            ("comms.period", "2"),
+        ],
+    );
+    assert_same(&o, "cooperative", 2, 60);
 }
 
 #[test]

@@ -8,6 +8,7 @@ pub mod comms;
 pub mod cost;
 mod frames;
 pub mod knowledge;
+pub mod path_index;
 pub mod planner;
 pub mod rivaling;
 pub mod sensor;

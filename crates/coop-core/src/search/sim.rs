@@ -26,6 +26,7 @@ use super::baseline::{random_move, Zamboni};
 use super::comms::{Comms, EVERYONE};
 use super::frames;
 use super::knowledge::{CellCounts, KnownMap, OwnMap, SharedMap};
+use super::path_index::PathIndex;
 use super::planner::{LookaheadPlanner, Scratch};
 use super::rivaling::{KnownPath, RivalingForce};
 use super::sensor::for_each_sweep_cell;
@@ -60,6 +61,7 @@ pub struct Vehicle {
     zamboni: Option<Zamboni>,
     scratch: Scratch,
     cands: Vec<Candidate>,
+    near: Vec<u32>,
 }
 
 impl Vehicle {
@@ -92,6 +94,7 @@ pub struct SearchSim {
     team: Grid,
     shared: Option<SharedMap>,
     known_shared: Vec<Option<KnownPath>>,
+    path_index: PathIndex,
     decay: f64,
     uncertainty_sum: f64,
     target_p: Vec<f64>,
@@ -237,6 +240,7 @@ impl SearchSim {
                     zamboni,
                     scratch: Scratch::default(),
                     cands: Vec::new(),
+                    near: Vec::new(),
                 }
             })
             .collect();
@@ -253,6 +257,7 @@ impl SearchSim {
             geometry,
             vehicles,
             team,
+            path_index: PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
             known_shared: if use_shared {
                 vec![None; n]
             } else {
@@ -336,18 +341,23 @@ impl SearchSim {
                 v.known[m.sender] = Some(m.path);
             }
         }
+        if self.shared.is_some() {
+            self.path_index.rebuild(&self.known_shared);
+        }
         let params = &self.params;
         let geometry = &self.geometry;
-        let shared = self.shared.as_ref();
-        let known_shared = &self.known_shared;
+        let shared = self
+            .shared
+            .as_ref()
+            .map(|s| (s, &self.known_shared[..], &self.path_index));
         if self.vehicles.len() >= PARALLEL_FROM {
             self.vehicles
                 .par_iter_mut()
-                .for_each(|v| decide_and_sense(params, geometry, shared, known_shared, v));
+                .for_each(|v| decide_and_sense(params, geometry, shared, v));
         } else {
             self.vehicles
                 .iter_mut()
-                .for_each(|v| decide_and_sense(params, geometry, shared, known_shared, v));
+                .for_each(|v| decide_and_sense(params, geometry, shared, v));
         }
         for v in &mut self.vehicles {
             let id = v.id as u32;
@@ -471,24 +481,37 @@ pub enum Knowledge {
     Dense,
 }
 
+/// The shared map, the plan points everyone knows and their index.
+type Shared<'a> = (&'a SharedMap, &'a [Option<KnownPath>], &'a PathIndex);
+
 fn decide_and_sense(
     p: &Params,
     geometry: &GridGeometry,
-    shared: Option<&SharedMap>,
-    known_shared: &[Option<KnownPath>],
+    shared: Option<Shared<'_>>,
     v: &mut Vehicle,
 ) {
     let next = match p.strategy {
         Strategy::Planner => {
             let origin = *v.plan.back().expect("q >= 1 keeps the plan non-empty");
-            let map = KnownMap::of(&v.own, shared);
-            let others = match shared {
-                Some(_) => known_iter(known_shared, Some(v.id)),
-                None => known_iter(&v.known, None),
+            let d = match shared {
+                Some((map, known, index)) => {
+                    index.near(origin.pos, v.id, &mut v.near);
+                    let others = v.near.iter().filter_map(|&j| known[j as usize].as_ref());
+                    let map = KnownMap::of(&v.own, Some(map));
+                    p.planner
+                        .decide(&p.kin, &map, origin, others, &mut v.scratch)
+                }
+                None => {
+                    let map = KnownMap::of(&v.own, None);
+                    p.planner.decide(
+                        &p.kin,
+                        &map,
+                        origin,
+                        known_iter(&v.known, None),
+                        &mut v.scratch,
+                    )
+                }
             };
-            let d = p
-                .planner
-                .decide(&p.kin, &map, origin, others, &mut v.scratch);
             v.force = d.force;
             v.plan.push_back(d.chosen.pose);
             v.plan.pop_front().expect("plan holds q + 1 poses")

@@ -23,15 +23,9 @@ fn learning_update_gives_the_chapters_sequence() {
 }
 
 fn chapter_force() -> RivalingForce {
-    RivalingForce {
-        k1: 50.0,
-        alpha: 1.0,
-        max_distance: 40.0,
-        max_bearing: 60f64.to_radians(),
-        max_heading_diff: 30f64.to_radians(),
-        path_ahead: 40.0,
-        path_behind: 20.0,
-    }
+    // k1 = 50, alpha = 1 (the chapter), mu_bar = 40, phi_bar = 60, chi_bar = 30,
+    // path 40 ahead and 20 behind (coop's defaults).
+    RivalingForce::from_options(&Default::default())
 }
 
 #[test]

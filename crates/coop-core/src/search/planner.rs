@@ -146,15 +146,7 @@ mod tests {
             ahead_half_angle: 30f64.to_radians(),
             turn_penalty: 0.0,
             gamma0: 1.0,
-            rivaling: RivalingForce {
-                k1: 50.0,
-                alpha: 1.0,
-                max_distance: 40.0,
-                max_bearing: 60f64.to_radians(),
-                max_heading_diff: 30f64.to_radians(),
-                path_ahead: 40.0,
-                path_behind: 20.0,
-            },
+            rivaling: RivalingForce::from_options(&Default::default()),
         }
     }
 

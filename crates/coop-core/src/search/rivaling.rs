@@ -13,6 +13,7 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::geom::{closest_on_segment, heading_of, unit, wrap_angle, Vec2};
+use crate::scenario::search::RivalingOptions;
 
 /// Parameters of eqs. 1-2, angles in radians.
 #[derive(Clone, Debug)]
@@ -43,6 +44,19 @@ pub struct KnownPath {
 }
 
 impl RivalingForce {
+    /// The force a scenario's `[rivaling]` table describes (degrees to radians).
+    pub fn from_options(r: &RivalingOptions) -> Self {
+        Self {
+            k1: r.k1,
+            alpha: r.alpha,
+            max_distance: r.max_distance,
+            max_bearing: r.max_bearing_deg.to_radians(),
+            max_heading_diff: r.max_heading_diff_deg.to_radians(),
+            path_ahead: r.path_ahead,
+            path_behind: r.path_behind,
+        }
+    }
+
     /// Condition 1: `other` within mu_bar and +-phi_bar of A_i's heading.
     pub fn condition1(&self, pos: Vec2, heading: f64, other: Vec2) -> bool {
         let d = other - pos;
@@ -97,15 +111,8 @@ mod tests {
     use super::*;
 
     fn params() -> RivalingForce {
-        RivalingForce {
-            k1: 50.0,
-            alpha: 1.0,
-            max_distance: 40.0,
-            max_bearing: 60f64.to_radians(),
-            max_heading_diff: 30f64.to_radians(),
-            path_ahead: 40.0,
-            path_behind: 20.0,
-        }
+        // The chapter's k1 = 50, alpha = 1 with coop's defaults for the rest.
+        RivalingForce::from_options(&RivalingOptions::default())
     }
 
     /// Fig. 1.6: A1 at the origin heading +x. A2 ahead-left, heading nearly

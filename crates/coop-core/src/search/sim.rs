@@ -144,15 +144,7 @@ impl SearchSim {
             ahead_half_angle: o.planner.ahead_half_angle_deg.to_radians(),
             turn_penalty: o.planner.turn_penalty,
             gamma0: r.gamma0,
-            rivaling: RivalingForce {
-                k1: r.k1,
-                alpha: r.alpha,
-                max_distance: r.max_distance,
-                max_bearing: r.max_bearing_deg.to_radians(),
-                max_heading_diff: r.max_heading_diff_deg.to_radians(),
-                path_ahead: r.path_ahead,
-                path_behind: r.path_behind,
-            },
+            rivaling: RivalingForce::from_options(r),
         };
         let team = Grid::new(
             geometry.clone(),

@@ -202,6 +202,7 @@ fn the_cli_refuses_bad_files_with_exit_code_2() {
     assert_refused(&["run", g, "--set", "nonsense"], "--set");
     assert_refused(&["run", g, "--steps", "0"], "steps");
     assert_refused(&["run", g, "--steps", "1000000000"], "steps");
+    assert_refused(&["run", g, "--threads", "100000"], "threads");
     assert_refused(
         &["sweep", g, "--steps", "1000000000", "--seeds", "0..2"],
         "steps",

@@ -123,7 +123,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let result = match result {
         Ok(r) => r,
         Err(RunError::Cancelled) => return Err(Failure::interrupted()),
-        Err(e @ RunError::Steps(_)) => return Err(Failure::input(e.to_string())),
+        Err(e @ (RunError::Steps(_) | RunError::Threads { .. })) => {
+            return Err(Failure::input(e.to_string()))
+        }
         Err(e) => return Err(Failure::runtime(e.to_string())),
     };
     if let Some(out) = &args.output {

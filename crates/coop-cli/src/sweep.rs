@@ -93,7 +93,9 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     let rows = match coop_core::sweep(&scenario, &seeds, args.steps, args.threads, Some(&cancel)) {
         Ok(r) => r,
         Err(RunError::Cancelled) => return Err(Failure::interrupted()),
-        Err(e @ RunError::Steps(_)) => return Err(Failure::input(e.to_string())),
+        Err(e @ (RunError::Steps(_) | RunError::Threads { .. })) => {
+            return Err(Failure::input(e.to_string()))
+        }
         Err(e) => return Err(Failure::runtime(e.to_string())),
     };
     let mut keys: Vec<String> = Vec::new();

@@ -84,7 +84,16 @@ impl<'a> Control<'a> {
     }
 }
 
+/// The most worker threads a run may ask for.
+pub const MAX_THREADS: usize = 1024;
+
 fn pool(threads: usize) -> Result<rayon::ThreadPool, RunError> {
+    if threads > MAX_THREADS {
+        return Err(RunError::Threads {
+            threads,
+            message: format!("at most {MAX_THREADS} are supported"),
+        });
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -126,7 +126,6 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         Err(e @ (RunError::Steps(_) | RunError::Threads { .. })) => {
             return Err(Failure::input(e.to_string()))
         }
-        Err(e) => return Err(Failure::runtime(e.to_string())),
     };
     if let Some(out) = &args.output {
         write_atomically(out, &cancel, |w| {

@@ -96,7 +96,6 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         Err(e @ (RunError::Steps(_) | RunError::Threads { .. })) => {
             return Err(Failure::input(e.to_string()))
         }
-        Err(e) => return Err(Failure::runtime(e.to_string())),
     };
     let mut keys: Vec<String> = Vec::new();
     for r in &rows {

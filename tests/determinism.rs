@@ -86,8 +86,14 @@ fn parallel_vehicle_decisions_do_not_change_results() {
 
 #[test]
 fn the_cli_writes_identical_files_on_one_and_two_threads() {
+    for name in ["low_uncertainty.toml", "swarm_formation.toml"] {
+        cli_threads_agree(name);
+    }
+}
+
+fn cli_threads_agree(name: &str) {
     let dir = common::tempdir();
-    let scenario = common::scenario("low_uncertainty.toml");
+    let scenario = common::scenario(name);
     let mut files = Vec::new();
     for threads in ["1", "2"] {
         let out = dir.path().join(format!("t{threads}.mcap"));

@@ -27,7 +27,7 @@ pub fn for_each_sweep_cell(
     let u = d / len;
     let n = Vec2::new(-u.y, u.x);
     let h = swath / 2.0;
-    let corners = [p0 + n * h, p0 - n * h, p1 + n * h, p1 - n * h];
+    let corners = [p0 + n * h, p1 + n * h, p1 - n * h, p0 - n * h];
     let (lo, hi) = bounds(&corners);
     for iy in g.row_range(lo.y, hi.y) {
         let cy = (iy as f64 + 0.5) * g.cell;
@@ -130,6 +130,64 @@ mod tests {
         );
         let area = 20.0 * 20.0 * 30f64.to_radians().tan();
         assert!((n as f64 - area).abs() < 0.1 * area, "{n} vs {area}");
+    }
+
+    /// Every cell of the grid, tested with the same predicates.
+    fn brute_sweep(g: &GridGeometry, p0: Vec2, p1: Vec2, swath: f64) -> Vec<usize> {
+        let d = p1 - p0;
+        let len = d.norm();
+        let u = d / len;
+        let n = Vec2::new(-u.y, u.x);
+        (0..g.len())
+            .filter(|&i| {
+                let c = g.center(i) - p0;
+                let (s, t) = (c.dot(&u), c.dot(&n));
+                s >= 0.0 && s < len && t >= -swath / 2.0 && t < swath / 2.0
+            })
+            .collect()
+    }
+
+    fn brute_triangle(g: &GridGeometry, apex: Vec2, h: f64, len: f64, half: f64) -> Vec<usize> {
+        let u = unit(h);
+        let n = Vec2::new(-u.y, u.x);
+        (0..g.len())
+            .filter(|&i| {
+                let c = g.center(i) - apex;
+                let s = c.dot(&u);
+                s >= 0.0 && s <= len && c.dot(&n).abs() <= s * half.tan()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn regions_find_exactly_the_cells_of_a_full_scan() {
+        let g = GridGeometry::new(60.0, 40.0, 1.0);
+        let mut rng = crate::rng::Stream::derive(3, "spans", 0);
+        for _ in 0..3000 {
+            let p0 = Vec2::new(rng.range(-5.0, 65.0), rng.range(-5.0, 45.0));
+            let h = rng.range(-4.0, 4.0);
+            // Include axis-aligned and integer-aligned cases.
+            let h = if rng.chance(0.2) {
+                (h * 2.0 / std::f64::consts::PI).round() * std::f64::consts::FRAC_PI_2
+            } else {
+                h
+            };
+            let p0 = if rng.chance(0.2) {
+                p0.map(f64::round)
+            } else {
+                p0
+            };
+            let len = rng.range(0.5, 25.0);
+            let swath = rng.range(0.5, 12.0);
+            let p1 = p0 + unit(h) * len;
+            let mut got = Vec::new();
+            for_each_sweep_cell(&g, p0, p1, swath, |c| got.push(c));
+            assert_eq!(got, brute_sweep(&g, p0, p1, swath));
+            let half = rng.range(0.0, 1.4);
+            let mut got = Vec::new();
+            for_each_triangle_cell(&g, p0, h, len, half, |c| got.push(c));
+            assert_eq!(got, brute_triangle(&g, p0, h, len, half));
+        }
     }
 
     #[test]

@@ -19,20 +19,22 @@ pub fn color(r: f64, g: f64, b: f64, a: f64) -> Value {
     json!({"r": r, "g": g, "b": b, "a": a})
 }
 
+/// Distinct RGBA colours, one per vehicle or member index (cycled).
+pub const PALETTE: [[f64; 4]; 8] = [
+    [0.90, 0.10, 0.10, 1.0],
+    [0.10, 0.45, 0.90, 1.0],
+    [0.10, 0.70, 0.20, 1.0],
+    [0.95, 0.60, 0.05, 1.0],
+    [0.60, 0.20, 0.80, 1.0],
+    [0.05, 0.75, 0.75, 1.0],
+    [0.85, 0.30, 0.60, 1.0],
+    [0.45, 0.45, 0.45, 1.0],
+];
+
 /// A distinct colour per index.
 pub fn palette(i: usize) -> Value {
-    const P: [(f64, f64, f64); 8] = [
-        (0.90, 0.10, 0.10),
-        (0.10, 0.45, 0.90),
-        (0.10, 0.70, 0.20),
-        (0.95, 0.60, 0.05),
-        (0.60, 0.20, 0.80),
-        (0.05, 0.75, 0.75),
-        (0.85, 0.30, 0.60),
-        (0.45, 0.45, 0.45),
-    ];
-    let (r, g, b) = P[i % P.len()];
-    color(r, g, b, 1.0)
+    let [r, g, b, a] = PALETTE[i % PALETTE.len()];
+    color(r, g, b, a)
 }
 
 /// A pose at `(x, y, z)` with yaw `yaw` (radians).
@@ -66,18 +68,6 @@ pub fn line(kind: u8, points: Vec<Value>, thickness: f64, color: Value) -> Value
         "color": color,
         "colors": [],
         "indices": [],
-    })
-}
-
-/// A foxglove.ArrowPrimitive at `pose`.
-pub fn arrow(pose: Value, length: f64, color: Value) -> Value {
-    json!({
-        "pose": pose,
-        "shaft_length": length * 0.7,
-        "shaft_diameter": length * 0.15,
-        "head_length": length * 0.3,
-        "head_diameter": length * 0.35,
-        "color": color,
     })
 }
 

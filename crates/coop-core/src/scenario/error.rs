@@ -119,11 +119,6 @@ impl Checker {
         }
     }
 
-    /// Number of problems recorded so far.
-    pub fn problem_count(&self) -> usize {
-        self.problems.len()
-    }
-
     /// Whether nothing has failed so far.
     pub fn is_clean(&self) -> bool {
         self.problems.is_empty()

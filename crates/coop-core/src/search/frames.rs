@@ -6,7 +6,7 @@
 //! they are the bulk of a log, and building `serde_json::Value` trees for
 //! them dominated logged runs.
 
-use crate::record::foxglove::{self as fx, LINE_LOOP, LINE_STRIP};
+use crate::record::foxglove::{self as fx, LINE_LOOP, LINE_STRIP, PALETTE};
 use crate::record::json::JsonOut;
 use crate::record::{LogMessage, Topic};
 
@@ -16,16 +16,6 @@ use super::sim::SearchSim;
 /// Trail points per trail entity; finished blocks stay in the scene unchanged.
 const TRAIL_BLOCK: usize = 25;
 
-const PALETTE: [[f64; 4]; 8] = [
-    [0.90, 0.10, 0.10, 1.0],
-    [0.10, 0.45, 0.90, 1.0],
-    [0.10, 0.70, 0.20, 1.0],
-    [0.95, 0.60, 0.05, 1.0],
-    [0.60, 0.20, 0.80, 1.0],
-    [0.05, 0.75, 0.75, 1.0],
-    [0.85, 0.30, 0.60, 1.0],
-    [0.45, 0.45, 0.45, 1.0],
-];
 const SWATH_COLOR: [f64; 4] = [1.0, 1.0, 1.0, 0.8];
 
 /// Each vehicle's trail points since its current block began.

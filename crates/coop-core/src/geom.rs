@@ -24,7 +24,15 @@ pub fn heading_of(v: Vec2) -> f64 {
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
-    let mut r = a.rem_euclid(t);
+    // a.rem_euclid(t) without the fmod call where a is within one turn:
+    // a % t is exactly a there, and rem_euclid adds t to a negative rest.
+    let mut r = if (0.0..t).contains(&a) {
+        a
+    } else if -t < a && a < 0.0 {
+        a + t
+    } else {
+        a.rem_euclid(t)
+    };
     if r > std::f64::consts::PI {
         r -= t;
     }
@@ -73,6 +81,35 @@ pub fn polygon_area2(poly: &[Vec2]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn wrap_angle_is_the_rem_euclid_rule() {
+        let reference = |a: f64| {
+            let t = std::f64::consts::TAU;
+            let mut r = a.rem_euclid(t);
+            if r > std::f64::consts::PI {
+                r -= t;
+            }
+            r
+        };
+        let mut rng = crate::rng::Stream::derive(1, "wrap", 0);
+        let mut cases: Vec<f64> = (0..100_000).map(|_| rng.range(-20.0, 20.0)).collect();
+        let t = std::f64::consts::TAU;
+        cases.extend([
+            0.0,
+            -0.0,
+            t,
+            -t,
+            std::f64::consts::PI,
+            -std::f64::consts::PI,
+            1e-300,
+            -1e-300,
+        ]);
+        cases.extend([t.next_down(), (-t).next_up(), 3.0 * t, -1e6]);
+        for a in cases {
+            assert_eq!(wrap_angle(a).to_bits(), reference(a).to_bits(), "{a}");
+        }
+    }
+
     use super::*;
     use std::f64::consts::PI;
 

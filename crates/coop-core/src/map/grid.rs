@@ -1,6 +1,6 @@
 //! Piecewise-constant search map on a regular grid (section 4.2).
 
-use super::{LearningMap, SearchMap};
+use super::{to_fixed, LearningMap, SearchMap, Spans};
 use crate::geom::Vec2;
 
 /// A regular grid of square cells over [0, width] x [0, height].
@@ -62,22 +62,199 @@ impl GridGeometry {
 }
 
 fn axis_range(lo: f64, hi: f64, cell: f64, n: usize) -> std::ops::Range<usize> {
-    let a = (lo / cell - 0.5).ceil().max(0.0);
-    let b = (hi / cell - 0.5).floor() + 1.0;
-    let b = b.min(n as f64);
-    if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
+    // Clamped first, so the integer floor and ceil below are exact.
+    let top = n as f64 + 1.0;
+    let a = (lo / cell - 0.5).clamp(-1.0, top);
+    let b = (hi / cell - 0.5).clamp(-1.0, top);
+    if a.is_nan() || b.is_nan() {
+        return 0..0;
+    }
+    let a = ceil_small(a).max(0);
+    let b = (floor_small(b) + 1).min(n as i64);
+    if a >= b {
         return 0..0;
     }
     a as usize..b as usize
 }
 
+/// floor(x) for finite |x| < 2^53, without a libm call.
+#[inline]
+fn floor_small(x: f64) -> i64 {
+    let i = x as i64;
+    i - i64::from((i as f64) > x)
+}
+
+/// ceil(x) for finite |x| < 2^53, without a libm call.
+#[inline]
+fn ceil_small(x: f64) -> i64 {
+    let i = x as i64;
+    i + i64::from((i as f64) < x)
+}
+
 /// The chapter's piecewise-constant map with learning rate lambda.
+///
+/// With [`Grid::with_prefix`] the map also keeps per-row prefix sums of the
+/// fixed-point uncertainty (see [`super::FIXED_BITS`]), so a region sum over
+/// row [`Spans`] costs two look-ups per row. Visits mark 64-cell blocks
+/// stale; [`Grid::refresh`] recomputes only those, before the next reads.
 #[derive(Clone, Debug)]
 pub struct Grid {
     geometry: GridGeometry,
     theta: Vec<f64>,
     lambda: f64,
     decay: f64,
+    prefix: Option<RowPrefix>,
+}
+
+/// Two-level per-row prefix sums: within each block of 2^shift cells, and
+/// of the blocks before it in the row. A visit changes one block and the
+/// row's block prefix, not the rest of the row. Blocks are about the square
+/// root of the row length (8 to 64 cells), which balances the two.
+#[derive(Clone, Debug)]
+struct RowPrefix {
+    cols: usize,
+    shift: usize,
+    /// Blocks per row.
+    blocks: usize,
+    /// rows x (cols + 1): the sum from the start of j's block to j (exclusive).
+    within: Vec<i64>,
+    /// rows x blocks: each block's sum.
+    block_sum: Vec<i64>,
+    /// rows x (blocks + 1): the sum of the blocks before.
+    before: Vec<i64>,
+    /// One bit per block: stale.
+    stale_block: Vec<u64>,
+    stale_blocks: Vec<u32>,
+    /// One bit per row: its block prefix is stale.
+    stale_row: Vec<u64>,
+    stale_rows: Vec<u32>,
+    all_stale: bool,
+}
+
+impl RowPrefix {
+    fn new(g: &GridGeometry, theta: &[f64]) -> Self {
+        let mut shift = 3;
+        while shift < 6 && (1usize << (2 * shift)) < g.cols {
+            shift += 1;
+        }
+        let blocks = g.cols.div_ceil(1 << shift);
+        let mut p = Self {
+            cols: g.cols,
+            shift,
+            blocks,
+            within: vec![0; g.rows * (g.cols + 1)],
+            block_sum: vec![0; g.rows * blocks],
+            before: vec![0; g.rows * (blocks + 1)],
+            stale_block: vec![0; (g.rows * blocks).div_ceil(64)],
+            stale_blocks: Vec::new(),
+            stale_row: vec![0; g.rows.div_ceil(64)],
+            stale_rows: Vec::new(),
+            all_stale: true,
+        };
+        p.refresh(theta);
+        p
+    }
+
+    #[inline]
+    fn mark(&mut self, row: usize, a: usize, b: usize) {
+        if self.all_stale || a >= b {
+            return;
+        }
+        for blk in (a >> self.shift)..=((b - 1) >> self.shift) {
+            let id = row * self.blocks + blk;
+            let (w, bit) = (id / 64, 1u64 << (id % 64));
+            if self.stale_block[w] & bit == 0 {
+                self.stale_block[w] |= bit;
+                self.stale_blocks.push(id as u32);
+            }
+        }
+        let (w, bit) = (row / 64, 1u64 << (row % 64));
+        if self.stale_row[w] & bit == 0 {
+            self.stale_row[w] |= bit;
+            self.stale_rows.push(row as u32);
+        }
+    }
+
+    fn is_fresh(&self) -> bool {
+        !self.all_stale && self.stale_rows.is_empty()
+    }
+
+    fn rebuild_block(&mut self, id: usize, theta: &[f64]) {
+        let (row, blk) = (id / self.blocks, id % self.blocks);
+        let block = 1usize << self.shift;
+        let start = blk * block;
+        let end = (start + block).min(self.cols);
+        let t = &theta[row * self.cols + start..row * self.cols + end];
+        let w = &mut self.within[row * (self.cols + 1) + start..row * (self.cols + 1) + end + 1];
+        let mut acc = 0i64;
+        w[0] = 0;
+        for (j, &th) in t.iter().enumerate() {
+            acc += to_fixed(1.0 - th);
+            // The entry at the next block's start belongs to that block (0).
+            if j + 1 < t.len() || end % block != 0 {
+                w[j + 1] = acc;
+            }
+        }
+        self.block_sum[id] = acc;
+    }
+
+    fn rebuild_row(&mut self, row: usize) {
+        let sums = &self.block_sum[row * self.blocks..(row + 1) * self.blocks];
+        let before = &mut self.before[row * (self.blocks + 1)..(row + 1) * (self.blocks + 1)];
+        let mut acc = 0i64;
+        before[0] = 0;
+        for (b, &s) in sums.iter().enumerate() {
+            acc += s;
+            before[b + 1] = acc;
+        }
+    }
+
+    fn refresh(&mut self, theta: &[f64]) {
+        if self.all_stale {
+            self.stale_blocks.clear();
+            self.stale_rows.clear();
+            self.stale_block.fill(0);
+            self.stale_row.fill(0);
+            for id in 0..self.block_sum.len() {
+                self.rebuild_block(id, theta);
+            }
+            for row in 0..self.before.len() / (self.blocks + 1) {
+                self.rebuild_row(row);
+            }
+            self.all_stale = false;
+        } else {
+            let blocks = std::mem::take(&mut self.stale_blocks);
+            for &id in &blocks {
+                self.rebuild_block(id as usize, theta);
+                self.stale_block[id as usize / 64] = 0;
+            }
+            self.stale_blocks = blocks;
+            self.stale_blocks.clear();
+            let rows = std::mem::take(&mut self.stale_rows);
+            for &row in &rows {
+                self.rebuild_row(row as usize);
+                self.stale_row[row as usize / 64] = 0;
+            }
+            self.stale_rows = rows;
+            self.stale_rows.clear();
+        }
+    }
+
+    /// The sum of row `row`'s cells before column `j`.
+    #[inline]
+    fn at(&self, row: usize, j: usize) -> i64 {
+        self.before[row * (self.blocks + 1) + (j >> self.shift)]
+            + self.within[row * (self.cols + 1) + j]
+    }
+
+    #[inline]
+    fn sum(&self, region: &Spans) -> i64 {
+        let mut s = 0;
+        for (r, a, b) in region.iter() {
+            s += self.at(r, b as usize) - self.at(r, a as usize);
+        }
+        s
+    }
 }
 
 impl Grid {
@@ -89,6 +266,21 @@ impl Grid {
             theta,
             lambda,
             decay,
+            prefix: None,
+        }
+    }
+
+    /// The same map, keeping per-row prefix sums for O(rows) region sums.
+    pub fn with_prefix(mut self) -> Self {
+        self.prefix = Some(RowPrefix::new(&self.geometry, &self.theta));
+        self
+    }
+
+    /// Brings the prefix sums up to date with every visit so far (a no-op
+    /// without them). Region sums on a stale map fall back to a cell scan.
+    pub fn refresh(&mut self) {
+        if let Some(p) = &mut self.prefix {
+            p.refresh(&self.theta);
         }
     }
 
@@ -108,6 +300,24 @@ impl Grid {
     #[inline]
     pub fn gain_at(&self, theta: f64) -> f64 {
         self.lambda * (1.0 - theta)
+    }
+
+    /// The learning rate lambda.
+    pub fn learning_rate(&self) -> f64 {
+        self.lambda
+    }
+
+    /// Applies one visit to each cell `a..b` of row `row`.
+    #[inline]
+    pub fn visit_span(&mut self, row: usize, a: u32, b: u32) {
+        let base = row * self.geometry.cols;
+        let (l, k) = (self.lambda, 1.0 - self.lambda);
+        for t in &mut self.theta[base + a as usize..base + b as usize] {
+            *t = k * *t + l;
+        }
+        if let Some(p) = &mut self.prefix {
+            p.mark(row, a as usize, b as usize);
+        }
     }
 
     /// Mean uncertainty 1 - S over the region, in [0, 1].
@@ -131,18 +341,45 @@ impl SearchMap for Grid {
     fn visit_gain(&self, cell: usize) -> f64 {
         self.gain_at(self.theta[cell])
     }
+
+    fn uncertainty_fixed(&self, region: &Spans) -> i64 {
+        match &self.prefix {
+            Some(p) if p.is_fresh() => p.sum(region),
+            _ => {
+                let cols = self.geometry.cols;
+                let mut s = 0;
+                for (r, a, b) in region.iter() {
+                    for &t in &self.theta[r * cols + a as usize..r * cols + b as usize] {
+                        s += to_fixed(1.0 - t);
+                    }
+                }
+                s
+            }
+        }
+    }
+
+    fn gain_sum(&self, region: &Spans) -> f64 {
+        self.lambda * self.uncertainty_sum(region)
+    }
 }
 
 impl LearningMap for Grid {
     #[inline]
     fn visit(&mut self, cell: usize) {
         self.theta[cell] = self.learned(self.theta[cell]);
+        if let Some(p) = &mut self.prefix {
+            let cols = self.geometry.cols;
+            p.mark(cell / cols, cell % cols, cell % cols + 1);
+        }
     }
 
     fn decay(&mut self) {
         if self.decay > 0.0 {
             let k = 1.0 - self.decay;
             self.theta.iter_mut().for_each(|t| *t *= k);
+            if let Some(p) = &mut self.prefix {
+                p.all_stale = true;
+            }
         }
     }
 }
@@ -150,6 +387,7 @@ impl LearningMap for Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::map::{to_fixed, SearchMap, Spans};
 
     #[test]
     fn learning_sequence_is_the_chapters() {
@@ -183,6 +421,80 @@ mod tests {
         let mut m = Grid::new(g, vec![1.0], 0.5, 0.1);
         m.decay();
         assert!((m.certainty(0) - 0.9).abs() < 1e-15);
+    }
+
+    /// Random row spans of a `cols`-wide grid.
+    fn random_region(rng: &mut crate::rng::Stream, g: &GridGeometry) -> Spans {
+        let mut r = Spans::default();
+        let r0 = rng.below(g.rows as u64) as usize;
+        let n = 1 + rng.below((g.rows - r0) as u64) as usize;
+        r.start(r0);
+        for _ in 0..n {
+            let a = rng.below(g.cols as u64 + 1) as u32;
+            let b = rng.below(g.cols as u64 + 1) as u32;
+            r.push(a.min(b), a.max(b));
+        }
+        r.trim();
+        r
+    }
+
+    #[test]
+    fn prefix_sums_equal_a_cell_scan_as_the_map_learns() {
+        let mut rng = crate::rng::Stream::derive(11, "prefix", 0);
+        // Row lengths around the block sizes (8 to 64 cells).
+        for cols in [1usize, 7, 8, 9, 63, 64, 65, 130, 200, 4100] {
+            let rows = if cols > 1000 { 3 } else { 17 };
+            let g = GridGeometry::new(cols as f64, rows as f64, 1.0);
+            let theta: Vec<f64> = (0..g.len()).map(|_| rng.range(0.0, 1.0)).collect();
+            let mut plain = Grid::new(g.clone(), theta.clone(), 0.3, 0.01);
+            let mut fast = Grid::new(g.clone(), theta, 0.3, 0.01).with_prefix();
+            for round in 0..40 {
+                for _ in 0..rng.below(30) {
+                    let row = rng.below(rows as u64) as usize;
+                    let a = rng.below(cols as u64) as u32;
+                    let b = (a + 1 + rng.below(5) as u32).min(cols as u32);
+                    plain.visit_span(row, a, b);
+                    fast.visit_span(row, a, b);
+                    let c = rng.below(g.len() as u64) as usize;
+                    plain.visit(c);
+                    fast.visit(c);
+                }
+                if round % 13 == 12 {
+                    plain.decay();
+                    fast.decay();
+                }
+                fast.refresh();
+                assert_eq!(plain.values(), fast.values());
+                for _ in 0..10 {
+                    let r = random_region(&mut rng, &g);
+                    let scan = plain.uncertainty_fixed(&r);
+                    assert_eq!(fast.uncertainty_fixed(&r), scan, "cols {cols} {r:?}");
+                    let mut by_cell = 0;
+                    r.for_each_cell(cols, |c| by_cell += to_fixed(1.0 - plain.certainty(c)));
+                    assert_eq!(scan, by_cell);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fixed_point_sums_of_halving_certainties_are_exact() {
+        // lambda = 0.5 keeps every certainty a multiple of 2^-k: the fixed
+        // sum is the exact sum, as a plain float sum of them is.
+        let g = GridGeometry::new(40.0, 1.0, 1.0);
+        let mut m = Grid::new(g.clone(), vec![0.0; 40], 0.5, 0.0).with_prefix();
+        for c in 0..40 {
+            for _ in 0..(c % 30) {
+                m.visit(c);
+            }
+        }
+        m.refresh();
+        let mut r = Spans::default();
+        r.start(0);
+        r.push(0, 40);
+        let float: f64 = m.values().iter().map(|t| 1.0 - t).sum();
+        assert_eq!(m.uncertainty_sum(&r), float);
+        assert_eq!(m.gain_sum(&r), 0.5 * float);
     }
 
     #[test]

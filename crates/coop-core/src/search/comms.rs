@@ -24,7 +24,8 @@ pub struct Message {
     pub sender: usize,
     /// Receiving vehicle.
     pub receiver: usize,
-    /// Cells the sender sensed since its previous message, one entry per visit.
+    /// Cells the sender sensed since its previous message, one entry per
+    /// visit (empty for a broadcast to [`EVERYONE`]).
     pub cells: Arc<Vec<u32>>,
     /// The sender's plan point and heading.
     pub path: KnownPath,
@@ -77,15 +78,11 @@ impl Comms {
     }
 
     /// Queues one broadcast that reaches all `n - 1` other vehicles at once
-    /// (receiver [`EVERYONE`]); only for an ideal channel.
-    pub fn broadcast_to_all(
-        &mut self,
-        now: u64,
-        sender: usize,
-        n: usize,
-        cells: Arc<Vec<u32>>,
-        path: KnownPath,
-    ) {
+    /// (receiver [`EVERYONE`]); only for an ideal channel. Its cells stay
+    /// with the sender (see [`super::knowledge::Pending`]), so the message
+    /// carries none. Returns whether a message was queued (not for a lone
+    /// vehicle).
+    pub fn broadcast_to_all(&mut self, now: u64, sender: usize, n: usize, path: KnownPath) -> bool {
         debug_assert!(self.is_ideal());
         self.sent += n.saturating_sub(1) as u64;
         if n > 1 {
@@ -93,10 +90,11 @@ impl Comms {
                 deliver_at: now + self.delay,
                 sender,
                 receiver: EVERYONE,
-                cells,
+                cells: Arc::default(),
                 path,
             });
         }
+        n > 1
     }
 
     /// Whether step `k` (just completed) ends with an exchange.

@@ -10,10 +10,10 @@
 //! every candidate. J_C1 is normalised in log space, exp(gamma0 |F| (c_j -
 //! max c)), which is the same ratio but cannot overflow for large forces.
 
-use crate::geom::{heading_of, wrap_angle, Vec2};
-use crate::map::SearchMap;
+use crate::geom::{heading_of, unit, wrap_angle, Vec2};
+use crate::map::{SearchMap, Spans};
 
-use super::sensor::{for_each_sweep_cell, for_each_triangle_cell};
+use super::sensor::{sweep_spans, triangle_spans_axis};
 
 /// The raw and normalised terms for one candidate.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -26,29 +26,51 @@ pub struct Terms {
     pub c1_cos: f64,
 }
 
-/// J_S1 (eq. 4) for the move `p0` -> `p1`.
-pub fn j_s1(map: &impl SearchMap, p0: Vec2, p1: Vec2, swath: f64) -> f64 {
-    let mut s = 0.0;
-    for_each_sweep_cell(map.geometry(), p0, p1, swath, |c| s += map.visit_gain(c));
-    s
+/// J_S1 (eq. 4) for the move `p0` -> `p1`; `region` is scratch space and
+/// holds the sweep rectangle afterwards.
+pub fn j_s1(map: &impl SearchMap, p0: Vec2, p1: Vec2, swath: f64, region: &mut Spans) -> f64 {
+    sweep_spans(map.geometry(), p0, p1, swath, region);
+    map.gain_sum(region)
 }
 
-/// J_S2 (eq. 5) for the triangle ahead of `apex` along `heading`.
-pub fn j_s2(map: &impl SearchMap, apex: Vec2, heading: f64, length: f64, half_angle: f64) -> f64 {
-    let mut s = 0.0;
-    for_each_triangle_cell(map.geometry(), apex, heading, length, half_angle, |c| {
-        s += 1.0 - map.certainty(c)
-    });
-    s
+/// J_S2 (eq. 5) for the triangle ahead of `apex` along `heading`, with
+/// `tan_half` = tan(half-angle); `region` holds the triangle afterwards.
+pub fn j_s2(
+    map: &impl SearchMap,
+    apex: Vec2,
+    heading: f64,
+    length: f64,
+    tan_half: f64,
+    region: &mut Spans,
+) -> f64 {
+    j_s2_axis(map, apex, unit(heading), length, tan_half, region)
+}
+
+/// [`j_s2`] with the axis given as the unit vector `dir` = unit(heading).
+pub fn j_s2_axis(
+    map: &impl SearchMap,
+    apex: Vec2,
+    dir: Vec2,
+    length: f64,
+    tan_half: f64,
+    region: &mut Spans,
+) -> f64 {
+    triangle_spans_axis(map.geometry(), apex, dir, length, tan_half, region);
+    map.uncertainty_sum(region)
 }
 
 /// cos(theta_i(j) / 2) for a candidate heading under force `force` (1 without force).
 pub fn c1_cos(force: Vec2, heading: f64) -> f64 {
-    if force.norm() == 0.0 {
-        return 1.0;
+    c1_cos_from((force.norm() != 0.0).then(|| heading_of(force)), heading)
+}
+
+/// [`c1_cos`] given the force's bearing (`None` without force).
+#[inline]
+pub fn c1_cos_from(bearing: Option<f64>, heading: f64) -> f64 {
+    match bearing {
+        None => 1.0,
+        Some(b) => (wrap_angle(heading - b) / 2.0).cos(),
     }
-    let theta = wrap_angle(heading - heading_of(force));
-    (theta / 2.0).cos()
 }
 
 /// J_C1 (eq. 6), unnormalised.
@@ -89,8 +111,10 @@ mod tests {
         let g = GridGeometry::new(20.0, 20.0, 1.0);
         let m = Grid::new(g, vec![0.0; 400], 0.5, 0.0);
         // 2 x 8 cells, each gains 0.5.
-        let s = j_s1(&m, Vec2::new(5.0, 10.0), Vec2::new(7.0, 10.0), 8.0);
+        let mut r = Spans::default();
+        let s = j_s1(&m, Vec2::new(5.0, 10.0), Vec2::new(7.0, 10.0), 8.0, &mut r);
         assert_eq!(s, 8.0);
+        assert_eq!(r.cell_count(), 16);
     }
 
     #[test]

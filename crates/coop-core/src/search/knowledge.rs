@@ -9,36 +9,16 @@
 //! team needs one map plus a few pending cells per vehicle instead of one
 //! map per vehicle (memory O(cells + N · pending), not O(N · cells)), and a
 //! broadcast is applied once, not once per receiver. The values are
-//! bit-for-bit those of per-vehicle maps (tests/knowledge.rs).
+//! bit-for-bit those of per-vehicle maps (tests/knowledge.rs), and so are
+//! the planner's region sums: they are exact fixed-point integers
+//! ([`crate::map::FIXED_BITS`]), the shared map's prefix sums less the
+//! vehicle's pending visits inside the region.
 //!
 //! Any other channel, or a decaying map, keeps one dense map per vehicle.
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::collections::VecDeque;
 
-use crate::map::{Grid, GridGeometry, LearningMap, SearchMap};
-
-/// A fast hasher for cell indices (multiplicative, not DoS-resistant:
-/// the keys are our own).
-#[derive(Default, Clone, Copy)]
-pub struct CellHasher(u64);
-
-impl Hasher for CellHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0.rotate_left(5) ^ u64::from(b)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-        }
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.0 = u64::from(i).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    }
-}
-
-/// Cell index -> number of visits.
-pub type CellCounts = HashMap<u32, u16, BuildHasherDefault<CellHasher>>;
+use crate::map::{to_fixed, Grid, GridGeometry, SearchMap, Spans};
 
 /// A vehicle's own knowledge.
 #[derive(Clone, Debug)]
@@ -46,40 +26,128 @@ pub enum OwnMap {
     /// A dense map of everything the vehicle knows.
     Dense(Grid),
     /// The vehicle's visits not yet delivered to the others.
-    Pending(CellCounts),
+    Pending(Pending),
 }
 
-/// The shared part of the team's knowledge, in shared mode.
-#[derive(Clone, Debug)]
-pub struct SharedMap {
-    /// Every delivered visit applied.
-    pub base: Grid,
-    /// Per cell: how many vehicles hold pending visits of it.
-    pub holders: Vec<u16>,
+/// One vehicle's visits not yet delivered to the others: the footprint of
+/// each step (its row spans), oldest first. A footprint is usually a few
+/// dozen cells and a vehicle holds at most a few messages' worth, so this
+/// is small; a message delivers the oldest footprints it covers at once.
+#[derive(Clone, Debug, Default)]
+pub struct Pending {
+    steps: VecDeque<Spans>,
+    /// Footprints in each message sent but not yet delivered, oldest first.
+    sent: VecDeque<usize>,
+    /// Footprints sensed since the last message.
+    unsent: usize,
+    spare: Vec<Spans>,
+    /// The box around every pending footprint: rows, then columns.
+    rows: (usize, usize),
+    cols: (u32, u32),
 }
 
-impl SharedMap {
-    /// Records one visit of `cell` by the vehicle holding `pending`.
-    pub fn sense(&mut self, pending: &mut CellCounts, cell: u32) {
-        let n = pending.entry(cell).or_insert(0);
-        if *n == 0 {
-            self.holders[cell as usize] += 1;
+impl Pending {
+    /// Records one step's sensed footprint.
+    pub fn sense(&mut self, footprint: &Spans) {
+        if footprint.is_empty() {
+            return;
         }
-        *n = n.saturating_add(1);
+        let mut s = self.spare.pop().unwrap_or_default();
+        s.clone_from(footprint);
+        self.steps.push_back(s);
+        self.unsent += 1;
+        self.update_box();
     }
 
-    /// Applies a delivered message of `cells` from the vehicle holding `pending`.
-    pub fn deliver(&mut self, pending: &mut CellCounts, cells: &[u32]) {
-        for &c in cells {
-            self.base.visit(c as usize);
-            if let Some(n) = pending.get_mut(&c) {
-                *n -= 1;
-                if *n == 0 {
-                    pending.remove(&c);
-                    self.holders[c as usize] -= 1;
+    fn update_box(&mut self) {
+        self.rows = (usize::MAX, 0);
+        self.cols = (u32::MAX, 0);
+        for s in &self.steps {
+            self.rows = (
+                self.rows.0.min(s.rows().start),
+                self.rows.1.max(s.rows().end),
+            );
+            self.cols = (self.cols.0.min(s.col_lo), self.cols.1.max(s.col_hi));
+        }
+    }
+
+    /// Whether `region`'s box meets the box of the pending footprints.
+    #[inline]
+    fn box_meets(&self, region: &Spans) -> bool {
+        let r = region.rows();
+        r.start < self.rows.1
+            && self.rows.0 < r.end
+            && region.col_lo < self.cols.1
+            && self.cols.0 < region.col_hi
+    }
+
+    /// Closes the footprints since the last message into one message.
+    pub fn send(&mut self) {
+        self.sent.push_back(self.unsent);
+        self.unsent = 0;
+    }
+
+    /// Applies the oldest sent message's visits to the shared `base`.
+    pub fn deliver_oldest(&mut self, base: &mut Grid) {
+        let k = self.sent.pop_front().expect("a message was sent");
+        for _ in 0..k {
+            let s = self.steps.pop_front().expect("its footprints are pending");
+            for (r, a, b) in s.iter() {
+                base.visit_span(r, a, b);
+            }
+            self.spare.push(s);
+        }
+        self.update_box();
+    }
+
+    /// Pending visits of the cell at (`row`, `col`).
+    pub fn count(&self, row: usize, col: u32) -> usize {
+        self.steps.iter().filter(|s| s.contains(row, col)).count()
+    }
+
+    /// Pending visits in all.
+    pub fn visits(&self) -> usize {
+        self.steps.iter().map(Spans::cell_count).sum()
+    }
+
+    /// How much less uncertainty `region` holds on the vehicle's map than
+    /// on `base` (fixed point): for each pending visit inside the region,
+    /// the fall in its cell's uncertainty, the visits of a cell taken in
+    /// the order they were sensed. Only footprints whose box meets the
+    /// region are looked at, and within them only the rows in common.
+    pub fn correction(&self, base: &Grid, region: &Spans) -> i64 {
+        if !self.box_meets(region) {
+            return 0;
+        }
+        let cols = base.geometry().cols;
+        let mut corr = 0;
+        for (j, step) in self.steps.iter().enumerate() {
+            if !step.boxes_meet(region) {
+                continue;
+            }
+            let (r0, r1) = (
+                step.rows().start.max(region.rows().start),
+                step.rows().end.min(region.rows().end),
+            );
+            for r in r0..r1 {
+                let (a, b) = region.span(r);
+                let (c, d) = step.span(r);
+                for col in a.max(c)..b.min(d) {
+                    let earlier = self
+                        .steps
+                        .iter()
+                        .take(j)
+                        .filter(|s| s.contains(r, col))
+                        .count();
+                    let mut t = base.certainty(r * cols + col as usize);
+                    for _ in 0..earlier {
+                        t = base.learned(t);
+                    }
+                    corr += to_fixed(1.0 - t) - to_fixed(1.0 - base.learned(t));
                 }
             }
         }
+        corr
     }
 }
 
@@ -90,19 +158,19 @@ pub enum KnownMap<'a> {
     Dense(&'a Grid),
     /// The shared map with its pending visits on top.
     Shared {
-        /// The shared part.
-        shared: &'a SharedMap,
+        /// Every delivered visit applied.
+        base: &'a Grid,
         /// The vehicle's pending visits.
-        pending: &'a CellCounts,
+        pending: &'a Pending,
     },
 }
 
 impl<'a> KnownMap<'a> {
-    /// The view of `own` (with `shared` in shared mode).
-    pub fn of(own: &'a OwnMap, shared: Option<&'a SharedMap>) -> Self {
-        match (own, shared) {
+    /// The view of `own` (with the shared map `base` in shared mode).
+    pub fn of(own: &'a OwnMap, base: Option<&'a Grid>) -> Self {
+        match (own, base) {
             (OwnMap::Dense(g), _) => KnownMap::Dense(g),
-            (OwnMap::Pending(p), Some(shared)) => KnownMap::Shared { shared, pending: p },
+            (OwnMap::Pending(p), Some(base)) => KnownMap::Shared { base, pending: p },
             (OwnMap::Pending(_), None) => unreachable!("pending visits need the shared map"),
         }
     }
@@ -119,7 +187,7 @@ impl SearchMap for KnownMap<'_> {
     fn geometry(&self) -> &GridGeometry {
         match self {
             KnownMap::Dense(g) => g.geometry(),
-            KnownMap::Shared { shared, .. } => shared.base.geometry(),
+            KnownMap::Shared { base, .. } => base.geometry(),
         }
     }
 
@@ -127,14 +195,11 @@ impl SearchMap for KnownMap<'_> {
     fn certainty(&self, cell: usize) -> f64 {
         match self {
             KnownMap::Dense(g) => g.certainty(cell),
-            KnownMap::Shared { shared, pending } => {
-                let mut t = shared.base.certainty(cell);
-                if shared.holders[cell] > 0 {
-                    if let Some(&k) = pending.get(&(cell as u32)) {
-                        for _ in 0..k {
-                            t = shared.base.learned(t);
-                        }
-                    }
+            KnownMap::Shared { base, pending } => {
+                let cols = base.geometry().cols;
+                let mut t = base.certainty(cell);
+                for _ in 0..pending.count(cell / cols, (cell % cols) as u32) {
+                    t = base.learned(t);
                 }
                 t
             }
@@ -145,7 +210,95 @@ impl SearchMap for KnownMap<'_> {
     fn visit_gain(&self, cell: usize) -> f64 {
         match self {
             KnownMap::Dense(g) => g.visit_gain(cell),
-            KnownMap::Shared { shared, .. } => shared.base.gain_at(self.certainty(cell)),
+            KnownMap::Shared { base, .. } => base.gain_at(self.certainty(cell)),
+        }
+    }
+
+    fn uncertainty_fixed(&self, region: &Spans) -> i64 {
+        match self {
+            KnownMap::Dense(g) => g.uncertainty_fixed(region),
+            KnownMap::Shared { base, pending } => {
+                base.uncertainty_fixed(region) - pending.correction(base, region)
+            }
+        }
+    }
+
+    fn gain_sum(&self, region: &Spans) -> f64 {
+        let lambda = match self {
+            KnownMap::Dense(g) => g.learning_rate(),
+            KnownMap::Shared { base, .. } => base.learning_rate(),
+        };
+        lambda * self.uncertainty_sum(region)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::{unit, Vec2};
+    use crate::rng::Stream;
+    use crate::search::sensor::{sweep_spans, triangle_spans};
+
+    #[test]
+    fn region_sums_of_the_shared_view_equal_those_of_a_dense_map() {
+        let g = GridGeometry::new(60.0, 50.0, 1.0);
+        let mut rng = Stream::derive(5, "pending", 0);
+        for lambda in [0.5, 0.37, 1.0] {
+            let theta: Vec<f64> = (0..g.len()).map(|_| rng.range(0.0, 1.0)).collect();
+            let mut base = Grid::new(g.clone(), theta.clone(), lambda, 0.0).with_prefix();
+            let mut dense = Grid::new(g.clone(), theta, lambda, 0.0).with_prefix();
+            let mut pending = Pending::default();
+            // A vehicle turning in a tight circle revisits its own cells.
+            let mut p = Vec2::new(30.0, 25.0);
+            let mut h = 0.3f64;
+            let mut foot = Spans::default();
+            for step in 0..40 {
+                h += 0.9;
+                let q = p + unit(h) * 2.0;
+                sweep_spans(&g, p, q, 8.0, &mut foot);
+                pending.sense(&foot);
+                for (r, a, b) in foot.iter() {
+                    dense.visit_span(r, a, b);
+                }
+                p = q;
+                if step % 6 == 5 {
+                    pending.send();
+                }
+                if step % 12 == 11 {
+                    pending.deliver_oldest(&mut base);
+                }
+                base.refresh();
+                dense.refresh();
+                let view = KnownMap::Shared {
+                    base: &base,
+                    pending: &pending,
+                };
+                let mut region = Spans::default();
+                for _ in 0..8 {
+                    let apex = Vec2::new(rng.range(10.0, 50.0), rng.range(10.0, 40.0));
+                    triangle_spans(&g, apex, rng.range(-4.0, 4.0), 20.0, 0.5, &mut region);
+                    let want = KnownMap::Dense(&dense).uncertainty_fixed(&region);
+                    assert_eq!(view.uncertainty_fixed(&region), want, "lambda {lambda}");
+                    let mut by_cell = 0;
+                    region.for_each_cell(g.cols, |c| by_cell += to_fixed(1.0 - view.certainty(c)));
+                    assert_eq!(by_cell, want);
+                }
+            }
+            assert!(pending.visits() > 0, "some visits still pending");
+            for c in 0..g.len() {
+                let view = KnownMap::Shared {
+                    base: &base,
+                    pending: &pending,
+                };
+                assert_eq!(view.certainty(c), dense.certainty(c));
+            }
+            // Delivering the rest leaves nothing pending and the same map.
+            pending.send();
+            while !pending.sent.is_empty() {
+                pending.deliver_oldest(&mut base);
+            }
+            assert_eq!(pending.visits(), 0);
+            assert_eq!(base.values(), dense.values());
         }
     }
 }

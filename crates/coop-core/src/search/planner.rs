@@ -8,9 +8,9 @@
 //! ahead, turning only where the boundary rule demands.
 
 use crate::geom::Vec2;
-use crate::map::SearchMap;
+use crate::map::{SearchMap, Spans};
 
-use super::cost::{c1_cos, j_s1, j_s2, weighted, Terms};
+use super::cost::{c1_cos_from, j_s1, j_s2_axis, weighted, Terms};
 use super::rivaling::{KnownPath, RivalingForce};
 use super::vehicle::{choose, Candidate, Kinematics, Pose};
 
@@ -40,6 +40,26 @@ pub struct Scratch {
     feasible: Vec<Candidate>,
     terms: Vec<Terms>,
     scores: Vec<f64>,
+    region: Spans,
+    /// Each feasible candidate's sweep rectangle (S1).
+    sweeps: Vec<Spans>,
+    /// Which of `sweeps` belongs to the last chosen move, if computed.
+    chosen_sweep: Option<usize>,
+}
+
+impl Scratch {
+    /// Moves the sweep rectangle of the last decision's chosen move into
+    /// `out` (the cells the sensor will visit when the move is flown);
+    /// false when the decision did not compute it.
+    pub fn take_chosen_sweep(&mut self, out: &mut Spans) -> bool {
+        match self.chosen_sweep.take() {
+            Some(i) => {
+                std::mem::swap(&mut self.sweeps[i], out);
+                true
+            }
+            None => false,
+        }
+    }
 }
 
 /// What one decision found, for logs and tests.
@@ -62,6 +82,7 @@ impl LookaheadPlanner {
         s: &mut Scratch,
     ) -> Decision {
         let force = self.rivaling.total(origin.pos, origin.heading, others);
+        s.chosen_sweep = None;
         kin.candidates(origin, &mut s.cands);
         s.feasible.clear();
         s.feasible
@@ -73,25 +94,31 @@ impl LookaheadPlanner {
             };
         }
         s.terms.clear();
-        for c in &s.feasible {
+        let tan_half = self.ahead_half_angle.tan();
+        let bearing = (force.norm() != 0.0).then(|| crate::geom::heading_of(force));
+        if s.sweeps.len() < s.feasible.len() {
+            s.sweeps.resize_with(s.feasible.len(), Spans::default);
+        }
+        for (c, sweep) in s.feasible.iter().zip(&mut s.sweeps) {
             s.terms.push(Terms {
                 s1: if self.weights[0] > 0.0 {
-                    j_s1(map, origin.pos, c.pose.pos, self.swath)
+                    j_s1(map, origin.pos, c.pose.pos, self.swath, sweep)
                 } else {
                     0.0
                 },
                 s2: if self.weights[1] > 0.0 {
-                    j_s2(
+                    j_s2_axis(
                         map,
                         c.pose.pos,
-                        c.pose.heading,
+                        c.dir,
                         self.ahead_length,
-                        self.ahead_half_angle,
+                        tan_half,
+                        &mut s.region,
                     )
                 } else {
                     0.0
                 },
-                c1_cos: c1_cos(force, c.pose.heading),
+                c1_cos: c1_cos_from(bearing, c.pose.heading),
             });
         }
         weighted(
@@ -116,6 +143,9 @@ impl LookaheadPlanner {
                 .expect("candidate from list");
             scores[i]
         });
+        if self.weights[0] > 0.0 {
+            s.chosen_sweep = feasible.iter().position(|f| f.index == chosen.index);
+        }
         Decision { chosen, force }
     }
 

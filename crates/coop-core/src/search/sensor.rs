@@ -5,73 +5,397 @@
 //! The sweep rectangle is half-open along the track and across it
 //! (0 <= s < |p(k+1) - p(k)|, -W/2 <= t < W/2), so a straight flight tiles
 //! the ground without counting any cell twice.
+//!
+//! Both regions are convex, so they are built as row [`Spans`]: per row the
+//! interval of columns follows from the region's edges in closed form. The
+//! per-cell predicates ([`sweep_contains`], [`triangle_contains`]) stay the
+//! definition: a row whose computed edge falls within a tiny margin of a
+//! cell centre (where rounding could decide) is rebuilt by testing its cells
+//! with them, so the spans hold exactly the cells a scan of every cell would
+//! find (tested against such a scan below).
 
 use crate::geom::{unit, Vec2};
-use crate::map::GridGeometry;
+use crate::map::{GridGeometry, Spans};
 
-/// Calls `f` with every cell whose centre lies in the sweep rectangle of
-/// width `swath` from `p0` to `p1`.
-#[inline]
-pub fn for_each_sweep_cell(
+/// Relative margin, in cell units per unit of coordinate magnitude, within
+/// which a row is decided cell by cell. Rounding in the predicates is about
+/// 1e-15 of the magnitude, so this leaves a factor of a million to spare.
+const MARGIN: f64 = 1e-9;
+
+/// The sweep rectangle from `p0` to `p1`: its unit track `u`, normal `n`,
+/// length and half-width.
+#[derive(Clone, Copy, Debug)]
+struct Sweep {
+    p0: Vec2,
+    u: Vec2,
+    n: Vec2,
+    len: f64,
+    h: f64,
+}
+
+impl Sweep {
+    fn new(p0: Vec2, p1: Vec2, swath: f64) -> Option<Self> {
+        let d = p1 - p0;
+        let len = d.norm();
+        if len == 0.0 {
+            return None;
+        }
+        let u = d / len;
+        Some(Self {
+            p0,
+            u,
+            n: Vec2::new(-u.y, u.x),
+            len,
+            h: swath / 2.0,
+        })
+    }
+
+    #[inline]
+    fn contains(&self, g: &GridGeometry, ix: usize, iy: usize) -> bool {
+        let cy = (iy as f64 + 0.5) * g.cell;
+        let c = Vec2::new((ix as f64 + 0.5) * g.cell, cy) - self.p0;
+        let s = c.dot(&self.u);
+        let t = c.dot(&self.n);
+        s >= 0.0 && s < self.len && t >= -self.h && t < self.h
+    }
+}
+
+/// The triangle with apex `apex`, axis `u`, length and tan(half-angle).
+#[derive(Clone, Copy, Debug)]
+struct Triangle {
+    apex: Vec2,
+    u: Vec2,
+    n: Vec2,
+    len: f64,
+    tan: f64,
+}
+
+impl Triangle {
+    fn new(apex: Vec2, heading: f64, length: f64, half_angle: f64) -> Self {
+        Self::with_axis(apex, unit(heading), length, half_angle.tan())
+    }
+
+    fn with_axis(apex: Vec2, u: Vec2, len: f64, tan: f64) -> Self {
+        Self {
+            apex,
+            u,
+            n: Vec2::new(-u.y, u.x),
+            len,
+            tan,
+        }
+    }
+
+    #[inline]
+    fn contains(&self, g: &GridGeometry, ix: usize, iy: usize) -> bool {
+        let cy = (iy as f64 + 0.5) * g.cell;
+        let c = Vec2::new((ix as f64 + 0.5) * g.cell, cy) - self.apex;
+        let s = c.dot(&self.u);
+        s >= 0.0 && s <= self.len && c.dot(&self.n).abs() <= s * self.tan
+    }
+
+    fn corners(&self) -> [Vec2; 3] {
+        let far = self.apex + self.u * self.len;
+        let w = self.n * (self.len * self.tan);
+        [self.apex, far + w, far - w]
+    }
+}
+
+/// Whether the centre of cell (`ix`, `iy`) lies in the sweep rectangle of
+/// width `swath` from `p0` to `p1` (the definition the spans reproduce).
+pub fn sweep_contains(
     g: &GridGeometry,
     p0: Vec2,
     p1: Vec2,
     swath: f64,
-    mut f: impl FnMut(usize),
+    ix: usize,
+    iy: usize,
+) -> bool {
+    Sweep::new(p0, p1, swath).is_some_and(|s| s.contains(g, ix, iy))
+}
+
+/// Whether the centre of cell (`ix`, `iy`) lies in the triangle with apex
+/// `apex`, axis `heading`, length `length` and half-angle `half_angle`.
+pub fn triangle_contains(
+    g: &GridGeometry,
+    apex: Vec2,
+    heading: f64,
+    length: f64,
+    half_angle: f64,
+    ix: usize,
+    iy: usize,
+) -> bool {
+    length > 0.0 && Triangle::new(apex, heading, length, half_angle).contains(g, ix, iy)
+}
+
+/// An edge nearly parallel to the rows: lo - m <= dy * wy <= hi + m,
+/// rows within `m` of either bound decided cell by cell.
+#[derive(Clone, Copy, Debug)]
+struct Flat {
+    wy: f64,
+    lo: f64,
+    hi: f64,
+    m: f64,
+}
+
+/// Most bounds a region has on each side (two per band).
+const MAX_BOUNDS: usize = 4;
+
+/// Fills `out` with the rows of the convex region `lo_j <= (c - o) . w_j <=
+/// hi_j` (`raw`, world units) inside the bounding box of `corners`,
+/// deciding rows near a cell centre with `exact`. `scale` multiplies the
+/// rounding margin (for predicates that scale a coordinate).
+fn fill(
+    g: &GridGeometry,
+    o: Vec2,
+    raw: &[(Vec2, f64, f64)],
+    corners: &[Vec2],
+    scale: f64,
+    exact: impl Fn(usize, usize) -> bool,
+    out: &mut Spans,
 ) {
-    let d = p1 - p0;
-    let len = d.norm();
-    if len == 0.0 {
+    let (lo, hi) = bounds(corners);
+    // Rounding in the predicates, in cell units.
+    let mut mag = o.x.abs().max(o.y.abs());
+    for c in corners {
+        mag = mag.max(c.x.abs()).max(c.y.abs());
+    }
+    let inv_cell = 1.0 / g.cell;
+    let eps_l = MARGIN * (1.0 + mag * inv_cell) * scale;
+    // The box of the corners, widened by a row or column where its edge
+    // lies within rounding of a cell centre (the predicate decides there).
+    let widen = |r: std::ops::Range<usize>, lo: f64, hi: f64, n: usize| {
+        let near = |v: f64| near_integer(v / g.cell - 0.5, eps_l);
+        let start = if near(lo) {
+            r.start.saturating_sub(1)
+        } else {
+            r.start
+        };
+        let end = if near(hi) { (r.end + 1).min(n) } else { r.end };
+        start..end.max(start)
+    };
+    let rows = widen(g.row_range(lo.y, hi.y), lo.y, hi.y, g.rows);
+    let cols = widen(g.col_range(lo.x, hi.x), lo.x, hi.x, g.cols);
+    out.start(rows.start);
+    if cols.is_empty() || rows.is_empty() {
+        out.clear();
         return;
     }
-    let u = d / len;
-    let n = Vec2::new(-u.y, u.x);
-    let h = swath / 2.0;
-    let corners = [p0 + n * h, p1 + n * h, p1 - n * h, p0 - n * h];
-    let (lo, hi) = bounds(&corners);
-    for iy in g.row_range(lo.y, hi.y) {
-        let cy = (iy as f64 + 0.5) * g.cell;
-        for ix in g.col_range(lo.x, hi.x) {
-            let c = Vec2::new((ix as f64 + 0.5) * g.cell, cy) - p0;
-            let s = c.dot(&u);
-            let t = c.dot(&n);
-            if s >= 0.0 && s < len && t >= -h && t < h {
-                f(iy * g.cols + ix);
+    let (c0, c1) = (cols.start as f64, cols.end as f64);
+    let ox = o.x * inv_cell;
+    let oy = o.y * inv_cell;
+    let maxdx = (c0 - ox).abs().max((c1 - ox).abs()) + 1.0;
+    // Per row, with dy the row centre's offset from o: the x bounds are
+    // (in the column coordinate f = x - 0.5, so column ix is inside when
+    // ceil(f_lo) <= ix <= floor(f_hi)) f = alpha + beta * dy.
+    let mut lower = [(f64::NEG_INFINITY, 0.0); MAX_BOUNDS];
+    let mut upper = [(f64::INFINITY, 0.0); MAX_BOUNDS];
+    let (mut nl, mut nu) = (0, 0);
+    let mut flats = [Flat {
+        wy: 0.0,
+        lo: 0.0,
+        hi: 0.0,
+        m: 0.0,
+    }; MAX_BOUNDS];
+    let mut nf = 0;
+    let mut eps_x: f64 = 0.0;
+    for &(w, l, h) in raw {
+        let (l, h) = (l * inv_cell, h * inv_cell);
+        if w.x.abs() * 1e-3 <= eps_l {
+            flats[nf] = Flat {
+                wy: w.y,
+                lo: l,
+                hi: h,
+                m: eps_l + w.x.abs() * maxdx,
+            };
+            nf += 1;
+            continue;
+        }
+        // (x - ox) w.x + dy w.y in [l, h]  <=>  x in [ox + (l - dy w.y) / w.x, ...].
+        let inv = 1.0 / w.x;
+        eps_x = eps_x.max(eps_l * inv.abs());
+        let beta = -w.y * inv;
+        let at = |bound: f64| (ox - 0.5 + bound * inv, beta);
+        let (from, to) = if inv > 0.0 { (l, h) } else { (h, l) };
+        if from.is_finite() {
+            lower[nl] = at(from);
+            nl += 1;
+        }
+        if to.is_finite() {
+            upper[nu] = at(to);
+            nu += 1;
+        }
+    }
+    let flats = &flats[..nf];
+    let lower = &lower[..nl];
+    let upper = &upper[..nu];
+    // Bounds are clamped to half-integers just outside the box: never near a
+    // centre, and their ceil / floor land on the box's first / last column.
+    let (b_lo, b_hi) = (c0 - 0.5, c1 - 0.5);
+    out.cols.reserve(rows.len());
+    for iy in rows {
+        let dy = iy as f64 + 0.5 - oy;
+        let mut near = false;
+        let mut empty = false;
+        for f in flats {
+            let t = dy * f.wy;
+            if t < f.lo - f.m || t > f.hi + f.m {
+                empty = true;
+            } else if (t - f.lo).abs() <= f.m || (t - f.hi).abs() <= f.m {
+                near = true;
             }
         }
+        let mut fl = b_lo;
+        for &(a, b) in lower {
+            let v = a + b * dy;
+            fl = if v > fl { v } else { fl };
+        }
+        let mut fh = b_hi;
+        for &(a, b) in upper {
+            let v = a + b * dy;
+            fh = if v < fh { v } else { fh };
+        }
+        let fl = if fl < b_hi { fl } else { b_hi };
+        let fh = if fh > b_lo { fh } else { b_lo };
+        let (rl, dl) = round_split(fl);
+        let (rh, dh) = round_split(fh);
+        if empty {
+            out.push(0, 0);
+            continue;
+        }
+        if near || dl.abs() <= eps_x || dh.abs() <= eps_x {
+            let (a, b) = exact_span(cols.clone(), |ix| exact(ix, iy));
+            out.push(a, b);
+            continue;
+        }
+        // Away from a centre, ceil(fl) and floor(fh) follow from the rounding.
+        let a = rl + i64::from(dl > 0.0);
+        let b = rh - i64::from(dh < 0.0) + 1;
+        out.push(a as u32, b.max(a) as u32);
+    }
+    out.trim();
+}
+
+/// Whether `f` lies within `eps` of an integer.
+#[inline]
+fn near_integer(f: f64, eps: f64) -> bool {
+    if !f.is_finite() || f.abs() >= 1e15 {
+        return false;
+    }
+    let (_, d) = round_split(f);
+    d.abs() <= eps
+}
+
+/// `f` (|f| < 2^50) as its nearest integer and the remainder `f - round(f)`.
+#[inline]
+fn round_split(f: f64) -> (i64, f64) {
+    // Adding 1.5 * 2^52 rounds to an integer held in the low mantissa bits.
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let m = f + MAGIC;
+    let r = m - MAGIC;
+    ((m.to_bits() as i64) - (MAGIC.to_bits() as i64), f - r)
+}
+
+/// The first and one past the last column of `cols` for which `inside` holds.
+fn exact_span(cols: std::ops::Range<usize>, inside: impl Fn(usize) -> bool) -> (u32, u32) {
+    let mut it = cols.clone().filter(|&ix| inside(ix));
+    match it.next() {
+        Some(a) => {
+            let b = cols.rev().find(|&ix| inside(ix)).expect("a is inside");
+            debug_assert!((a..=b).all(&inside), "a convex region's row is one run");
+            (a as u32, b as u32 + 1)
+        }
+        None => (0, 0),
     }
 }
 
+/// The sweep rectangle of width `swath` from `p0` to `p1` as row spans.
+pub fn sweep_spans(g: &GridGeometry, p0: Vec2, p1: Vec2, swath: f64, out: &mut Spans) {
+    let Some(s) = Sweep::new(p0, p1, swath) else {
+        out.clear();
+        return;
+    };
+    let w = s.n * s.h;
+    let corners = [p0 + w, p1 + w, p1 - w, p0 - w];
+    let bands = [(s.u, 0.0, s.len), (s.n, -s.h, s.h)];
+    fill(
+        g,
+        p0,
+        &bands,
+        &corners,
+        1.0,
+        |ix, iy| s.contains(g, ix, iy),
+        out,
+    );
+}
+
+/// The triangle with apex `apex`, axis along `heading`, length `length` and
+/// half-angle `half_angle` as row spans.
+pub fn triangle_spans(
+    g: &GridGeometry,
+    apex: Vec2,
+    heading: f64,
+    length: f64,
+    half_angle: f64,
+    out: &mut Spans,
+) {
+    triangle_spans_axis(g, apex, unit(heading), length, half_angle.tan(), out);
+}
+
+/// As [`triangle_spans`], with the axis `u` = unit(heading) and tan(half-angle) given.
+pub fn triangle_spans_axis(
+    g: &GridGeometry,
+    apex: Vec2,
+    u: Vec2,
+    length: f64,
+    tan: f64,
+    out: &mut Spans,
+) {
+    if length <= 0.0 {
+        out.clear();
+        return;
+    }
+    let t = Triangle::with_axis(apex, u, length, tan);
+    let inf = f64::INFINITY;
+    // |t| <= s tan as two edges: (n - tan u) . c <= 0 and (-n - tan u) . c <= 0.
+    let bands = [
+        (t.u, 0.0, t.len),
+        (t.n - t.u * t.tan, -inf, 0.0),
+        (-t.n - t.u * t.tan, -inf, 0.0),
+    ];
+    let corners = t.corners();
+    fill(
+        g,
+        apex,
+        &bands,
+        &corners,
+        1.0 + tan,
+        |ix, iy| t.contains(g, ix, iy),
+        out,
+    );
+}
+
+/// Calls `f` with every cell whose centre lies in the sweep rectangle of
+/// width `swath` from `p0` to `p1`, in row-major order.
+pub fn for_each_sweep_cell(g: &GridGeometry, p0: Vec2, p1: Vec2, swath: f64, f: impl FnMut(usize)) {
+    let mut s = Spans::default();
+    sweep_spans(g, p0, p1, swath, &mut s);
+    s.for_each_cell(g.cols, f);
+}
+
 /// Calls `f` with every cell whose centre lies in the triangle with apex
-/// `apex`, axis along `heading`, length `length` and half-angle `half_angle`.
-#[inline]
+/// `apex`, axis along `heading`, length `length` and half-angle
+/// `half_angle`, in row-major order.
 pub fn for_each_triangle_cell(
     g: &GridGeometry,
     apex: Vec2,
     heading: f64,
     length: f64,
     half_angle: f64,
-    mut f: impl FnMut(usize),
+    f: impl FnMut(usize),
 ) {
-    if length <= 0.0 {
-        return;
-    }
-    let u = unit(heading);
-    let n = Vec2::new(-u.y, u.x);
-    let tan = half_angle.tan();
-    let far = apex + u * length;
-    let corners = [apex, far + n * (length * tan), far - n * (length * tan)];
-    let (lo, hi) = bounds(&corners);
-    for iy in g.row_range(lo.y, hi.y) {
-        let cy = (iy as f64 + 0.5) * g.cell;
-        for ix in g.col_range(lo.x, hi.x) {
-            let c = Vec2::new((ix as f64 + 0.5) * g.cell, cy) - apex;
-            let s = c.dot(&u);
-            if s >= 0.0 && s <= length && c.dot(&n).abs() <= s * tan {
-                f(iy * g.cols + ix);
-            }
-        }
-    }
+    let mut s = Spans::default();
+    triangle_spans(g, apex, heading, length, half_angle, &mut s);
+    s.for_each_cell(g.cols, f);
 }
 
 /// The four corners of the sweep rectangle, for drawing.
@@ -161,10 +485,18 @@ mod tests {
 
     #[test]
     fn regions_find_exactly_the_cells_of_a_full_scan() {
-        let g = GridGeometry::new(60.0, 40.0, 1.0);
         let mut rng = crate::rng::Stream::derive(3, "spans", 0);
-        for _ in 0..3000 {
+        for i in 0..4000 {
+            // Unit cells, and cells whose size does not divide evenly.
+            let cell = [1.0, 0.5, 2.5, 0.3][i % 4];
+            let g = GridGeometry::new(60.0, 40.0, cell);
             let p0 = Vec2::new(rng.range(-5.0, 65.0), rng.range(-5.0, 45.0));
+            // Positions on cell centres and edges, where rounding decides.
+            let p0 = if rng.chance(0.2) {
+                (p0 / cell).map(|v| v.round() + 0.5 * rng.below(2) as f64) * cell
+            } else {
+                p0
+            };
             let h = rng.range(-4.0, 4.0);
             // Include axis-aligned and integer-aligned cases.
             let h = if rng.chance(0.2) {
@@ -177,16 +509,27 @@ mod tests {
             } else {
                 p0
             };
-            let len = rng.range(0.5, 25.0);
-            let swath = rng.range(0.5, 12.0);
+            let (len, swath) = if rng.chance(0.2) {
+                (rng.below(25) as f64 + 1.0, rng.below(12) as f64 + 1.0)
+            } else {
+                (rng.range(0.5, 25.0), rng.range(0.5, 12.0))
+            };
             let p1 = p0 + unit(h) * len;
             let mut got = Vec::new();
             for_each_sweep_cell(&g, p0, p1, swath, |c| got.push(c));
-            assert_eq!(got, brute_sweep(&g, p0, p1, swath));
+            assert_eq!(
+                got,
+                brute_sweep(&g, p0, p1, swath),
+                "sweep {cell} {p0:?} {h} {len} {swath}"
+            );
             let half = rng.range(0.0, 1.4);
             let mut got = Vec::new();
             for_each_triangle_cell(&g, p0, h, len, half, |c| got.push(c));
-            assert_eq!(got, brute_triangle(&g, p0, h, len, half));
+            assert_eq!(
+                got,
+                brute_triangle(&g, p0, h, len, half),
+                "triangle {cell} {p0:?} {h} {len} {half}"
+            );
         }
     }
 

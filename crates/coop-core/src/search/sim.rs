@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::geom::Vec2;
-use crate::map::{prior, Grid, GridGeometry, LearningMap, SearchMap};
+use crate::map::{prior, Grid, GridGeometry, LearningMap, SearchMap, Spans};
 use crate::record::{Array, Column, VariantResult};
 use crate::rng::Stream;
 use crate::scenario::search::{SearchOptions, Strategy};
@@ -25,11 +25,11 @@ use crate::Control;
 use super::baseline::{random_move, Zamboni};
 use super::comms::{Comms, EVERYONE};
 use super::frames;
-use super::knowledge::{CellCounts, KnownMap, OwnMap, SharedMap};
+use super::knowledge::{KnownMap, OwnMap, Pending};
 use super::path_index::PathIndex;
 use super::planner::{LookaheadPlanner, Scratch};
 use super::rivaling::{KnownPath, RivalingForce};
-use super::sensor::for_each_sweep_cell;
+use super::sensor::sweep_spans;
 use super::vehicle::{Candidate, Kinematics, Pose};
 
 /// Vehicle counts from which decisions run in parallel.
@@ -46,6 +46,11 @@ pub struct Vehicle {
     pub pose: Pose,
     /// p(k+1), ..., p(k+q) for the planner; empty for the baselines.
     pub plan: VecDeque<Pose>,
+    /// For each planned move, its sweep rectangle if the planner computed
+    /// it (the a priori first q moves have none).
+    plan_sweeps: VecDeque<Option<Spans>>,
+    /// Spare region buffers, so planning and sensing do not allocate.
+    spare: Vec<Spans>,
     /// The vehicle's own knowledge (see [`SearchSim::known_map`]).
     own: OwnMap,
     /// The last plan point received from each other vehicle (dense mode;
@@ -57,6 +62,7 @@ pub struct Vehicle {
     pub last_move: (Vec2, Vec2),
     outbox: Vec<u32>,
     sensed: Vec<u32>,
+    footprint: Spans,
     rng: Stream,
     zamboni: Option<Zamboni>,
     scratch: Scratch,
@@ -92,7 +98,8 @@ pub struct SearchSim {
     /// The vehicles, by id.
     pub vehicles: Vec<Vehicle>,
     team: Grid,
-    shared: Option<SharedMap>,
+    /// In shared mode: every delivered visit applied (with prefix sums).
+    shared: Option<Grid>,
     known_shared: Vec<Option<KnownPath>>,
     path_index: PathIndex,
     decay: f64,
@@ -164,14 +171,15 @@ impl SearchSim {
             Stream::derive(seed, "comms", 0),
         );
         let use_shared = knowledge == Knowledge::Auto && shared_knowledge_applies(o);
-        let shared = use_shared.then(|| SharedMap {
-            base: Grid::new(
+        let plans = var.strategy == Strategy::Planner;
+        let planning_map = |g: Grid| if plans { g.with_prefix() } else { g };
+        let shared = use_shared.then(|| {
+            planning_map(Grid::new(
                 geometry.clone(),
                 theta0.clone(),
                 o.map.learning_rate,
                 o.map.decay,
-            ),
-            holders: vec![0; geometry.len()],
+            ))
         });
         let sector = o.region.width / n as f64;
         let vehicles = (0..n)
@@ -210,14 +218,14 @@ impl SearchSim {
                     pose,
                     plan,
                     own: if use_shared {
-                        OwnMap::Pending(CellCounts::default())
+                        OwnMap::Pending(Pending::default())
                     } else {
-                        OwnMap::Dense(Grid::new(
+                        OwnMap::Dense(planning_map(Grid::new(
                             geometry.clone(),
                             theta0.clone(),
                             o.map.learning_rate,
                             o.map.decay,
-                        ))
+                        )))
                     },
                     known: if use_shared {
                         Vec::new()
@@ -228,6 +236,9 @@ impl SearchSim {
                     last_move: (pos, pos),
                     outbox: Vec::new(),
                     sensed: Vec::new(),
+                    footprint: Spans::default(),
+                    plan_sweeps: std::iter::repeat_with(|| None).take(q).collect(),
+                    spare: Vec::new(),
                     rng: Stream::derive(seed, &format!("random/{variant}"), i as u64),
                     zamboni,
                     scratch: Scratch::default(),
@@ -313,14 +324,14 @@ impl SearchSim {
         let k = self.step;
         for m in self.comms.due(k) {
             if m.receiver == EVERYONE {
-                let shared = self
+                let base = self
                     .shared
                     .as_mut()
                     .expect("broadcasts to all only in shared mode");
                 let OwnMap::Pending(pending) = &mut self.vehicles[m.sender].own else {
                     unreachable!("shared mode keeps pending visits")
                 };
-                shared.deliver(pending, &m.cells);
+                pending.deliver_oldest(base);
                 self.known_shared[m.sender] = Some(m.path);
             } else {
                 let v = &mut self.vehicles[m.receiver];
@@ -333,7 +344,8 @@ impl SearchSim {
                 v.known[m.sender] = Some(m.path);
             }
         }
-        if self.shared.is_some() {
+        if let Some(base) = &mut self.shared {
+            base.refresh();
             self.path_index.rebuild(&self.known_shared);
         }
         let params = &self.params;
@@ -353,16 +365,6 @@ impl SearchSim {
         }
         for v in &mut self.vehicles {
             let id = v.id as u32;
-            match &mut v.own {
-                OwnMap::Dense(map) => v.sensed.iter().for_each(|&c| map.visit(c as usize)),
-                OwnMap::Pending(pending) => {
-                    let shared = self
-                        .shared
-                        .as_mut()
-                        .expect("pending visits need the shared map");
-                    v.sensed.iter().for_each(|&c| shared.sense(pending, c));
-                }
-            }
             for &c in &v.sensed {
                 let c = c as usize;
                 self.uncertainty_sum -= self.team.visit_gain(c);
@@ -394,11 +396,19 @@ impl SearchSim {
             let positions: Vec<Vec2> = self.vehicles.iter().map(|v| v.pose.pos).collect();
             let n = self.vehicles.len();
             for v in &mut self.vehicles {
-                let cells = Arc::new(std::mem::take(&mut v.outbox));
-                if self.shared.is_some() {
-                    self.comms
-                        .broadcast_to_all(self.step, v.id, n, cells, v.plan_point());
+                if let Some(base) = &mut self.shared {
+                    let path = v.plan_point();
+                    let OwnMap::Pending(pending) = &mut v.own else {
+                        unreachable!("shared mode keeps pending visits")
+                    };
+                    pending.send();
+                    if !self.comms.broadcast_to_all(self.step, v.id, n, path) {
+                        // Nobody to tell: the lone vehicle's view is the same
+                        // with its visits moved into the base map.
+                        pending.deliver_oldest(base);
+                    }
                 } else {
+                    let cells = Arc::new(std::mem::take(&mut v.outbox));
                     self.comms.broadcast(
                         self.step,
                         v.id,
@@ -474,7 +484,7 @@ pub enum Knowledge {
 }
 
 /// The shared map, the plan points everyone knows and their index.
-type Shared<'a> = (&'a SharedMap, &'a [Option<KnownPath>], &'a PathIndex);
+type Shared<'a> = (&'a Grid, &'a [Option<KnownPath>], &'a PathIndex);
 
 fn decide_and_sense(
     p: &Params,
@@ -482,6 +492,9 @@ fn decide_and_sense(
     shared: Option<Shared<'_>>,
     v: &mut Vehicle,
 ) {
+    if let OwnMap::Dense(map) = &mut v.own {
+        map.refresh();
+    }
     let next = match p.strategy {
         Strategy::Planner => {
             let origin = *v.plan.back().expect("q >= 1 keeps the plan non-empty");
@@ -506,6 +519,13 @@ fn decide_and_sense(
             };
             v.force = d.force;
             v.plan.push_back(d.chosen.pose);
+            let mut sweep = v.spare.pop().unwrap_or_default();
+            if v.scratch.take_chosen_sweep(&mut sweep) {
+                v.plan_sweeps.push_back(Some(sweep));
+            } else {
+                v.spare.push(sweep);
+                v.plan_sweeps.push_back(None);
+            }
             v.plan.pop_front().expect("plan holds q + 1 poses")
         }
         Strategy::Random => {
@@ -519,10 +539,38 @@ fn decide_and_sense(
         }
     };
     let from = v.pose.pos;
+    // The planner's S1 rectangle for this move, from the same two points
+    // with the same swath, is the footprint; otherwise it is computed here.
+    let planned = if p.strategy == Strategy::Planner {
+        v.plan_sweeps.pop_front().flatten()
+    } else {
+        None
+    };
+    match planned {
+        Some(s) => {
+            debug_assert_eq!(s, {
+                let mut check = Spans::default();
+                sweep_spans(geometry, from, next.pos, p.swath, &mut check);
+                check
+            });
+            let old = std::mem::replace(&mut v.footprint, s);
+            v.spare.push(old);
+        }
+        None => sweep_spans(geometry, from, next.pos, p.swath, &mut v.footprint),
+    }
     v.sensed.clear();
     let sensed = &mut v.sensed;
-    for_each_sweep_cell(geometry, from, next.pos, p.swath, |c| sensed.push(c as u32));
-    v.outbox.extend_from_slice(&v.sensed);
+    v.footprint
+        .for_each_cell(geometry.cols, |c| sensed.push(c as u32));
+    match &mut v.own {
+        OwnMap::Dense(map) => {
+            for (r, a, b) in v.footprint.iter() {
+                map.visit_span(r, a, b);
+            }
+            v.outbox.extend_from_slice(&v.sensed);
+        }
+        OwnMap::Pending(pending) => pending.sense(&v.footprint),
+    }
     v.last_move = (from, next.pos);
     v.pose = next;
 }

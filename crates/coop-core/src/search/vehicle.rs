@@ -30,6 +30,8 @@ pub struct Candidate {
     pub turn: f64,
     /// The pose after the move.
     pub pose: Pose,
+    /// unit(pose.heading), the direction of the move.
+    pub dir: Vec2,
     /// Whether the move obeys the boundary rule.
     pub feasible: bool,
 }
@@ -49,6 +51,9 @@ pub struct Kinematics {
     pub width: f64,
     /// Region height.
     pub height: f64,
+    /// cos and sin of the offset from a heading to its left full-turn
+    /// circle's centre, theta_m / 2 + pi / 2 (the right one is the mirror).
+    circle_offset: (f64, f64),
 }
 
 impl Kinematics {
@@ -67,6 +72,7 @@ impl Kinematics {
         } else {
             f64::INFINITY
         };
+        let off = turn_limit / 2.0 + std::f64::consts::FRAC_PI_2;
         Self {
             step,
             turn_limit,
@@ -74,6 +80,7 @@ impl Kinematics {
             turn_radius,
             width,
             height,
+            circle_offset: (off.cos(), off.sin()),
         }
     }
 
@@ -107,20 +114,68 @@ impl Kinematics {
         self.circle_inside(left) || self.circle_inside(right)
     }
 
+    /// [`Kinematics::feasible`] for a pose whose unit heading `dir` is known.
+    ///
+    /// The circle centres are first placed by rotating `dir` (no sine or
+    /// cosine); only when a centre lands within a tiny margin of where the
+    /// rule flips is it recomputed exactly as [`Kinematics::feasible`] does,
+    /// so the answer is the same.
+    pub fn feasible_dir(&self, pose: Pose, dir: Vec2) -> bool {
+        if !self.inside(pose.pos) {
+            return false;
+        }
+        if !self.turn_radius.is_finite() {
+            return true;
+        }
+        let r = self.turn_radius;
+        let (c, s) = self.circle_offset;
+        let margin = 1e-9 * (1.0 + r + self.width + self.height);
+        let left = pose.pos + Vec2::new(c * dir.x - s * dir.y, s * dir.x + c * dir.y) * r;
+        let right = pose.pos + Vec2::new(c * dir.x + s * dir.y, -s * dir.x + c * dir.y) * r;
+        match (
+            self.circle_clearance(left, margin),
+            self.circle_clearance(right, margin),
+        ) {
+            (Some(true), _) | (_, Some(true)) => true,
+            (Some(false), Some(false)) => false,
+            _ => self.feasible(pose),
+        }
+    }
+
+    /// Whether the full-turn circle at `c` lies in the region, when that
+    /// holds or fails by more than `margin`.
+    #[inline]
+    fn circle_clearance(&self, c: Vec2, margin: f64) -> Option<bool> {
+        let r = self.turn_radius;
+        let gap = (c.x - r)
+            .min(self.width - (c.x + r))
+            .min(c.y - r)
+            .min(self.height - (c.y + r));
+        if gap > margin {
+            Some(true)
+        } else if gap < -margin {
+            Some(false)
+        } else {
+            None
+        }
+    }
+
     /// The m candidate moves from `pose`, right to left.
     pub fn candidates(&self, pose: Pose, out: &mut Vec<Candidate>) {
         out.clear();
         for (index, &turn) in self.turns.iter().enumerate() {
             let heading = wrap_angle(pose.heading + turn);
+            let dir = unit(heading);
             let next = Pose {
-                pos: pose.pos + unit(heading) * self.step,
+                pos: pose.pos + dir * self.step,
                 heading,
             };
             out.push(Candidate {
                 index,
                 turn,
                 pose: next,
-                feasible: self.feasible(next),
+                dir,
+                feasible: self.feasible_dir(next, dir),
             });
         }
     }
@@ -187,6 +242,39 @@ mod tests {
 
     fn kin() -> Kinematics {
         Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 200.0, 200.0)
+    }
+
+    #[test]
+    fn feasibility_from_the_direction_is_the_boundary_rule() {
+        let mut rng = crate::rng::Stream::derive(9, "feasible", 0);
+        for (limit, m) in [(15.0, 3), (5.0, 5), (45.0, 2), (0.0, 3)] {
+            let k = Kinematics::new(2.0, 1.0, f64::to_radians(limit), m, 200.0, 150.0);
+            for i in 0..20_000 {
+                // Near the edges, where the circles touch the boundary.
+                let r = k.turn_radius.min(100.0);
+                let x = if i % 2 == 0 {
+                    rng.range(-1.0, 2.0 * r + 3.0)
+                } else {
+                    rng.range(0.0, 200.0)
+                };
+                let y = rng.range(-1.0, 151.0);
+                let heading = rng.range(-4.0, 4.0);
+                let heading = if rng.chance(0.1) {
+                    (heading * 2.0).round() * FRAC_PI_2 / 2.0
+                } else {
+                    heading
+                };
+                let pose = Pose {
+                    pos: Vec2::new(x, y),
+                    heading,
+                };
+                assert_eq!(
+                    k.feasible_dir(pose, unit(heading)),
+                    k.feasible(pose),
+                    "{pose:?}"
+                );
+            }
+        }
     }
 
     #[test]

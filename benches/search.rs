@@ -7,9 +7,10 @@ use std::hint::black_box;
 use std::path::Path;
 
 use coop_core::geom::Vec2;
-use coop_core::map::{Grid, GridGeometry, LearningMap};
+use coop_core::map::{Grid, GridGeometry, LearningMap, SearchMap, Spans};
 use coop_core::search::planner::{LookaheadPlanner, Scratch};
 use coop_core::search::rivaling::{KnownPath, RivalingForce};
+use coop_core::search::sensor::{sweep_spans, triangle_spans};
 use coop_core::search::vehicle::{Kinematics, Pose};
 use coop_core::search::SearchSim;
 use coop_core::{Control, RunOptions, Scenario};
@@ -52,7 +53,8 @@ fn candidates(c: &mut Criterion) {
     let theta: Vec<f64> = (0..g.len())
         .map(|i| ((i * 37) % 100) as f64 / 100.0)
         .collect();
-    let map = Grid::new(g, theta, 0.5, 0.0);
+    // With prefix sums, as the simulation's planning maps keep them.
+    let map = Grid::new(g, theta, 0.5, 0.0).with_prefix();
     let planner = LookaheadPlanner {
         weights: [0.3125, 0.375, 0.3125],
         swath: 8.0,
@@ -80,6 +82,42 @@ fn candidates(c: &mut Criterion) {
     c.bench_function("planner/decide_m3_S1_S2_C1", |b| {
         b.iter(|| planner.decide(&kin, &map, black_box(origin), &others, &mut s))
     });
+}
+
+fn region_sums(c: &mut Criterion) {
+    let g = GridGeometry::new(200.0, 200.0, 1.0);
+    let theta: Vec<f64> = (0..g.len())
+        .map(|i| ((i * 37) % 100) as f64 / 100.0)
+        .collect();
+    let map = Grid::new(g.clone(), theta, 0.5, 0.0).with_prefix();
+    let mut r = Spans::default();
+    let mut h = 0.0f64;
+    let mut group = c.benchmark_group("regions");
+    // The S2 triangle of high_uncertainty_5: length 20, half-angle 30 deg.
+    group.bench_function("s2_triangle_spans_and_sum", |b| {
+        b.iter(|| {
+            h += 0.1;
+            triangle_spans(
+                &g,
+                Vec2::new(100.0, 100.0),
+                h,
+                20.0,
+                30f64.to_radians(),
+                &mut r,
+            );
+            map.uncertainty_sum(&r)
+        })
+    });
+    // The S1 sweep of one move: 2 units long, swath 8.
+    group.bench_function("s1_sweep_spans_and_sum", |b| {
+        b.iter(|| {
+            h += 0.1;
+            let p0 = Vec2::new(100.0, 100.0);
+            sweep_spans(&g, p0, p0 + coop_core::geom::unit(h) * 2.0, 8.0, &mut r);
+            map.gain_sum(&r)
+        })
+    });
+    group.finish();
 }
 
 fn full_step(c: &mut Criterion) {
@@ -138,6 +176,7 @@ criterion_group!(
     benches,
     map_visit,
     candidates,
+    region_sums,
     full_step,
     whole_variant,
     sweep_throughput

@@ -164,7 +164,7 @@ fn fill(
     // The box of the corners, widened by a row or column where its edge
     // lies within rounding of a cell centre (the predicate decides there).
     let widen = |r: std::ops::Range<usize>, lo: f64, hi: f64, n: usize| {
-        let near = |v: f64| near_integer(v / g.cell - 0.5, eps_l);
+        let near = |v: f64| near_integer(v * inv_cell - 0.5, eps_l);
         let start = if near(lo) {
             r.start.saturating_sub(1)
         } else {

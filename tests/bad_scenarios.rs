@@ -130,6 +130,50 @@ fn impossible_values_name_their_keys_and_lines() {
 }
 
 #[test]
+fn dense_maps_beyond_the_memory_cap_are_refused_naming_the_count() {
+    // 8000 x 6000 cells, three vehicles with their own maps (lossy channel):
+    // with prefix sums for the planner, 7 values per cell exceed 2^28.
+    let o = |extra: &[(&str, &str)]| {
+        let v: Vec<(String, String)> = [
+            ("region.width", "8000"),
+            ("region.height", "6000"),
+            ("comms.loss", "0.1"),
+        ]
+        .iter()
+        .chain(extra)
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+        v
+    };
+    let e = Scenario::load(common::SMALL_SEARCH, &o(&[])).expect_err("over the cap");
+    let p = e
+        .problems
+        .iter()
+        .find(|p| p.path == "vehicles.count")
+        .expect("the count is named");
+    assert!(p.message.contains("prefix sums"), "{}", p.message);
+    // Without a planner variant the same maps fit (4 values per cell).
+    let baselines = o(&[("variants.cooperative.strategy", "\"zamboni\"")]);
+    Scenario::load(common::SMALL_SEARCH, &baselines).expect("within the cap without prefix sums");
+    // A range limit, however large, still keeps per-vehicle maps (only its
+    // absence, with no loss or jitter, shares one map), so the cap applies.
+    let ranged: Vec<(String, String)> = [
+        ("region.width", "8000"),
+        ("region.height", "6000"),
+        ("comms.loss", "0.0"),
+        ("comms.delay_jitter", "0"),
+        ("comms.range", "1e9"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    assert!(
+        Scenario::load(common::SMALL_SEARCH, &ranged).is_err(),
+        "a range limit keeps per-vehicle maps"
+    );
+}
+
+#[test]
 fn toml_syntax_errors_give_the_line() {
     let t = with("count = 3", "count = = 3");
     let (_, line, msg) = first_problem(&t);

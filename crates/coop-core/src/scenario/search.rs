@@ -79,7 +79,8 @@ pub const MAX_CELLS: u64 = 1 << 26;
 
 /// The most map values all vehicles' maps may hold together when each
 /// vehicle keeps its own dense map (a lossy, ranged, jittered or decaying
-/// run; an ideal channel shares one map, see `search::knowledge`).
+/// run; an ideal channel shares one map, see `search::knowledge`). A
+/// planner variant's map counts twice: it also keeps prefix sums.
 pub const MAX_MAP_VALUES: u64 = 1 << 28;
 
 /// A whole search scenario.
@@ -411,16 +412,24 @@ impl SearchOptions {
                     "region.cell_size",
                     format!("gives {cells} map cells; at most {MAX_CELLS} are supported"),
                 );
-            } else if !crate::search::sim::shared_knowledge_applies(self)
-                && cells * (f64::from(self.vehicles.count) + 1.0) > MAX_MAP_VALUES as f64
-            {
-                c.fail(
-                    "vehicles.count",
-                    format!(
-                        "{} vehicles each keep their own {cells}-cell map (a lossy, ranged, jittered or decaying run): more than {MAX_MAP_VALUES} map values in all",
-                        self.vehicles.count
-                    ),
-                );
+            } else if !crate::search::sim::shared_knowledge_applies(self) {
+                // A planner's map also keeps one prefix sum per cell.
+                let plans = self
+                    .variants
+                    .values()
+                    .any(|v| v.strategy == Strategy::Planner);
+                let per_map = if plans { 2.0 } else { 1.0 };
+                if cells * (f64::from(self.vehicles.count) * per_map + 1.0) > MAX_MAP_VALUES as f64
+                {
+                    c.fail(
+                        "vehicles.count",
+                        format!(
+                            "{} vehicles each keep their own {cells}-cell map{} (a lossy, ranged, jittered or decaying run): more than {MAX_MAP_VALUES} map values in all",
+                            self.vehicles.count,
+                            if plans { " and its prefix sums" } else { "" }
+                        ),
+                    );
+                }
             }
             for (key, len) in [("region.width", r.width), ("region.height", r.height)] {
                 let n = len / r.cell_size;

@@ -81,6 +81,9 @@ pub fn polygon_area2(poly: &[Vec2]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
     #[test]
     fn wrap_angle_is_the_rem_euclid_rule() {
         let reference = |a: f64| {
@@ -109,9 +112,6 @@ mod tests {
             assert_eq!(wrap_angle(a).to_bits(), reference(a).to_bits(), "{a}");
         }
     }
-
-    use super::*;
-    use std::f64::consts::PI;
 
     #[test]
     fn wrap_and_heading() {

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 
 use base64::Engine;
 use coop_core::record::mcap::{LogContents, LoggedMessage};
-use coop_core::record::{Array, Column, VariantResult};
+use coop_core::record::{Array, Column, RunResult, VariantResult};
 use coop_core::Scenario;
 use indexmap::IndexMap;
 use serde_json::Value;
@@ -280,12 +280,14 @@ pub fn result_from_log(c: LogContents, log_path: String) -> Result<RunData, Stri
         });
     }
     Ok(RunData {
-        scenario: meta(&c, "scenario")?.to_owned(),
-        kind: meta(&c, "kind")?.to_owned(),
-        seed: parse_u64(&c, "seed")?,
-        steps: parse_u64(&c, "steps")?,
-        resolved_toml: toml,
-        variants,
+        run: RunResult {
+            scenario: meta(&c, "scenario")?.to_owned(),
+            kind: meta(&c, "kind")?.to_owned(),
+            seed: parse_u64(&c, "seed")?,
+            steps: parse_u64(&c, "steps")?,
+            resolved_toml: toml,
+            variants,
+        },
         stored_summary: Some(summary),
         channels: c.channels,
         log_path: Some(log_path),

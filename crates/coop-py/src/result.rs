@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use coop_core::record::mcap::ChannelInfo;
-use coop_core::record::{summary_from_parts, Column, RunResult, VariantResult};
+use coop_core::record::{Column, RunResult, VariantResult};
 use coop_core::search::SearchSim;
 use coop_core::Scenario;
 use pyo3::exceptions::{PyImportError, PyKeyError};
@@ -18,12 +18,8 @@ use crate::scenario::PyScenario;
 
 /// The parts of a run that Python reads (log messages already written).
 pub struct RunData {
-    pub scenario: String,
-    pub kind: String,
-    pub seed: u64,
-    pub steps: u64,
-    pub resolved_toml: String,
-    pub variants: Vec<VariantResult>,
+    /// The run itself, without its log messages.
+    pub run: RunResult,
     /// The summary stored in a log, returned as it is.
     pub stored_summary: Option<Value>,
     /// A log's channels (empty for a run).
@@ -35,17 +31,12 @@ pub struct RunData {
 impl RunData {
     /// A run's result; its log messages are dropped (they were written, or
     /// never asked for).
-    pub fn from_run(mut r: RunResult, log_path: Option<String>) -> Self {
-        for v in &mut r.variants {
+    pub fn from_run(mut run: RunResult, log_path: Option<String>) -> Self {
+        for v in &mut run.variants {
             v.log = Vec::new();
         }
         Self {
-            scenario: r.scenario,
-            kind: r.kind,
-            seed: r.seed,
-            steps: r.steps,
-            resolved_toml: r.resolved_toml,
-            variants: r.variants,
+            run,
             stored_summary: None,
             channels: Vec::new(),
             log_path,
@@ -55,7 +46,7 @@ impl RunData {
     fn summary(&self) -> Value {
         match &self.stored_summary {
             Some(s) => s.clone(),
-            None => summary_from_parts(&self.scenario, self.seed, self.steps, &self.variants),
+            None => self.run.summary(),
         }
     }
 }
@@ -75,6 +66,7 @@ impl PyRunResult {
 
     fn index_of(&self, name: &str) -> PyResult<usize> {
         self.data
+            .run
             .variants
             .iter()
             .position(|v| v.name == name)
@@ -87,7 +79,12 @@ impl PyRunResult {
     }
 
     fn names(&self) -> Vec<String> {
-        self.data.variants.iter().map(|v| v.name.clone()).collect()
+        self.data
+            .run
+            .variants
+            .iter()
+            .map(|v| v.name.clone())
+            .collect()
     }
 }
 
@@ -130,31 +127,31 @@ impl PyRunResult {
     /// The scenario's name.
     #[getter]
     fn scenario(&self) -> &str {
-        &self.data.scenario
+        &self.data.run.scenario
     }
 
     /// `"search"` or `"swarm"`.
     #[getter]
     fn kind(&self) -> &str {
-        &self.data.kind
+        &self.data.run.kind
     }
 
     /// The master seed.
     #[getter]
     fn seed(&self) -> u64 {
-        self.data.seed
+        self.data.run.seed
     }
 
     /// Steps simulated.
     #[getter]
     fn steps(&self) -> u64 {
-        self.data.steps
+        self.data.run.steps
     }
 
     /// The scenario with every default filled in, as TOML.
     #[getter]
     fn resolved_toml(&self) -> &str {
-        &self.data.resolved_toml
+        &self.data.run.resolved_toml
     }
 
     /// The variant names, in scenario order.
@@ -204,15 +201,15 @@ impl PyRunResult {
     }
 
     fn __contains__(&self, name: &str) -> bool {
-        self.data.variants.iter().any(|v| v.name == name)
+        self.data.run.variants.iter().any(|v| v.name == name)
     }
 
     fn __len__(&self) -> usize {
-        self.data.variants.len()
+        self.data.run.variants.len()
     }
 
     fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let items: Vec<PyVariant> = (0..self.data.variants.len())
+        let items: Vec<PyVariant> = (0..self.data.run.variants.len())
             .map(|index| PyVariant {
                 data: Arc::clone(&self.data),
                 index,
@@ -224,7 +221,7 @@ impl PyRunResult {
     /// Every variant's final metrics, as `{variant: {metric: value}}`.
     fn finals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for v in &self.data.variants {
+        for v in &self.data.run.variants {
             d.set_item(&v.name, conv::metrics_to_py(py, &v.final_metrics)?)?;
         }
         Ok(d)
@@ -235,7 +232,7 @@ impl PyRunResult {
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pd = pandas(py)?;
         let frames = PyList::empty(py);
-        for v in &self.data.variants {
+        for v in &self.data.run.variants {
             let cols = PyDict::new(py);
             let names = vec![v.name.as_str(); series_len(v)];
             cols.set_item("variant", names)?;
@@ -251,7 +248,7 @@ impl PyRunResult {
     fn final_to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pd = pandas(py)?;
         let rows = PyList::empty(py);
-        for v in &self.data.variants {
+        for v in &self.data.run.variants {
             let d = PyDict::new(py);
             d.set_item("variant", &v.name)?;
             for (k, x) in &v.final_metrics {
@@ -265,29 +262,35 @@ impl PyRunResult {
     /// The a priori search map S(x, y; theta(0)) (rows x cols, row 0 at
     /// y = 0): the polygons and target prior the vehicles start from.
     fn a_priori_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let s = Scenario::load(&self.data.resolved_toml, &[])
+        let s = Scenario::load(&self.data.run.resolved_toml, &[])
             .map_err(|e| coop_error(py, format!("the result's scenario does not load: {e}")))?;
         let Scenario::Search(o) = &s else {
             return Err(coop_error(py, "a_priori_map() is for search results"));
         };
         let first = s.variant_names().into_iter().next().unwrap_or_default();
-        let sim = SearchSim::new(o, &first, self.data.seed);
+        let sim = SearchSim::new(o, &first, self.data.run.seed);
         let g = sim.geometry();
         conv::buffer_to_py(py, sim.team_map().values().to_vec(), &[g.rows, g.cols])
     }
 
     /// The scenario this result was run from (its resolved TOML).
     fn load_scenario(&self, py: Python<'_>) -> PyResult<PyScenario> {
-        PyScenario::from_parts(py, self.data.resolved_toml.clone(), Vec::new(), None, None)
+        PyScenario::from_parts(
+            py,
+            self.data.run.resolved_toml.clone(),
+            Vec::new(),
+            None,
+            None,
+        )
     }
 
     fn __repr__(&self) -> String {
         format!(
             "Result(scenario={:?}, kind={:?}, seed={}, steps={}, variants={:?})",
-            self.data.scenario,
-            self.data.kind,
-            self.data.seed,
-            self.data.steps,
+            self.data.run.scenario,
+            self.data.run.kind,
+            self.data.run.seed,
+            self.data.run.steps,
             self.names()
         )
     }
@@ -302,7 +305,7 @@ pub struct PyVariant {
 
 impl PyVariant {
     fn v(&self) -> &VariantResult {
-        &self.data.variants[self.index]
+        &self.data.run.variants[self.index]
     }
 
     fn array<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {

@@ -95,8 +95,9 @@ fn ceil_small(x: f64) -> i64 {
 ///
 /// With [`Grid::with_prefix`] the map also keeps per-row prefix sums of the
 /// fixed-point uncertainty (see [`super::FIXED_BITS`]), so a region sum over
-/// row [`Spans`] costs two look-ups per row. Visits mark 64-cell blocks
-/// stale; [`Grid::refresh`] recomputes only those, before the next reads.
+/// row [`Spans`] costs two prefix values per row. Visits mark blocks of 8
+/// to 64 cells stale; [`Grid::refresh`] recomputes only those, before the
+/// next reads.
 #[derive(Clone, Debug)]
 pub struct Grid {
     geometry: GridGeometry,
@@ -294,6 +295,16 @@ impl Grid {
     #[inline]
     pub fn learned(&self, theta: f64) -> f64 {
         (1.0 - self.lambda) * theta + self.lambda
+    }
+
+    /// The certainty after `k` more visits to a cell at `theta`, one
+    /// [`Grid::learned`] at a time (so the same bits as `k` visits).
+    #[inline]
+    pub fn learned_times(&self, mut theta: f64, k: usize) -> f64 {
+        for _ in 0..k {
+            theta = self.learned(theta);
+        }
+        theta
     }
 
     /// The gain one more visit gives a cell at `theta`: lambda (1 - theta).

@@ -11,7 +11,7 @@ use indexmap::IndexMap;
 use serde::Serialize;
 use serde_json::Value;
 
-pub use summary::summary_from_parts;
+use summary::summary_from_parts;
 
 /// One column of a metric series.
 #[derive(Clone, Debug, PartialEq, Serialize)]

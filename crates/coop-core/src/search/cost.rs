@@ -10,7 +10,7 @@
 //! every candidate. J_C1 is normalised in log space, exp(gamma0 |F| (c_j -
 //! max c)), which is the same ratio but cannot overflow for large forces.
 
-use crate::geom::{heading_of, unit, wrap_angle, Vec2};
+use crate::geom::{heading_of, wrap_angle, Vec2};
 use crate::map::{SearchMap, Spans};
 
 use super::sensor::{sweep_spans, triangle_spans_axis};
@@ -33,21 +33,10 @@ pub fn j_s1(map: &impl SearchMap, p0: Vec2, p1: Vec2, swath: f64, region: &mut S
     map.gain_sum(region)
 }
 
-/// J_S2 (eq. 5) for the triangle ahead of `apex` along `heading`, with
-/// `tan_half` = tan(half-angle); `region` holds the triangle afterwards.
+/// J_S2 (eq. 5) for the triangle ahead of `apex` along the unit vector
+/// `dir`, with `tan_half` = tan(half-angle); `region` holds the triangle
+/// afterwards.
 pub fn j_s2(
-    map: &impl SearchMap,
-    apex: Vec2,
-    heading: f64,
-    length: f64,
-    tan_half: f64,
-    region: &mut Spans,
-) -> f64 {
-    j_s2_axis(map, apex, unit(heading), length, tan_half, region)
-}
-
-/// [`j_s2`] with the axis given as the unit vector `dir` = unit(heading).
-pub fn j_s2_axis(
     map: &impl SearchMap,
     apex: Vec2,
     dir: Vec2,

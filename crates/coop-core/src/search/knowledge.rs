@@ -56,9 +56,21 @@ impl Pending {
         s.clone_from(footprint);
         self.steps.push_back(s);
         self.unsent += 1;
-        self.update_box();
+        if self.steps.len() == 1 {
+            self.update_box();
+        } else {
+            self.rows = (
+                self.rows.0.min(footprint.rows().start),
+                self.rows.1.max(footprint.rows().end),
+            );
+            self.cols = (
+                self.cols.0.min(footprint.col_lo),
+                self.cols.1.max(footprint.col_hi),
+            );
+        }
     }
 
+    /// Recomputes the box around the pending footprints.
     fn update_box(&mut self) {
         self.rows = (usize::MAX, 0);
         self.cols = (u32::MAX, 0);
@@ -139,10 +151,7 @@ impl Pending {
                         .take(j)
                         .filter(|s| s.contains(r, col))
                         .count();
-                    let mut t = base.certainty(r * cols + col as usize);
-                    for _ in 0..earlier {
-                        t = base.learned(t);
-                    }
+                    let t = base.learned_times(base.certainty(r * cols + col as usize), earlier);
                     corr += to_fixed(1.0 - t) - to_fixed(1.0 - base.learned(t));
                 }
             }
@@ -197,11 +206,8 @@ impl SearchMap for KnownMap<'_> {
             KnownMap::Dense(g) => g.certainty(cell),
             KnownMap::Shared { base, pending } => {
                 let cols = base.geometry().cols;
-                let mut t = base.certainty(cell);
-                for _ in 0..pending.count(cell / cols, (cell % cols) as u32) {
-                    t = base.learned(t);
-                }
-                t
+                let k = pending.count(cell / cols, (cell % cols) as u32);
+                base.learned_times(base.certainty(cell), k)
             }
         }
     }

@@ -10,7 +10,7 @@
 use crate::geom::Vec2;
 use crate::map::{SearchMap, Spans};
 
-use super::cost::{c1_cos_from, j_s1, j_s2_axis, weighted, Terms};
+use super::cost::{c1_cos_from, j_s1, j_s2, weighted, Terms};
 use super::rivaling::{KnownPath, RivalingForce};
 use super::vehicle::{choose, Candidate, Kinematics, Pose};
 
@@ -107,7 +107,7 @@ impl LookaheadPlanner {
                     0.0
                 },
                 s2: if self.weights[1] > 0.0 {
-                    j_s2_axis(
+                    j_s2(
                         map,
                         c.pose.pos,
                         c.dir,

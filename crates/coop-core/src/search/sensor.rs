@@ -137,7 +137,7 @@ struct Flat {
     m: f64,
 }
 
-/// Most bounds a region has on each side (two per band).
+/// Most edge pairs (bands) a region has; each gives at most one bound per side.
 const MAX_BOUNDS: usize = 4;
 
 /// Fills `out` with the rows of the convex region `lo_j <= (c - o) . w_j <=
@@ -297,8 +297,7 @@ fn round_split(f: f64) -> (i64, f64) {
 
 /// The first and one past the last column of `cols` for which `inside` holds.
 fn exact_span(cols: std::ops::Range<usize>, inside: impl Fn(usize) -> bool) -> (u32, u32) {
-    let mut it = cols.clone().filter(|&ix| inside(ix));
-    match it.next() {
+    match cols.clone().find(|&ix| inside(ix)) {
         Some(a) => {
             let b = cols.rev().find(|&ix| inside(ix)).expect("a is inside");
             debug_assert!((a..=b).all(&inside), "a convex region's row is one run");
@@ -314,8 +313,7 @@ pub fn sweep_spans(g: &GridGeometry, p0: Vec2, p1: Vec2, swath: f64, out: &mut S
         out.clear();
         return;
     };
-    let w = s.n * s.h;
-    let corners = [p0 + w, p1 + w, p1 - w, p0 - w];
+    let corners = sweep_corners(p0, p1, swath);
     let bands = [(s.u, 0.0, s.len), (s.n, -s.h, s.h)];
     fill(
         g,
@@ -456,30 +454,16 @@ mod tests {
         assert!((n as f64 - area).abs() < 0.1 * area, "{n} vs {area}");
     }
 
-    /// Every cell of the grid, tested with the same predicates.
+    /// Every cell of the grid, tested with the defining predicate.
     fn brute_sweep(g: &GridGeometry, p0: Vec2, p1: Vec2, swath: f64) -> Vec<usize> {
-        let d = p1 - p0;
-        let len = d.norm();
-        let u = d / len;
-        let n = Vec2::new(-u.y, u.x);
         (0..g.len())
-            .filter(|&i| {
-                let c = g.center(i) - p0;
-                let (s, t) = (c.dot(&u), c.dot(&n));
-                s >= 0.0 && s < len && t >= -swath / 2.0 && t < swath / 2.0
-            })
+            .filter(|&i| sweep_contains(g, p0, p1, swath, i % g.cols, i / g.cols))
             .collect()
     }
 
     fn brute_triangle(g: &GridGeometry, apex: Vec2, h: f64, len: f64, half: f64) -> Vec<usize> {
-        let u = unit(h);
-        let n = Vec2::new(-u.y, u.x);
         (0..g.len())
-            .filter(|&i| {
-                let c = g.center(i) - apex;
-                let s = c.dot(&u);
-                s >= 0.0 && s <= len && c.dot(&n).abs() <= s * half.tan()
-            })
+            .filter(|&i| triangle_contains(g, apex, h, len, half, i % g.cols, i / g.cols))
             .collect()
     }
 

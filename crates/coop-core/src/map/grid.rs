@@ -62,13 +62,26 @@ impl GridGeometry {
 }
 
 fn axis_range(lo: f64, hi: f64, cell: f64, n: usize) -> std::ops::Range<usize> {
+    centre_range(lo / cell - 0.5, hi / cell - 0.5, n)
+}
+
+/// Indices `i < n` with `a <= i <= b` (`a`, `b` in cell units less 0.5:
+/// the positions of cell centres are the integers).
+pub(crate) fn centre_range(a: f64, b: f64, n: usize) -> std::ops::Range<usize> {
     // Clamped first, so the integer floor and ceil below are exact.
-    let top = n as f64 + 1.0;
-    let a = (lo / cell - 0.5).clamp(-1.0, top);
-    let b = (hi / cell - 0.5).clamp(-1.0, top);
     if a.is_nan() || b.is_nan() {
         return 0..0;
     }
+    let top = n as f64 + 1.0;
+    let clamp = |v: f64| {
+        let v = if v > -1.0 { v } else { -1.0 };
+        if v < top {
+            v
+        } else {
+            top
+        }
+    };
+    let (a, b) = (clamp(a), clamp(b));
     let a = ceil_small(a).max(0);
     let b = (floor_small(b) + 1).min(n as i64);
     if a >= b {
@@ -241,18 +254,19 @@ impl RowPrefix {
         }
     }
 
-    /// The sum of row `row`'s cells before column `j`.
-    #[inline]
-    fn at(&self, row: usize, j: usize) -> i64 {
-        self.before[row * (self.blocks + 1) + (j >> self.shift)]
-            + self.within[row * (self.cols + 1) + j]
-    }
-
     #[inline]
     fn sum(&self, region: &Spans) -> i64 {
+        // Empty rows are (0, 0) and add nothing.
+        let (bpr, wpr) = (self.blocks + 1, self.cols + 1);
+        let (mut ob, mut ow) = (region.row0 * bpr, region.row0 * wpr);
         let mut s = 0;
-        for (r, a, b) in region.iter() {
-            s += self.at(r, b as usize) - self.at(r, a as usize);
+        for &(a, b) in &region.cols {
+            let (a, b) = (a as usize, b as usize);
+            s += self.before[ob + (b >> self.shift)] - self.before[ob + (a >> self.shift)]
+                + self.within[ow + b]
+                - self.within[ow + a];
+            ob += bpr;
+            ow += wpr;
         }
         s
     }

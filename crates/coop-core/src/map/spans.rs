@@ -51,6 +51,31 @@ impl Spans {
         }
     }
 
+    /// Makes `cols`, one entry per row from `row0` on with every empty row
+    /// as `(0, 0)`, a region whose non-empty rows span the columns
+    /// `col_lo..col_hi`: empty rows at both ends are dropped.
+    pub(crate) fn finish(&mut self, row0: usize, col_lo: u32, col_hi: u32) {
+        let Some(first) = self.cols.iter().position(|&(a, b)| a < b) else {
+            self.clear();
+            return;
+        };
+        let last = self.cols.iter().rposition(|&(a, b)| a < b).unwrap_or(first);
+        self.cols.truncate(last + 1);
+        if first > 0 {
+            self.cols.copy_within(first.., 0);
+            self.cols.truncate(last + 1 - first);
+        }
+        self.row0 = row0 + first;
+        self.col_lo = col_lo;
+        self.col_hi = col_hi;
+        debug_assert!(self.cols.iter().all(|&(a, b)| a < b || (a, b) == (0, 0)));
+        debug_assert_eq!(
+            (col_lo, col_hi),
+            self.iter()
+                .fold((u32::MAX, 0), |(l, h), (_, a, b)| (l.min(a), h.max(b)))
+        );
+    }
+
     /// Drops empty rows at the end, so `rows()` is tight.
     pub fn trim(&mut self) {
         while self.cols.last().is_some_and(|&(a, b)| a >= b) {

@@ -15,7 +15,7 @@
 //! find (tested against such a scan below).
 
 use crate::geom::{unit, Vec2};
-use crate::map::{GridGeometry, Spans};
+use crate::map::{centre_range, GridGeometry, Spans};
 
 /// Relative margin, in cell units per unit of coordinate magnitude, within
 /// which a row is decided cell by cell. Rounding in the predicates is about
@@ -153,28 +153,42 @@ fn fill(
     exact: impl Fn(usize, usize) -> bool,
     out: &mut Spans,
 ) {
+    // Non-finite input (which validation keeps out) makes an empty region.
+    let mut total = o.x + o.y;
+    for c in corners {
+        total += c.x + c.y;
+    }
+    if !total.is_finite() {
+        out.clear();
+        return;
+    }
     let (lo, hi) = bounds(corners);
     // Rounding in the predicates, in cell units.
-    let mut mag = o.x.abs().max(o.y.abs());
+    let mut mag = fmax(o.x.abs(), o.y.abs());
     for c in corners {
-        mag = mag.max(c.x.abs()).max(c.y.abs());
+        mag = fmax(mag, fmax(c.x.abs(), c.y.abs()));
     }
     let inv_cell = 1.0 / g.cell;
     let eps_l = MARGIN * (1.0 + mag * inv_cell) * scale;
     // The box of the corners, widened by a row or column where its edge
     // lies within rounding of a cell centre (the predicate decides there).
-    let widen = |r: std::ops::Range<usize>, lo: f64, hi: f64, n: usize| {
-        let near = |v: f64| near_integer(v * inv_cell - 0.5, eps_l);
-        let start = if near(lo) {
+    let axis = |lo: f64, hi: f64, n: usize| {
+        let (a, b) = (lo * inv_cell - 0.5, hi * inv_cell - 0.5);
+        let r = centre_range(a, b, n);
+        let start = if near_integer(a, eps_l) {
             r.start.saturating_sub(1)
         } else {
             r.start
         };
-        let end = if near(hi) { (r.end + 1).min(n) } else { r.end };
+        let end = if near_integer(b, eps_l) {
+            (r.end + 1).min(n)
+        } else {
+            r.end
+        };
         start..end.max(start)
     };
-    let rows = widen(g.row_range(lo.y, hi.y), lo.y, hi.y, g.rows);
-    let cols = widen(g.col_range(lo.x, hi.x), lo.x, hi.x, g.cols);
+    let rows = axis(lo.y, hi.y, g.rows);
+    let cols = axis(lo.x, hi.x, g.cols);
     out.start(rows.start);
     if cols.is_empty() || rows.is_empty() {
         out.clear();
@@ -183,7 +197,7 @@ fn fill(
     let (c0, c1) = (cols.start as f64, cols.end as f64);
     let ox = o.x * inv_cell;
     let oy = o.y * inv_cell;
-    let maxdx = (c0 - ox).abs().max((c1 - ox).abs()) + 1.0;
+    let maxdx = fmax((c0 - ox).abs(), (c1 - ox).abs()) + 1.0;
     // Per row, with dy the row centre's offset from o: the x bounds are
     // (in the column coordinate f = x - 0.5, so column ix is inside when
     // ceil(f_lo) <= ix <= floor(f_hi)) f = alpha + beta * dy.
@@ -212,7 +226,7 @@ fn fill(
         }
         // (x - ox) w.x + dy w.y in [l, h]  <=>  x in [ox + (l - dy w.y) / w.x, ...].
         let inv = 1.0 / w.x;
-        eps_x = eps_x.max(eps_l * inv.abs());
+        eps_x = fmax(eps_x, eps_l * inv.abs());
         let beta = -w.y * inv;
         let at = |bound: f64| (ox - 0.5 + bound * inv, beta);
         let (from, to) = if inv > 0.0 { (l, h) } else { (h, l) };
@@ -226,59 +240,184 @@ fn fill(
         }
     }
     let flats = &flats[..nf];
-    let lower = &lower[..nl];
-    let upper = &upper[..nu];
     // Bounds are clamped to half-integers just outside the box: never near a
     // centre, and their ceil / floor land on the box's first / last column.
     let (b_lo, b_hi) = (c0 - 0.5, c1 - 0.5);
-    out.cols.reserve(rows.len());
-    for iy in rows {
-        let dy = iy as f64 + 0.5 - oy;
-        let mut near = false;
-        let mut empty = false;
-        for f in flats {
-            let t = dy * f.wy;
-            if t < f.lo - f.m || t > f.hi + f.m {
-                empty = true;
-            } else if (t - f.lo).abs() <= f.m || (t - f.hi).abs() <= f.m {
-                near = true;
+    let pass = RowPass {
+        oy,
+        b_lo,
+        b_hi,
+        eps_x,
+        flats,
+        cols,
+    };
+    let ex = |ix: usize, iy: usize| exact(ix, iy);
+    // The usual bound counts fixed at compile time, so the passes unroll.
+    // Unused bounds are the box's own edges (the clamps apply them anyway).
+    let l = |i: usize| if i < nl { lower[i] } else { (b_lo, 0.0) };
+    let u = |i: usize| if i < nu { upper[i] } else { (b_hi, 0.0) };
+    match (nl, nu) {
+        (2, 2) => pass.run([l(0), l(1)], [u(0), u(1)], rows, ex, out),
+        (1, 3) => pass.run([l(0)], [u(0), u(1), u(2)], rows, ex, out),
+        (3, 1) => pass.run([l(0), l(1), l(2)], [u(0)], rows, ex, out),
+        _ => pass.run(
+            [l(0), l(1), l(2), l(3)],
+            [u(0), u(1), u(2), u(3)],
+            rows,
+            ex,
+            out,
+        ),
+    }
+}
+
+/// The row pass of [`fill`].
+struct RowPass<'a> {
+    /// The origin's row coordinate (cell units).
+    oy: f64,
+    /// The box's bounds in the column coordinate.
+    b_lo: f64,
+    b_hi: f64,
+    /// Rows with an end within this of a centre are decided cell by cell.
+    eps_x: f64,
+    flats: &'a [Flat],
+    /// The box's columns.
+    cols: std::ops::Range<usize>,
+}
+
+impl RowPass<'_> {
+    /// Fills `out` with the rows `rows` of the region whose column bounds
+    /// are the largest of `lower` and the smallest of `upper` (each
+    /// `alpha + beta * dy`); `exact(ix, iy)` decides the rows near a centre.
+    #[inline(always)]
+    fn run<const NL: usize, const NU: usize>(
+        &self,
+        lower: [(f64, f64); NL],
+        upper: [(f64, f64); NU],
+        rows: std::ops::Range<usize>,
+        exact: impl Fn(usize, usize) -> bool,
+        out: &mut Spans,
+    ) {
+        let (oy, b_lo, b_hi, eps_x, flats) =
+            (self.oy, self.b_lo, self.b_hi, self.eps_x, self.flats);
+        let cols = &self.cols;
+        let row0 = rows.start;
+        out.cols.resize(rows.len(), (0, 0));
+        // The smallest and one past the largest column of non-empty rows: per
+        // lane as MAGIC + column over the blocks without a near row, and as
+        // integers over the others.
+        let mut lo_f = [f64::INFINITY; LANES];
+        let mut hi_f = [MAGIC; LANES];
+        let (mut lo, mut hi) = (u32::MAX, 0u32);
+        // Rows in blocks of LANES, bound by bound, so each pass over a block is
+        // independent per row and the compiler vectorises it. Every row's value
+        // is computed with the same operations as a row-at-a-time loop.
+        for (k, block) in out.cols.chunks_mut(LANES).enumerate() {
+            let base = (row0 + k * LANES) as f64;
+            let mut dy = [0.0; LANES];
+            for (d, i) in dy.iter_mut().zip(LANE_INDEX) {
+                // Integers below 2^53 add exactly: base + i is the row index.
+                *d = (base + i) + 0.5 - oy;
+            }
+            let mut fl = [b_lo; LANES];
+            for (a, b) in lower {
+                for (f, d) in fl.iter_mut().zip(dy) {
+                    let v = a + b * d;
+                    *f = if v > *f { v } else { *f };
+                }
+            }
+            let mut fh = [b_hi; LANES];
+            for (a, b) in upper {
+                for (f, d) in fh.iter_mut().zip(dy) {
+                    let v = a + b * d;
+                    *f = if v < *f { v } else { *f };
+                }
+            }
+            // ceil(l) and floor(h) + 1 from the rounding, as integers in the low
+            // mantissa bits of MAGIC + value (exact: the values are whole numbers
+            // in [0, 2^32)), and whether either end is near a centre.
+            let mut ca = [0.0f64; LANES];
+            let mut cb = [0.0f64; LANES];
+            let mut near = [false; LANES];
+            for i in 0..LANES {
+                let l = if fl[i] < b_hi { fl[i] } else { b_hi };
+                let h = if fh[i] > b_lo { fh[i] } else { b_lo };
+                let (ml, mh) = (l + MAGIC, h + MAGIC);
+                let (dl, dh) = (l - (ml - MAGIC), h - (mh - MAGIC));
+                near[i] = (dl.abs() <= eps_x) | (dh.abs() <= eps_x);
+                let a = ml + if dl > 0.0 { 1.0 } else { 0.0 };
+                let b = mh + if dh < 0.0 { 0.0 } else { 1.0 };
+                // An empty row is stored as (0, 0): MAGIC's low bits.
+                let keep = b > a;
+                ca[i] = if keep { a } else { MAGIC };
+                cb[i] = if keep { b } else { MAGIC };
+            }
+            let any_near = near.iter().fold(false, |acc, &n| acc | n);
+            if !any_near && flats.is_empty() {
+                // Lanes past the last row (a short last block) do not count.
+                let valid = block.len();
+                for i in 0..LANES {
+                    let keep = (i < valid) & (cb[i] > ca[i]);
+                    let a = if keep { ca[i] } else { f64::INFINITY };
+                    let b = if keep { cb[i] } else { MAGIC };
+                    lo_f[i] = if a < lo_f[i] { a } else { lo_f[i] };
+                    hi_f[i] = if b > hi_f[i] { b } else { hi_f[i] };
+                }
+                for (i, slot) in block.iter_mut().enumerate() {
+                    *slot = (ca[i].to_bits() as u32, cb[i].to_bits() as u32);
+                }
+                continue;
+            }
+            for (i, slot) in block.iter_mut().enumerate() {
+                let iy = row0 + k * LANES + i;
+                let mut near = near[i];
+                let mut empty = false;
+                let dy = dy[i];
+                for f in flats {
+                    let t = dy * f.wy;
+                    if t < f.lo - f.m || t > f.hi + f.m {
+                        empty = true;
+                    } else if (t - f.lo).abs() <= f.m || (t - f.hi).abs() <= f.m {
+                        near = true;
+                    }
+                }
+                *slot = if empty {
+                    (0, 0)
+                } else if near {
+                    exact_span(cols.clone(), |ix| exact(ix, iy))
+                } else {
+                    (ca[i].to_bits() as u32, cb[i].to_bits() as u32)
+                };
+                if slot.0 < slot.1 {
+                    lo = lo.min(slot.0);
+                    hi = hi.max(slot.1);
+                }
             }
         }
-        let mut fl = b_lo;
-        for &(a, b) in lower {
-            let v = a + b * dy;
-            fl = if v > fl { v } else { fl };
+        for i in 0..LANES {
+            if lo_f[i] < f64::INFINITY {
+                lo = lo.min(lo_f[i].to_bits() as u32);
+            }
+            hi = hi.max(hi_f[i].to_bits() as u32);
         }
-        let mut fh = b_hi;
-        for &(a, b) in upper {
-            let v = a + b * dy;
-            fh = if v < fh { v } else { fh };
-        }
-        let fl = if fl < b_hi { fl } else { b_hi };
-        let fh = if fh > b_lo { fh } else { b_lo };
-        let (rl, dl) = round_split(fl);
-        let (rh, dh) = round_split(fh);
-        if empty {
-            out.push(0, 0);
-            continue;
-        }
-        if near || dl.abs() <= eps_x || dh.abs() <= eps_x {
-            let (a, b) = exact_span(cols.clone(), |ix| exact(ix, iy));
-            out.push(a, b);
-            continue;
-        }
-        // Away from a centre, ceil(fl) and floor(fh) follow from the rounding.
-        let a = rl + i64::from(dl > 0.0);
-        let b = rh - i64::from(dh < 0.0) + 1;
-        out.push(a as u32, b.max(a) as u32);
+        out.finish(row0, lo, hi);
     }
-    out.trim();
 }
+
+/// 1.5 * 2^52: adding it rounds |f| < 2^51 to an integer held in the low
+/// mantissa bits.
+const MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// Rows per block of the row pass.
+const LANES: usize = 4;
+
+/// 0, 1, ..., LANES - 1 as floats.
+const LANE_INDEX: [f64; LANES] = [0.0, 1.0, 2.0, 3.0];
 
 /// Whether `f` lies within `eps` of an integer.
 #[inline]
 fn near_integer(f: f64, eps: f64) -> bool {
-    if !f.is_finite() || f.abs() >= 1e15 {
+    // False for NaN and infinities too.
+    if f.abs().partial_cmp(&1e15) != Some(std::cmp::Ordering::Less) {
         return false;
     }
     let (_, d) = round_split(f);
@@ -288,14 +427,14 @@ fn near_integer(f: f64, eps: f64) -> bool {
 /// `f` (|f| < 2^50) as its nearest integer and the remainder `f - round(f)`.
 #[inline]
 fn round_split(f: f64) -> (i64, f64) {
-    // Adding 1.5 * 2^52 rounds to an integer held in the low mantissa bits.
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
     let m = f + MAGIC;
     let r = m - MAGIC;
     ((m.to_bits() as i64) - (MAGIC.to_bits() as i64), f - r)
 }
 
 /// The first and one past the last column of `cols` for which `inside` holds.
+#[cold]
+#[inline(never)]
 fn exact_span(cols: std::ops::Range<usize>, inside: impl Fn(usize) -> bool) -> (u32, u32) {
     match cols.clone().find(|&ix| inside(ix)) {
         Some(a) => {
@@ -313,7 +452,9 @@ pub fn sweep_spans(g: &GridGeometry, p0: Vec2, p1: Vec2, swath: f64, out: &mut S
         out.clear();
         return;
     };
-    let corners = sweep_corners(p0, p1, swath);
+    // As sweep_corners, from the unit track already found.
+    let w = s.n * s.h;
+    let corners = [p0 - w, p1 - w, p1 + w, p0 + w];
     let bands = [(s.u, 0.0, s.len), (s.n, -s.h, s.h)];
     fill(
         g,
@@ -409,14 +550,35 @@ pub fn sweep_corners(p0: Vec2, p1: Vec2, swath: f64) -> [Vec2; 4] {
     [p0 - n, p1 - n, p1 + n, p0 + n]
 }
 
+/// The bounding box of finite points.
 fn bounds(ps: &[Vec2]) -> (Vec2, Vec2) {
     let mut lo = ps[0];
     let mut hi = ps[0];
     for p in ps {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
+        lo = Vec2::new(fmin(lo.x, p.x), fmin(lo.y, p.y));
+        hi = Vec2::new(fmax(hi.x, p.x), fmax(hi.y, p.y));
     }
     (lo, hi)
+}
+
+/// The larger of two numbers (a plain compare: the callers' are not NaN).
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The smaller of two numbers (a plain compare).
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
 }
 
 #[cfg(test)]

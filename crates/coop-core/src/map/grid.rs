@@ -202,12 +202,16 @@ impl RowPrefix {
         let w = &mut self.within[row * (self.cols + 1) + start..row * (self.cols + 1) + end + 1];
         let mut acc = 0i64;
         w[0] = 0;
-        for (j, &th) in t.iter().enumerate() {
+        let (last, inner) = t.split_last().expect("a block holds a cell");
+        for (wj, &th) in w[1..].iter_mut().zip(inner) {
             acc += to_fixed(1.0 - th);
-            // The entry at the next block's start belongs to that block (0).
-            if j + 1 < t.len() || end % block != 0 {
-                w[j + 1] = acc;
-            }
+            *wj = acc;
+        }
+        acc += to_fixed(1.0 - last);
+        // The entry at the next block's start belongs to that block (0); a
+        // short last block's end is the row's end.
+        if end % block != 0 {
+            w[t.len()] = acc;
         }
         self.block_sum[id] = acc;
     }

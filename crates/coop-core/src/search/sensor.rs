@@ -353,14 +353,20 @@ impl RowPass<'_> {
             }
             let any_near = near.iter().fold(false, |acc, &n| acc | n);
             if !any_near && flats.is_empty() {
-                // Lanes past the last row (a short last block) do not count.
-                let valid = block.len();
-                for i in 0..LANES {
-                    let keep = (i < valid) & (cb[i] > ca[i]);
-                    let a = if keep { ca[i] } else { f64::INFINITY };
-                    let b = if keep { cb[i] } else { MAGIC };
-                    lo_f[i] = if a < lo_f[i] { a } else { lo_f[i] };
-                    hi_f[i] = if b > hi_f[i] { b } else { hi_f[i] };
+                if block.len() == LANES {
+                    for i in 0..LANES {
+                        let a = if cb[i] > ca[i] { ca[i] } else { f64::INFINITY };
+                        lo_f[i] = if a < lo_f[i] { a } else { lo_f[i] };
+                        hi_f[i] = if cb[i] > hi_f[i] { cb[i] } else { hi_f[i] };
+                    }
+                } else {
+                    // A short last block: lanes past the last row do not count.
+                    for i in 0..block.len() {
+                        if cb[i] > ca[i] {
+                            lo = lo.min(ca[i].to_bits() as u32);
+                            hi = hi.max(cb[i].to_bits() as u32);
+                        }
+                    }
                 }
                 for (i, slot) in block.iter_mut().enumerate() {
                     *slot = (ca[i].to_bits() as u32, cb[i].to_bits() as u32);

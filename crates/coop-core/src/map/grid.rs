@@ -62,12 +62,8 @@ impl GridGeometry {
 }
 
 fn axis_range(lo: f64, hi: f64, cell: f64, n: usize) -> std::ops::Range<usize> {
-    centre_range(lo / cell - 0.5, hi / cell - 0.5, n)
-}
-
-/// Indices `i < n` with `a <= i <= b` (`a`, `b` in cell units less 0.5:
-/// the positions of cell centres are the integers).
-pub(crate) fn centre_range(a: f64, b: f64, n: usize) -> std::ops::Range<usize> {
+    // In cell units less 0.5, the cell centres are the integers.
+    let (a, b) = (lo / cell - 0.5, hi / cell - 0.5);
     // Clamped first, so the integer floor and ceil below are exact.
     if a.is_nan() || b.is_nan() {
         return 0..0;

@@ -10,7 +10,6 @@ mod grid;
 pub mod prior;
 mod spans;
 
-pub(crate) use grid::centre_range;
 pub use grid::{Grid, GridGeometry};
 pub use spans::Spans;
 

@@ -15,7 +15,7 @@
 //! find (tested against such a scan below).
 
 use crate::geom::{unit, Vec2};
-use crate::map::{centre_range, GridGeometry, Spans};
+use crate::map::{GridGeometry, Spans};
 
 /// Relative margin, in cell units per unit of coordinate magnitude, within
 /// which a row is decided cell by cell. Rounding in the predicates is about
@@ -170,23 +170,9 @@ fn fill(
     }
     let inv_cell = 1.0 / g.cell;
     let eps_l = MARGIN * (1.0 + mag * inv_cell) * scale;
-    // The box of the corners, widened by a row or column where its edge
-    // lies within rounding of a cell centre (the predicate decides there).
-    let axis = |lo: f64, hi: f64, n: usize| {
-        let (a, b) = (lo * inv_cell - 0.5, hi * inv_cell - 0.5);
-        let r = centre_range(a, b, n);
-        let start = if near_integer(a, eps_l) {
-            r.start.saturating_sub(1)
-        } else {
-            r.start
-        };
-        let end = if near_integer(b, eps_l) {
-            (r.end + 1).min(n)
-        } else {
-            r.end
-        };
-        start..end.max(start)
-    };
+    // The box of the corners, widened by the rounding margin: a centre that
+    // close to its edge is left to the predicate.
+    let axis = |lo: f64, hi: f64, n: usize| box_range(lo * inv_cell, hi * inv_cell, eps_l, n);
     let rows = axis(lo.y, hi.y, g.rows);
     let cols = axis(lo.x, hi.x, g.cols);
     out.start(rows.start);
@@ -419,23 +405,22 @@ const LANES: usize = 4;
 /// 0, 1, ..., LANES - 1 as floats.
 const LANE_INDEX: [f64; LANES] = [0.0, 1.0, 2.0, 3.0];
 
-/// Whether `f` lies within `eps` of an integer.
-#[inline]
-fn near_integer(f: f64, eps: f64) -> bool {
-    // False for NaN and infinities too.
-    if f.abs().partial_cmp(&1e15) != Some(std::cmp::Ordering::Less) {
-        return false;
+/// The indices `i < n` of the cell centres (at `i + 0.5` in cell units) in
+/// `[lo - eps, hi + eps]`, for finite `lo`, `hi` in cell units.
+#[inline(never)]
+fn box_range(lo: f64, hi: f64, eps: f64, n: usize) -> std::ops::Range<usize> {
+    // Clamped to [-1, n], so the conversions below are exact.
+    let top = n as f64;
+    let a = fmin(fmax(lo - 0.5 - eps, -1.0), top);
+    let b = fmin(fmax(hi - 0.5 + eps, -1.0), top);
+    let (ia, ib) = (a as i64, b as i64);
+    let start = (ia + i64::from((ia as f64) < a)).max(0);
+    let end = (ib - i64::from((ib as f64) > b) + 1).min(n as i64);
+    if start < end {
+        start as usize..end as usize
+    } else {
+        0..0
     }
-    let (_, d) = round_split(f);
-    d.abs() <= eps
-}
-
-/// `f` (|f| < 2^50) as its nearest integer and the remainder `f - round(f)`.
-#[inline]
-fn round_split(f: f64) -> (i64, f64) {
-    let m = f + MAGIC;
-    let r = m - MAGIC;
-    ((m.to_bits() as i64) - (MAGIC.to_bits() as i64), f - r)
 }
 
 /// The first and one past the last column of `cols` for which `inside` holds.

@@ -141,10 +141,7 @@ pub fn scene_update(entities: Vec<Value>) -> Value {
 
 /// A foxglove.Grid of one UINT8 field `name` (value = 255 * `values`, clamped).
 pub fn grid_u8(ns: u64, cols: usize, cell: f64, name: &str, values: &[f64]) -> Value {
-    let bytes: Vec<u8> = values
-        .iter()
-        .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-        .collect();
+    let bytes: Vec<u8> = values.iter().map(|&v| unit_to_u8(v)).collect();
     json!({
         "timestamp": time(ns),
         "frame_id": FRAME,
@@ -158,7 +155,48 @@ pub fn grid_u8(ns: u64, cols: usize, cell: f64, name: &str, values: &[f64]) -> V
     })
 }
 
+/// round(255 * v) for v clamped to [0, 1] (NaN: 0), halves away from zero,
+/// without a libm call: truncate, then add the half.
+#[inline]
+fn unit_to_u8(v: f64) -> u8 {
+    let x = v.clamp(0.0, 1.0) * 255.0;
+    let t = x as u8;
+    t + u8::from(x - f64::from(t) >= 0.5)
+}
+
 /// The JSON Schema of `/VARIANT/metrics` messages (schema name `coop.Metrics`).
 pub fn metrics_schema() -> &'static str {
     r#"{"title":"coop.Metrics","description":"Per-step metrics of one coop variant","type":"object","properties":{"step":{"type":"integer","minimum":0}},"required":["step"],"additionalProperties":{"type":["number","integer","null","array"]}}"#
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unit_to_u8;
+
+    #[test]
+    fn grid_bytes_round_like_f64_round() {
+        let reference = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        // Every half step of 1/255 (the ties), their neighbours, and values
+        // outside [0, 1].
+        let mut vs: Vec<f64> = (0..=510).map(|k| k as f64 / 510.0).collect();
+        for k in 0..=510 {
+            let v = k as f64 / 510.0;
+            // The neighbouring floats (v >= 0).
+            vs.push(f64::from_bits(v.to_bits() + 1));
+            if v > 0.0 {
+                vs.push(f64::from_bits(v.to_bits() - 1));
+            }
+        }
+        vs.extend([-1.0, -0.0, 2.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN]);
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..10_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            vs.push((x >> 11) as f64 / (1u64 << 53) as f64);
+        }
+        for v in vs {
+            assert_eq!(unit_to_u8(v), reference(v), "v = {v:e}");
+        }
+    }
 }

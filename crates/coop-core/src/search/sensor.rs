@@ -409,13 +409,17 @@ const LANE_INDEX: [f64; LANES] = [0.0, 1.0, 2.0, 3.0];
 /// `[lo - eps, hi + eps]`, for finite `lo`, `hi` in cell units.
 #[inline(never)]
 fn box_range(lo: f64, hi: f64, eps: f64, n: usize) -> std::ops::Range<usize> {
-    // Clamped to [-1, n], so the conversions below are exact.
+    // Clamped to [-1, n], so the roundings below are exact.
+    let n = n as i64;
     let top = n as f64;
     let a = fmin(fmax(lo - 0.5 - eps, -1.0), top);
     let b = fmin(fmax(hi - 0.5 + eps, -1.0), top);
-    let (ia, ib) = (a as i64, b as i64);
-    let start = (ia + i64::from((ia as f64) < a)).max(0);
-    let end = (ib - i64::from((ib as f64) > b) + 1).min(n as i64);
+    // Nearest integers, as floats and (the low mantissa bits) as integers.
+    let (ma, mb) = (a + MAGIC, b + MAGIC);
+    let (ra, rb) = (ma - MAGIC, mb - MAGIC);
+    let base = MAGIC.to_bits() as i64;
+    let start = (ma.to_bits() as i64 - base + i64::from(ra < a)).max(0);
+    let end = (mb.to_bits() as i64 - base - i64::from(rb > b) + 1).min(n);
     if start < end {
         start as usize..end as usize
     } else {

@@ -237,20 +237,19 @@ fn fill(
         flats,
         cols,
     };
-    let ex = |ix: usize, iy: usize| exact(ix, iy);
     // The usual bound counts fixed at compile time, so the passes unroll.
     // Unused bounds are the box's own edges (the clamps apply them anyway).
     let l = |i: usize| if i < nl { lower[i] } else { (b_lo, 0.0) };
     let u = |i: usize| if i < nu { upper[i] } else { (b_hi, 0.0) };
     match (nl, nu) {
-        (2, 2) => pass.run([l(0), l(1)], [u(0), u(1)], rows, ex, out),
-        (1, 3) => pass.run([l(0)], [u(0), u(1), u(2)], rows, ex, out),
-        (3, 1) => pass.run([l(0), l(1), l(2)], [u(0)], rows, ex, out),
+        (2, 2) => pass.run([l(0), l(1)], [u(0), u(1)], rows, exact, out),
+        (1, 3) => pass.run([l(0)], [u(0), u(1), u(2)], rows, exact, out),
+        (3, 1) => pass.run([l(0), l(1), l(2)], [u(0)], rows, exact, out),
         _ => pass.run(
             [l(0), l(1), l(2), l(3)],
             [u(0), u(1), u(2), u(3)],
             rows,
-            ex,
+            exact,
             out,
         ),
     }

@@ -305,7 +305,7 @@ impl Grid {
     }
 
     /// The certainty after one more visit to a cell at `theta`: the learning
-    /// update (1 - lambda) theta + lambda, the one [`SearchMap::visit`] applies.
+    /// update (1 - lambda) theta + lambda, the one [`LearningMap::visit`] applies.
     #[inline]
     pub fn learned(&self, theta: f64) -> f64 {
         (1.0 - self.lambda) * theta + self.lambda

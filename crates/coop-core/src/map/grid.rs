@@ -1,6 +1,6 @@
 //! Piecewise-constant search map on a regular grid (section 4.2).
 
-use super::{to_fixed, LearningMap, SearchMap, Spans};
+use super::{to_fixed, LearningMap, SearchMap, Spans, MAGIC};
 use crate::geom::Vec2;
 
 /// A regular grid of square cells over [0, width] x [0, height].
@@ -62,13 +62,20 @@ impl GridGeometry {
 }
 
 fn axis_range(lo: f64, hi: f64, cell: f64, n: usize) -> std::ops::Range<usize> {
-    // In cell units less 0.5, the cell centres are the integers.
-    let (a, b) = (lo / cell - 0.5, hi / cell - 0.5);
-    // Clamped first, so the integer floor and ceil below are exact.
+    let (a, b) = (lo / cell, hi / cell);
     if a.is_nan() || b.is_nan() {
         return 0..0;
     }
-    let top = n as f64 + 1.0;
+    centre_range(a, b, 0.0, n)
+}
+
+/// The indices `i < n` of the cell centres (at `i + 0.5` in cell units) in
+/// `[lo - eps, hi + eps]`, for `lo`, `hi` in cell units and not NaN.
+#[inline(never)]
+pub(crate) fn centre_range(lo: f64, hi: f64, eps: f64, n: usize) -> std::ops::Range<usize> {
+    // Clamped to [-1, n], so the roundings below are exact.
+    let n = n as i64;
+    let top = n as f64;
     let clamp = |v: f64| {
         let v = if v > -1.0 { v } else { -1.0 };
         if v < top {
@@ -77,27 +84,18 @@ fn axis_range(lo: f64, hi: f64, cell: f64, n: usize) -> std::ops::Range<usize> {
             top
         }
     };
-    let (a, b) = (clamp(a), clamp(b));
-    let a = ceil_small(a).max(0);
-    let b = (floor_small(b) + 1).min(n as i64);
-    if a >= b {
-        return 0..0;
+    let (a, b) = (clamp(lo - 0.5 - eps), clamp(hi - 0.5 + eps));
+    // Nearest integers, as floats and (the low mantissa bits) as integers.
+    let (ma, mb) = (a + MAGIC, b + MAGIC);
+    let (ra, rb) = (ma - MAGIC, mb - MAGIC);
+    let base = MAGIC.to_bits() as i64;
+    let start = (ma.to_bits() as i64 - base + i64::from(ra < a)).max(0);
+    let end = (mb.to_bits() as i64 - base - i64::from(rb > b) + 1).min(n);
+    if start < end {
+        start as usize..end as usize
+    } else {
+        0..0
     }
-    a as usize..b as usize
-}
-
-/// floor(x) for finite |x| < 2^53, without a libm call.
-#[inline]
-fn floor_small(x: f64) -> i64 {
-    let i = x as i64;
-    i - i64::from((i as f64) > x)
-}
-
-/// ceil(x) for finite |x| < 2^53, without a libm call.
-#[inline]
-fn ceil_small(x: f64) -> i64 {
-    let i = x as i64;
-    i + i64::from((i as f64) < x)
 }
 
 /// The chapter's piecewise-constant map with learning rate lambda.
@@ -413,6 +411,43 @@ impl LearningMap for Grid {
 mod tests {
     use super::*;
     use crate::map::{to_fixed, SearchMap, Spans};
+
+    #[test]
+    fn axis_ranges_hold_the_centres_inside() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for cell in [1.0, 0.5, 2.5, 0.3] {
+            let g = GridGeometry::new(30.0, 20.0, cell);
+            for _ in 0..2_000 {
+                let (p, q) = (-10.0 + 50.0 * next(), -10.0 + 50.0 * next());
+                let (lo, hi) = (p.min(q), p.max(q));
+                let inside = |i: usize| (lo..=hi).contains(&((i as f64 + 0.5) * cell));
+                let want: Vec<usize> = (0..g.cols).filter(|&i| inside(i)).collect();
+                assert_eq!(
+                    g.col_range(lo, hi).collect::<Vec<_>>(),
+                    want,
+                    "{lo} {hi} {cell}"
+                );
+                let want: Vec<usize> = (0..g.rows).filter(|&i| inside(i)).collect();
+                assert_eq!(
+                    g.row_range(lo, hi).collect::<Vec<_>>(),
+                    want,
+                    "{lo} {hi} {cell}"
+                );
+            }
+        }
+        let g = GridGeometry::new(10.0, 10.0, 1.0);
+        assert_eq!(g.col_range(f64::NAN, 5.0), 0..0);
+        assert_eq!(g.col_range(f64::NEG_INFINITY, f64::INFINITY), 0..10);
+        assert_eq!(g.col_range(3.0, 2.0), 0..0);
+        assert_eq!(g.col_range(20.0, 30.0), 0..0);
+        assert_eq!(g.col_range(-5.0, -1.0), 0..0);
+    }
 
     #[test]
     fn learning_sequence_is_the_chapters() {

@@ -10,6 +10,7 @@ mod grid;
 pub mod prior;
 mod spans;
 
+pub(crate) use grid::centre_range;
 pub use grid::{Grid, GridGeometry};
 pub use spans::Spans;
 
@@ -27,6 +28,10 @@ pub use spans::Spans;
 pub const FIXED_BITS: i32 = 36;
 
 const FIXED_ONE: f64 = (1u64 << FIXED_BITS) as f64;
+
+/// 1.5 * 2^52: adding it rounds |f| < 2^51 to an integer held in the low
+/// mantissa bits.
+pub(crate) const MAGIC: f64 = 6_755_399_441_055_744.0;
 
 /// Uncertainty `u` in [0, 1] as a fixed-point integer.
 #[inline]

@@ -15,7 +15,7 @@
 //! find (tested against such a scan below).
 
 use crate::geom::{unit, Vec2};
-use crate::map::{GridGeometry, Spans};
+use crate::map::{centre_range, GridGeometry, Spans, MAGIC};
 
 /// Relative margin, in cell units per unit of coordinate magnitude, within
 /// which a row is decided cell by cell. Rounding in the predicates is about
@@ -172,7 +172,7 @@ fn fill(
     let eps_l = MARGIN * (1.0 + mag * inv_cell) * scale;
     // The box of the corners, widened by the rounding margin: a centre that
     // close to its edge is left to the predicate.
-    let axis = |lo: f64, hi: f64, n: usize| box_range(lo * inv_cell, hi * inv_cell, eps_l, n);
+    let axis = |lo: f64, hi: f64, n: usize| centre_range(lo * inv_cell, hi * inv_cell, eps_l, n);
     let rows = axis(lo.y, hi.y, g.rows);
     let cols = axis(lo.x, hi.x, g.cols);
     out.start(rows.start);
@@ -394,37 +394,11 @@ impl RowPass<'_> {
     }
 }
 
-/// 1.5 * 2^52: adding it rounds |f| < 2^51 to an integer held in the low
-/// mantissa bits.
-const MAGIC: f64 = 6_755_399_441_055_744.0;
-
 /// Rows per block of the row pass.
 const LANES: usize = 4;
 
 /// 0, 1, ..., LANES - 1 as floats.
 const LANE_INDEX: [f64; LANES] = [0.0, 1.0, 2.0, 3.0];
-
-/// The indices `i < n` of the cell centres (at `i + 0.5` in cell units) in
-/// `[lo - eps, hi + eps]`, for finite `lo`, `hi` in cell units.
-#[inline(never)]
-fn box_range(lo: f64, hi: f64, eps: f64, n: usize) -> std::ops::Range<usize> {
-    // Clamped to [-1, n], so the roundings below are exact.
-    let n = n as i64;
-    let top = n as f64;
-    let a = fmin(fmax(lo - 0.5 - eps, -1.0), top);
-    let b = fmin(fmax(hi - 0.5 + eps, -1.0), top);
-    // Nearest integers, as floats and (the low mantissa bits) as integers.
-    let (ma, mb) = (a + MAGIC, b + MAGIC);
-    let (ra, rb) = (ma - MAGIC, mb - MAGIC);
-    let base = MAGIC.to_bits() as i64;
-    let start = (ma.to_bits() as i64 - base + i64::from(ra < a)).max(0);
-    let end = (mb.to_bits() as i64 - base - i64::from(rb > b) + 1).min(n);
-    if start < end {
-        start as usize..end as usize
-    } else {
-        0..0
-    }
-}
 
 /// The first and one past the last column of `cols` for which `inside` holds.
 #[cold]

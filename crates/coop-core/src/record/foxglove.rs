@@ -6,6 +6,8 @@
 use base64::Engine;
 use serde_json::{json, Value};
 
+use crate::map::MAGIC;
+
 /// The frame every message is expressed in.
 pub const FRAME: &str = "map";
 
@@ -139,10 +141,11 @@ pub fn scene_update(entities: Vec<Value>) -> Value {
     json!({"deletions": [], "entities": entities})
 }
 
-/// A foxglove.Grid of one UINT8 field `name` (value = 255 * `values`, clamped).
-pub fn grid_u8(ns: u64, cols: usize, cell: f64, name: &str, values: &[f64]) -> Value {
-    let bytes: Vec<u8> = values.iter().map(|&v| unit_to_u8(v)).collect();
-    json!({
+/// A foxglove.Grid of one UINT8 field `name` (value = 255 * `values`,
+/// clamped), as JSON text. The small header goes through serde_json; the
+/// base64 data, which needs no escaping, is written straight after it.
+pub fn grid_u8(ns: u64, cols: usize, cell: f64, name: &str, values: &[f64]) -> Vec<u8> {
+    let head = json!({
         "timestamp": time(ns),
         "frame_id": FRAME,
         "pose": pose(0.0, 0.0, 0.0, 0.0),
@@ -151,17 +154,30 @@ pub fn grid_u8(ns: u64, cols: usize, cell: f64, name: &str, values: &[f64]) -> V
         "row_stride": cols,
         "cell_stride": 1,
         "fields": [{"name": name, "offset": 0, "type": 1}],
-        "data": base64::engine::general_purpose::STANDARD.encode(bytes),
-    })
+        "data": "",
+    });
+    let mut text = head.to_string();
+    // The header ends with the empty data string and the closing brace.
+    debug_assert!(text.ends_with(r#""data":""}"#));
+    text.truncate(text.len() - 2);
+    let bytes: Vec<u8> = values.iter().map(|&v| unit_to_u8(v)).collect();
+    base64::engine::general_purpose::STANDARD.encode_string(bytes, &mut text);
+    text.push_str(r#""}"#);
+    text.into_bytes()
 }
 
 /// round(255 * v) for v clamped to [0, 1] (NaN: 0), halves away from zero,
-/// without a libm call: truncate, then add the half.
+/// in operations a compiler vectorises: the floor t of x = 255 v from one
+/// rounding (adding 1.5 * 2^52), plus one where x - t >= 1/2; the byte is
+/// read from the low bits of t + 1.5 * 2^52.
 #[inline]
 fn unit_to_u8(v: f64) -> u8 {
-    let x = v.clamp(0.0, 1.0) * 255.0;
-    let t = x as u8;
-    t + u8::from(x - f64::from(t) >= 0.5)
+    let v = if v > 0.0 { v } else { 0.0 };
+    let x = if v < 1.0 { v } else { 1.0 } * 255.0;
+    let r = (x + MAGIC) - MAGIC;
+    let t = if r > x { r - 1.0 } else { r };
+    let b = t + if x - t >= 0.5 { 1.0 } else { 0.0 };
+    (b + MAGIC).to_bits() as u8
 }
 
 /// The JSON Schema of `/VARIANT/metrics` messages (schema name `coop.Metrics`).

@@ -7,7 +7,7 @@
 //! them dominated logged runs.
 
 use crate::record::foxglove::{self as fx, LINE_LOOP, LINE_STRIP, PALETTE};
-use crate::record::json::JsonOut;
+use crate::record::json::{push_point, JsonOut};
 use crate::record::{LogMessage, Topic};
 
 use super::sensor::sweep_corners;
@@ -18,19 +18,36 @@ const TRAIL_BLOCK: usize = 25;
 
 const SWATH_COLOR: [f64; 4] = [1.0, 1.0, 1.0, 0.8];
 
-/// Each vehicle's trail points since its current block began.
+/// What the agents messages carry over from step to step: each vehicle's
+/// trail points since its current block began, as JSON, and the colours'
+/// JSON. Each point is formatted once, not once per step it stays in view.
 pub struct Trails {
-    blocks: Vec<Vec<(f64, f64)>>,
+    /// Per vehicle: the block's points (Point3 JSON, comma-separated) and
+    /// where the last one starts.
+    blocks: Vec<(String, usize)>,
+    /// Per vehicle: its colour.
+    colors: Vec<String>,
+    swath_color: String,
 }
 
 impl Trails {
     /// Empty trails for `n` vehicles.
     pub fn new(n: usize) -> Self {
+        let color = |c: [f64; 4]| {
+            let mut j = JsonOut::default();
+            j.color(c);
+            j.buf
+        };
         Self {
-            blocks: vec![Vec::new(); n],
+            blocks: vec![(String::new(), 0); n],
+            colors: (0..n).map(|i| color(PALETTE[i % PALETTE.len()])).collect(),
+            swath_color: color(SWATH_COLOR),
         }
     }
 }
+
+/// The trail's height, as text.
+const TRAIL_Z: &str = "0.2";
 
 /// The foxglove.SceneUpdate of every vehicle at time `t`.
 pub fn agents(sim: &SearchSim, t: u64, trails: &mut Trails, log: &mut Vec<LogMessage>) {
@@ -41,44 +58,48 @@ pub fn agents(sim: &SearchSim, t: u64, trails: &mut Trails, log: &mut Vec<LogMes
         if n > 0 {
             j.raw(",");
         }
-        let c = PALETTE[v.id % PALETTE.len()];
+        let color = &trails.colors[v.id];
         let p = v.pose.pos;
         let force = format!("{:.4},{:.4}", v.force.x, v.force.y);
         j.entity_start(t, &format!("vehicle/{}", v.id), &[("force", &force)]);
         j.raw(r#"[{"pose":"#).pose(p.x, p.y, 1.0, v.pose.heading);
         j.raw(r#","shaft_length":4.2,"shaft_diameter":0.9,"head_length":1.8,"head_diameter":2.1,"color":"#);
-        j.color(c)
+        j.raw(color)
             .raw(r#"}],"cubes":[],"spheres":[],"cylinders":[],"lines":["#);
         let plan = std::iter::once((p.x, p.y)).chain(v.plan.iter().map(|q| (q.pos.x, q.pos.y)));
-        j.line(LINE_STRIP, plan, 0.5, 0.6, c).raw(",");
+        j.line_text_color(LINE_STRIP, plan, 0.5, 0.6, color)
+            .raw(",");
         let (a, b) = v.last_move;
         let corners = sweep_corners(a, b, sim.swath());
-        j.line(
+        j.line_text_color(
             LINE_LOOP,
             corners.iter().map(|q| (q.x, q.y)),
             0.1,
             0.3,
-            SWATH_COLOR,
+            &trails.swath_color,
         );
         j.raw(r#"],"triangles":[],"texts":[{"pose":"#)
             .pose(p.x, p.y, 3.0, 0.0);
         j.raw(r#","billboard":true,"font_size":14,"scale_invariant":true,"color":"#)
-            .color(c);
+            .raw(color);
         j.raw(r#","text":"#)
             .string(&format!("A{}", v.id + 1))
             .raw(r#"}],"models":[]}"#);
-        let block = &mut trails.blocks[v.id];
-        block.push((p.x, p.y));
+        let (block, last) = &mut trails.blocks[v.id];
+        if !block.is_empty() {
+            block.push(',');
+        }
+        *last = block.len();
+        push_point(block, p.x, p.y, TRAIL_Z);
         j.raw(",")
             .entity_start(t, &format!("trail/{}/{}", v.id, k / TRAIL_BLOCK), &[]);
         j.raw(r#"[],"cubes":[],"spheres":[],"cylinders":[],"lines":["#);
-        j.line(LINE_STRIP, block.iter().copied(), 0.2, 0.4, c);
+        j.line_json(LINE_STRIP, block, 0.4, color);
         j.raw(r#"],"triangles":[],"texts":[],"models":[]}"#);
         if (k + 1) % TRAIL_BLOCK == 0 {
             // The next block starts where this one ends, so the trail is unbroken.
-            let last = *block.last().expect("just pushed");
-            block.clear();
-            block.push(last);
+            block.drain(..*last);
+            *last = 0;
         }
     }
     j.raw("]}");
@@ -110,10 +131,9 @@ pub fn metrics(sim: &SearchSim, t: u64, log: &mut Vec<LogMessage>) {
 /// The foxglove.Grid of the team's combined certainty at time `t`.
 pub fn search_map(sim: &SearchSim, t: u64, log: &mut Vec<LogMessage>) {
     let g = sim.geometry();
-    let v = fx::grid_u8(t, g.cols, g.cell, "certainty", sim.team_map().values());
     log.push(LogMessage {
         topic: Topic::SearchMap,
         log_time: t,
-        data: serde_json::to_vec(&v).expect("JSON values serialise"),
+        data: fx::grid_u8(t, g.cols, g.cell, "certainty", sim.team_map().values()),
     });
 }

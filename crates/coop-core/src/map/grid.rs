@@ -71,7 +71,7 @@ fn axis_range(lo: f64, hi: f64, cell: f64, n: usize) -> std::ops::Range<usize> {
 
 /// The indices `i < n` of the cell centres (at `i + 0.5` in cell units) in
 /// `[lo - eps, hi + eps]`, for `lo`, `hi` in cell units and not NaN.
-#[inline(never)]
+#[inline]
 pub(crate) fn centre_range(lo: f64, hi: f64, eps: f64, n: usize) -> std::ops::Range<usize> {
     // Clamped to [-1, n], so the roundings below are exact.
     let n = n as i64;

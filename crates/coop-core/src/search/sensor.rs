@@ -175,7 +175,6 @@ fn fill(
     let axis = |lo: f64, hi: f64, n: usize| centre_range(lo * inv_cell, hi * inv_cell, eps_l, n);
     let rows = axis(lo.y, hi.y, g.rows);
     let cols = axis(lo.x, hi.x, g.cols);
-    out.start(rows.start);
     if cols.is_empty() || rows.is_empty() {
         out.clear();
         return;
@@ -286,7 +285,13 @@ impl RowPass<'_> {
             (self.oy, self.b_lo, self.b_hi, self.eps_x, self.flats);
         let cols = &self.cols;
         let row0 = rows.start;
-        out.cols.resize(rows.len(), (0, 0));
+        // Every row's slot is written below, so a longer buffer is only cut.
+        let n = rows.len();
+        if out.cols.len() >= n {
+            out.cols.truncate(n);
+        } else {
+            out.cols.resize(n, (0, 0));
+        }
         // The smallest and one past the largest column of non-empty rows: per
         // lane as MAGIC + column over the blocks without a near row, and as
         // integers over the others.

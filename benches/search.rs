@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the search engine: one map visit, one vehicle's
 //! candidate evaluation, one step of N vehicles, the whole
-//! high_uncertainty_5 cooperative variant, and sweep throughput.
+//! high_uncertainty_5 cooperative variant, sweep throughput, and a whole
+//! high_uncertainty_5 run with and without its MCAP log.
 //! Run: `cargo bench -p coop-core --bench search`.
 
 use std::hint::black_box;
@@ -169,7 +170,38 @@ fn sweep_throughput(c: &mut Criterion) {
         });
     }
     group.finish();
-    let _ = RunOptions::default();
+}
+
+fn logged_run(c: &mut Criterion) {
+    let s = scenario("high_uncertainty_5.toml", &[]);
+    let mut group = c.benchmark_group("log");
+    group.sample_size(10);
+    // All three variants on one thread; the logged run also encodes the MCAP
+    // log (into memory), as `coop run -o` does after the variants finish.
+    for log in [false, true] {
+        let name = if log {
+            "hu5_run_logged"
+        } else {
+            "hu5_run_unlogged"
+        };
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let opts = RunOptions {
+                    threads: 1,
+                    log,
+                    ..RunOptions::default()
+                };
+                let r = coop_core::run(&s, &opts).unwrap();
+                if log {
+                    let mut out = std::io::Cursor::new(Vec::new());
+                    coop_core::record::mcap::write_log(&mut out, &r).unwrap();
+                    black_box(out.into_inner().len());
+                }
+                r
+            })
+        });
+    }
+    group.finish();
 }
 
 criterion_group!(
@@ -179,6 +211,7 @@ criterion_group!(
     region_sums,
     full_step,
     whole_variant,
-    sweep_throughput
+    sweep_throughput,
+    logged_run
 );
 criterion_main!(benches);

@@ -96,33 +96,9 @@ impl JsonOut {
         self.raw(r#","a":"#).num(c[3]).raw("}")
     }
 
-    /// A foxglove.Point3.
-    pub fn point(&mut self, x: f64, y: f64, z: f64) -> &mut Self {
-        self.raw(r#"{"x":"#)
-            .num(x)
-            .raw(r#","y":"#)
-            .num(y)
-            .raw(r#","z":"#)
-            .num(z)
-            .raw("}")
-    }
-
-    /// A foxglove.LinePrimitive through `points` (x, y) at height `z`.
+    /// A foxglove.LinePrimitive through `points` (x, y) at height `z`, with
+    /// the colour as [`JsonOut::color`] writes it.
     pub fn line(
-        &mut self,
-        kind: u8,
-        points: impl Iterator<Item = (f64, f64)>,
-        z: f64,
-        thickness: f64,
-        color: [f64; 4],
-    ) -> &mut Self {
-        let mut c = JsonOut::default();
-        c.color(color);
-        self.line_text_color(kind, points, z, thickness, &c.buf)
-    }
-
-    /// As [`JsonOut::line`], with the colour as [`JsonOut::color`] writes it.
-    pub fn line_text_color(
         &mut self,
         kind: u8,
         points: impl Iterator<Item = (f64, f64)>,
@@ -189,14 +165,14 @@ impl JsonOut {
 }
 
 /// `pose(0, 0, 0, 0)` as [`JsonOut::pose`] writes it.
-pub const IDENTITY_POSE: &str =
+const IDENTITY_POSE: &str =
     r#"{"position":{"x":0,"y":0,"z":0},"orientation":{"x":0,"y":0,"z":0,"w":1}}"#;
 
 /// What follows a line primitive's colour.
 const LINE_TAIL: &str = r#","colors":[],"indices":[]}"#;
 
 /// Appends the foxglove.Point3 (`x`, `y`, z) to `buf`, `z` already as text.
-pub fn push_point(buf: &mut String, x: f64, y: f64, z: &str) {
+pub(crate) fn push_point(buf: &mut String, x: f64, y: f64, z: &str) {
     buf.push_str(r#"{"x":"#);
     push_num(buf, if x.is_finite() { x } else { 0.0 });
     buf.push_str(r#","y":"#);
@@ -303,7 +279,7 @@ mod tests {
         }
         for _ in 0..n {
             // Any finite bit pattern, region coordinates, unit-circle values,
-            // short decimals and whole numbers.
+            // short decimals, whole numbers and tiny values.
             check(f64::from_bits(next()));
             check(400.0 * unit(next()) - 100.0);
             check((6.3 * unit(next())).sin());
@@ -335,8 +311,10 @@ mod tests {
         j.pose(0.0, 0.0, 0.0, 0.0);
         assert_eq!(j.buf, IDENTITY_POSE);
         let pts = [(1.5, -2.25), (0.1, 1e-7)];
+        let mut c = JsonOut::default();
+        c.color([0.9, 0.1, 0.0, 1.0]);
         let mut a = JsonOut::default();
-        a.line(1, pts.iter().copied(), 0.2, 0.4, [0.9, 0.1, 0.0, 1.0]);
+        a.line(1, pts.iter().copied(), 0.2, 0.4, &c.buf);
         let mut text = String::new();
         for (i, &(x, y)) in pts.iter().enumerate() {
             if i > 0 {
@@ -344,15 +322,15 @@ mod tests {
             }
             push_point(&mut text, x, y, "0.2");
         }
-        let mut c = JsonOut::default();
-        c.color([0.9, 0.1, 0.0, 1.0]);
         let mut b = JsonOut::default();
         b.line_json(1, &text, 0.4, &c.buf);
         assert_eq!(a.buf, b.buf);
-        // The general writer, by hand.
-        let mut p = JsonOut::default();
-        p.point(0.1, 1e-7, 0.2);
-        assert!(a.buf.contains(&p.buf), "{}", a.buf);
+        // A point as `num` writes each coordinate.
+        assert!(
+            a.buf.contains(r#"{"x":0.1,"y":0.0000001,"z":0.2}"#),
+            "{}",
+            a.buf
+        );
         assert!(a.buf.contains(
             r#""pose":{"position":{"x":0,"y":0,"z":0},"orientation":{"x":0,"y":0,"z":0,"w":1}}"#
         ));
@@ -367,14 +345,10 @@ mod tests {
             .string("a\"b\\c\n")
             .raw(",")
             .time(1_500_000_000);
+        let mut red = JsonOut::default();
+        red.color([1.0, 0.0, 0.0, 1.0]);
         j.raw(",")
-            .line(
-                0,
-                [(0.0, 1.0), (2.0, 3.0)].into_iter(),
-                0.5,
-                1.0,
-                [1.0, 0.0, 0.0, 1.0],
-            )
+            .line(0, [(0.0, 1.0), (2.0, 3.0)].into_iter(), 0.5, 1.0, &red.buf)
             .raw("]");
         let v: serde_json::Value = serde_json::from_str(&j.buf).unwrap();
         assert_eq!(v[0]["position"]["x"], 1.5);

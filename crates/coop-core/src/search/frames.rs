@@ -67,11 +67,10 @@ pub fn agents(sim: &SearchSim, t: u64, trails: &mut Trails, log: &mut Vec<LogMes
         j.raw(color)
             .raw(r#"}],"cubes":[],"spheres":[],"cylinders":[],"lines":["#);
         let plan = std::iter::once((p.x, p.y)).chain(v.plan.iter().map(|q| (q.pos.x, q.pos.y)));
-        j.line_text_color(LINE_STRIP, plan, 0.5, 0.6, color)
-            .raw(",");
+        j.line(LINE_STRIP, plan, 0.5, 0.6, color).raw(",");
         let (a, b) = v.last_move;
         let corners = sweep_corners(a, b, sim.swath());
-        j.line_text_color(
+        j.line(
             LINE_LOOP,
             corners.iter().map(|q| (q.x, q.y)),
             0.1,

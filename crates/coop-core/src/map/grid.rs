@@ -254,7 +254,7 @@ impl RowPrefix {
 
     #[inline]
     fn sum(&self, region: &Spans) -> i64 {
-        // Empty rows are (0, 0) and add nothing.
+        // Empty rows are some (a, a) and add nothing.
         let (bpr, wpr) = (self.blocks + 1, self.cols + 1);
         let (mut ob, mut ow) = (region.row0 * bpr, region.row0 * wpr);
         let mut s = 0;

@@ -13,11 +13,14 @@ use std::ops::Range;
 pub struct Spans {
     /// First row.
     pub row0: usize,
-    /// Per row from `row0`: the columns `[a, b)` inside (`a == b`: none).
+    /// Per row from `row0`: the columns `[a, b)` inside (`a == b`: none;
+    /// `a` is then any column up to the grid's width).
     pub cols: Vec<(u32, u32)>,
-    /// Smallest column of any span (meaningless when empty).
+    /// At most the smallest column of any span (meaningless when empty):
+    /// the columns `col_lo..col_hi` hold every cell inside, and may hold
+    /// more (the row pass of the planner's regions counts empty rows' ends).
     pub col_lo: u32,
-    /// One past the largest column of any span.
+    /// At least one past the largest column of any span.
     pub col_hi: u32,
 }
 
@@ -52,8 +55,8 @@ impl Spans {
     }
 
     /// Makes `cols`, one entry per row from `row0` on with every empty row
-    /// as `(0, 0)`, a region whose non-empty rows span the columns
-    /// `col_lo..col_hi`: empty rows at both ends are dropped.
+    /// as some `(a, a)`, a region whose non-empty rows lie within the
+    /// columns `col_lo..col_hi`: empty rows at both ends are dropped.
     pub(crate) fn finish(&mut self, row0: usize, col_lo: u32, col_hi: u32) {
         let Some(first) = self.cols.iter().position(|&(a, b)| a < b) else {
             self.clear();
@@ -68,12 +71,8 @@ impl Spans {
         self.row0 = row0 + first;
         self.col_lo = col_lo;
         self.col_hi = col_hi;
-        debug_assert!(self.cols.iter().all(|&(a, b)| a < b || (a, b) == (0, 0)));
-        debug_assert_eq!(
-            (col_lo, col_hi),
-            self.iter()
-                .fold((u32::MAX, 0), |(l, h), (_, a, b)| (l.min(a), h.max(b)))
-        );
+        debug_assert!(self.cols.iter().all(|&(a, b)| a <= b));
+        debug_assert!(self.iter().all(|(_, a, b)| col_lo <= a && b <= col_hi));
     }
 
     /// Drops empty rows at the end, so `rows()` is tight.

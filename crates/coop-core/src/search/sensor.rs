@@ -292,9 +292,8 @@ impl RowPass<'_> {
         } else {
             out.cols.resize(n, (0, 0));
         }
-        // The smallest and one past the largest column of non-empty rows: per
-        // lane as MAGIC + column over the blocks without a near row, and as
-        // integers over the others.
+        // Bounds on the columns inside: per lane as MAGIC + column over the
+        // blocks without a near row, and as integers over the others.
         let mut lo_f = [f64::INFINITY; LANES];
         let mut hi_f = [MAGIC; LANES];
         let (mut lo, mut hi) = (u32::MAX, 0u32);
@@ -336,27 +335,18 @@ impl RowPass<'_> {
                 near[i] = (dl.abs() <= eps_x) | (dh.abs() <= eps_x);
                 let a = ml + if dl > 0.0 { 1.0 } else { 0.0 };
                 let b = mh + if dh < 0.0 { 0.0 } else { 1.0 };
-                // An empty row is stored as (0, 0): MAGIC's low bits.
-                let keep = b > a;
-                ca[i] = if keep { a } else { MAGIC };
-                cb[i] = if keep { b } else { MAGIC };
+                // An empty row is stored as (a, a), a within the box.
+                ca[i] = a;
+                cb[i] = if b > a { b } else { a };
             }
             let any_near = near.iter().fold(false, |acc, &n| acc | n);
             if !any_near && flats.is_empty() {
-                if block.len() == LANES {
-                    for i in 0..LANES {
-                        let a = if cb[i] > ca[i] { ca[i] } else { f64::INFINITY };
-                        lo_f[i] = if a < lo_f[i] { a } else { lo_f[i] };
-                        hi_f[i] = if cb[i] > hi_f[i] { cb[i] } else { hi_f[i] };
-                    }
-                } else {
-                    // A short last block: lanes past the last row do not count.
-                    for i in 0..block.len() {
-                        if cb[i] > ca[i] {
-                            lo = lo.min(ca[i].to_bits() as u32);
-                            hi = hi.max(cb[i].to_bits() as u32);
-                        }
-                    }
+                // The column bounds take every lane's ends, those of empty
+                // rows and of the lanes past the last row too: all lie within
+                // the box, so the bounds still hold every column inside.
+                for i in 0..LANES {
+                    lo_f[i] = if ca[i] < lo_f[i] { ca[i] } else { lo_f[i] };
+                    hi_f[i] = if cb[i] > hi_f[i] { cb[i] } else { hi_f[i] };
                 }
                 for (i, slot) in block.iter_mut().enumerate() {
                     *slot = (ca[i].to_bits() as u32, cb[i].to_bits() as u32);

@@ -85,7 +85,10 @@ pub fn weighted(
     for t in terms {
         let n1 = if max1 > 0.0 { t.s1 / max1 } else { 0.0 };
         let n2 = if max2 > 0.0 { t.s2 / max2 } else { 0.0 };
-        let nc = (gamma0 * force_norm * (t.c1_cos - maxc)).exp();
+        // exp(0) = 1 exactly: the best-aligned candidate, and every one
+        // without a force, skip the call.
+        let x = gamma0 * force_norm * (t.c1_cos - maxc);
+        let nc = if x == 0.0 { 1.0 } else { x.exp() };
         out.push(weights[0] * n1 + weights[1] * n2 + weights[2] * nc);
     }
 }

@@ -128,8 +128,14 @@ impl Kinematics {
             return true;
         }
         let r = self.turn_radius;
-        let (c, s) = self.circle_offset;
         let margin = 1e-9 * (1.0 + r + self.width + self.height);
+        // More than 2r (and the margin) from every edge, both circles lie
+        // inside whatever the heading: the rule holds without placing them.
+        let (p, d) = (pose.pos, 2.0 * r + margin);
+        if p.x > d && p.y > d && self.width - p.x > d && self.height - p.y > d {
+            return true;
+        }
+        let (c, s) = self.circle_offset;
         let left = pose.pos + Vec2::new(c * dir.x - s * dir.y, s * dir.x + c * dir.y) * r;
         let right = pose.pos + Vec2::new(c * dir.x + s * dir.y, -s * dir.x + c * dir.y) * r;
         match (

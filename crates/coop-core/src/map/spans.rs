@@ -9,7 +9,7 @@
 use std::ops::Range;
 
 /// Rows `row0..row0 + cols.len()`, each with the columns `[a, b)` inside.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Debug, Default, PartialEq, Eq)]
 pub struct Spans {
     /// First row.
     pub row0: usize,
@@ -22,6 +22,26 @@ pub struct Spans {
     pub col_lo: u32,
     /// At least one past the largest column of any span.
     pub col_hi: u32,
+}
+
+// By hand so that `clone_from` reuses the row buffer (the derived one
+// allocates a new one): recycled spans are refilled every step.
+impl Clone for Spans {
+    fn clone(&self) -> Self {
+        Self {
+            row0: self.row0,
+            cols: self.cols.clone(),
+            col_lo: self.col_lo,
+            col_hi: self.col_hi,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.row0 = source.row0;
+        self.cols.clone_from(&source.cols);
+        self.col_lo = source.col_lo;
+        self.col_hi = source.col_hi;
+    }
 }
 
 impl Spans {
@@ -182,5 +202,21 @@ mod tests {
         none.push(3, 3);
         none.trim();
         assert!(none.is_empty() && none.cols.is_empty());
+    }
+
+    #[test]
+    fn clone_from_refills_the_buffer_in_place() {
+        let mut src = Spans::default();
+        src.start(4);
+        for (a, b) in [(2, 5), (1, 6), (3, 4)] {
+            src.push(a, b);
+        }
+        let mut dst = Spans::default();
+        dst.cols.reserve(16);
+        let buffer = dst.cols.as_ptr();
+        dst.clone_from(&src);
+        assert_eq!(dst, src);
+        assert_eq!(dst.cols.as_ptr(), buffer, "the row buffer is reused");
+        assert_eq!(src.clone(), src);
     }
 }

@@ -1,5 +1,6 @@
 //! The `coop` command line: the --json summary's shape, overrides, seeds,
-//! validate, inspect, sweep, and no partial file after an interrupt.
+//! validate, inspect, sweep, no partial file after an interrupt, and quiet
+//! output into a closed pipe.
 
 mod common;
 
@@ -228,4 +229,57 @@ fn an_interrupted_run_leaves_no_file() {
         leftovers.is_empty(),
         "no temporary file left behind: {leftovers:?}"
     );
+}
+
+#[test]
+fn output_stops_quietly_when_the_reader_goes_away() {
+    // `coop inspect run.mcap | head -1`: the reader closes the pipe before
+    // coop writes (it is still reading the log). coop must neither panic
+    // nor report an error, and a full disk must still be an error.
+    let dir = common::tempdir();
+    let log = dir.path().join("run.mcap");
+    let s = common::scenario("low_uncertainty.toml");
+    let o = common::coop_run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--steps",
+        "50",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let commands: [&[&str]; 3] = [
+        &["inspect", log.to_str().unwrap()],
+        &["run", s.to_str().unwrap(), "--steps", "50"],
+        &[
+            "sweep",
+            s.to_str().unwrap(),
+            "--seeds",
+            "0..2",
+            "--steps",
+            "20",
+        ],
+    ];
+    for args in commands {
+        let mut child = common::coop()
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{args:?}: {:?} {stderr}", o.status);
+        assert!(stderr.is_empty(), "{args:?}: {stderr}");
+    }
+    if std::path::Path::new("/dev/full").exists() {
+        let o = common::coop()
+            .args(["inspect", log.to_str().unwrap()])
+            .stdout(std::fs::File::create("/dev/full").unwrap())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("cannot write to stdout"));
+    }
 }

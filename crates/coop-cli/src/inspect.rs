@@ -1,12 +1,13 @@
 //! `coop inspect`: what a coop log holds.
 
+use std::fmt::Write;
 use std::path::PathBuf;
 
 use clap::Args;
 use coop_core::record::mcap::read_log;
 use serde_json::Value;
 
-use crate::output::{align, cell};
+use crate::output::{align, cell, emit};
 use crate::Failure;
 
 /// `coop inspect`.
@@ -26,21 +27,23 @@ pub fn inspect(args: InspectArgs) -> Result<(), Failure> {
     let log = read_log(&bytes, false)
         .map_err(|e| Failure::input(format!("{}: {e}", args.log.display())))?;
     if args.scenario {
-        print!("{}", log.coop("scenario_toml").unwrap_or_default());
-        return Ok(());
+        return emit(log.coop("scenario_toml").unwrap_or_default());
     }
     let g = |k: &str| log.coop(k).unwrap_or("?").to_owned();
-    println!("log:      {}", args.log.display());
-    println!("written by coop {}", g("coop_version"));
-    println!("scenario: {} ({})", g("scenario"), g("kind"));
-    println!("seed:     {}", g("seed"));
-    println!("steps:    {}", g("steps"));
-    println!(
+    // Writing to a String cannot fail.
+    let mut text = String::new();
+    let _ = writeln!(text, "log:      {}", args.log.display());
+    let _ = writeln!(text, "written by coop {}", g("coop_version"));
+    let _ = writeln!(text, "scenario: {} ({})", g("scenario"), g("kind"));
+    let _ = writeln!(text, "seed:     {}", g("seed"));
+    let _ = writeln!(text, "steps:    {}", g("steps"));
+    let _ = writeln!(
+        text,
         "repeat:   coop inspect {} --scenario > s.toml && coop run s.toml --seed {}",
         args.log.display(),
         g("seed")
     );
-    println!();
+    text.push('\n');
     let mut rows = vec![vec![
         "channel".to_owned(),
         "schema".into(),
@@ -55,10 +58,9 @@ pub fn inspect(args: InspectArgs) -> Result<(), Failure> {
             c.count.to_string(),
         ]);
     }
-    print!("{}", align(&rows));
+    text.push_str(&align(&rows));
     if let Ok(summary) = log.summary() {
-        println!();
-        println!("final metrics:");
+        text.push_str("\nfinal metrics:\n");
         let mut keys: Vec<String> = Vec::new();
         let variants = summary["variants"].as_object().cloned().unwrap_or_default();
         for v in variants.values() {
@@ -78,7 +80,7 @@ pub fn inspect(args: InspectArgs) -> Result<(), Failure> {
             }
             rows.push(row);
         }
-        print!("{}", align(&rows));
+        text.push_str(&align(&rows));
     }
-    Ok(())
+    emit(&text)
 }

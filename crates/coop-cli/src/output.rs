@@ -1,7 +1,24 @@
-//! The comparison table `coop run` prints.
+//! The comparison table `coop run` prints, and writing to standard output.
+
+use std::io::{ErrorKind, Write};
 
 use coop_core::record::RunResult;
 use serde_json::Value;
+
+use crate::Failure;
+
+/// Writes `text` to standard output. A reader that has gone away (a closed
+/// pipe, as in `coop inspect run.mcap | head -3`) ends the output quietly,
+/// as it would for `cat`; any other write error is a failure.
+pub fn emit(text: &str) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != ErrorKind::BrokenPipe => {
+            Err(Failure::runtime(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
 
 /// Formats one metric value for the table.
 pub fn cell(v: &Value) -> String {

@@ -132,30 +132,25 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             coop_core::record::mcap::write_log(w, &result).map_err(|e| e.to_string())
         })?;
     }
-    let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
     let text = if args.json {
         format!("{}\n", result.summary())
     } else {
         output::table(&result)
     };
-    lock.write_all(text.as_bytes())
-        .map_err(|e| Failure::runtime(format!("cannot write to stdout: {e}")))?;
-    Ok(())
+    output::emit(&text)
 }
 
 pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
     let s = load(&args.scenario)?;
-    println!(
-        "{}: ok ({} scenario `{}`, {} variants: {}, {} steps)",
+    output::emit(&format!(
+        "{}: ok ({} scenario `{}`, {} variants: {}, {} steps)\n",
         args.scenario.scenario.display(),
         s.kind(),
         s.name(),
         s.variant_names().len(),
         s.variant_names().join(", "),
         s.steps()
-    );
-    Ok(())
+    ))
 }
 
 fn check_output_dir(out: &Path) -> Result<(), Failure> {

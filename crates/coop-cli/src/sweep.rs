@@ -1,7 +1,5 @@
 //! `coop sweep`: every variant over many seeds, summarised.
 
-use std::io::Write;
-
 use clap::Args;
 use coop_core::RunError;
 use serde_json::{json, Value};
@@ -178,7 +176,5 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         }
         out.push_str(&align(&table));
     }
-    std::io::stdout()
-        .write_all(out.as_bytes())
-        .map_err(|e| Failure::runtime(format!("cannot write to stdout: {e}")))
+    crate::output::emit(&out)
 }

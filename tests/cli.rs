@@ -200,6 +200,13 @@ fn sweep_summarises_and_lists_rows() {
 
 #[test]
 fn an_interrupted_run_leaves_no_file() {
+    // Ctrl-C, and the SIGTERM that `timeout`, CI runners and kill send.
+    for signal in ["-INT", "-TERM"] {
+        interrupt_with(signal);
+    }
+}
+
+fn interrupt_with(signal: &str) {
     let dir = common::tempdir();
     let out = dir.path().join("never.mcap");
     let s = common::scenario("high_uncertainty_5.toml");
@@ -217,12 +224,12 @@ fn an_interrupted_run_leaves_no_file() {
         .unwrap();
     std::thread::sleep(Duration::from_millis(700));
     let status = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
     let code = child.wait().unwrap().code();
-    assert_eq!(code, Some(130));
+    assert_eq!(code, Some(130), "{signal}");
     assert!(!out.exists(), "no file at the output path");
     let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert!(
@@ -282,4 +289,50 @@ fn output_stops_quietly_when_the_reader_goes_away() {
         assert_eq!(o.status.code(), Some(1));
         assert!(String::from_utf8_lossy(&o.stderr).contains("cannot write to stdout"));
     }
+}
+
+#[cfg(unix)]
+#[test]
+fn output_paths_that_a_rename_would_destroy_are_refused() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = common::tempdir();
+    let s = common::scenario("low_uncertainty.toml");
+    let run = |out: &std::path::Path| {
+        common::coop_run(&[
+            "run",
+            s.to_str().unwrap(),
+            "--steps",
+            "5",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+    };
+    // A pipe (like /dev/null, a device) would be replaced by the log.
+    let fifo = dir.path().join("fifo");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let o = run(&fifo);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("not a regular file"), "{err}");
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    // A link is followed: the file it names gets the log, the link stays.
+    let real = dir.path().join("real.mcap");
+    std::fs::write(&real, b"old").unwrap();
+    let link = dir.path().join("link.mcap");
+    std::os::unix::fs::symlink("real.mcap", &link).unwrap();
+    let o = run(&link);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::read(&real).unwrap().starts_with(b"\x89MCAP"));
+    // A file where a directory should be: refused before the run.
+    let o = run(&real.join("x.mcap"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not a directory"));
 }

@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use clap::Args;
+use coop_core::record::file::AtomicFile;
 use coop_core::{RunError, RunOptions, Scenario};
 
 use crate::output;
@@ -94,7 +95,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         return Err(Failure::input("--steps must be >= 1 (got 0)"));
     }
     if let Some(out) = &args.output {
-        check_output_dir(out)?;
+        // Refuse a path the log cannot go to before the run, not after.
+        drop(AtomicFile::create(out).map_err(Failure::input)?);
     }
     let cancel = interrupt_flag();
     let steps = args.steps.unwrap_or_else(|| scenario.steps());
@@ -153,46 +155,16 @@ pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
     ))
 }
 
-fn check_output_dir(out: &Path) -> Result<(), Failure> {
-    let dir = parent_dir(out);
-    if !dir.is_dir() {
-        return Err(Failure::input(format!(
-            "cannot write {}: directory {} does not exist",
-            out.display(),
-            dir.display()
-        )));
-    }
-    if out.is_dir() {
-        return Err(Failure::input(format!(
-            "cannot write {}: it is a directory",
-            out.display()
-        )));
-    }
-    Ok(())
-}
-
-fn parent_dir(out: &Path) -> PathBuf {
-    match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-/// Writes through a temporary file beside `out`, renamed into place only
-/// when `write` succeeded and no interrupt arrived.
+/// Writes through a temporary file beside `out` ([`AtomicFile`]), renamed
+/// into place only when `write` succeeded and no interrupt arrived.
 pub fn write_atomically(
     out: &Path,
     cancel: &AtomicBool,
     write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> Result<(), String>,
 ) -> Result<(), Failure> {
-    let dir = parent_dir(out);
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".coop-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| Failure::runtime(format!("cannot create a file in {}: {e}", dir.display())))?;
+    let mut file = AtomicFile::create(out).map_err(Failure::runtime)?;
     {
-        let mut w = BufWriter::new(tmp.as_file_mut());
+        let mut w = BufWriter::new(file.file());
         write(&mut w)
             .map_err(|e| Failure::runtime(format!("cannot write {}: {e}", out.display())))?;
         w.flush()
@@ -201,17 +173,7 @@ pub fn write_atomically(
     if cancel.load(Ordering::SeqCst) {
         return Err(Failure::interrupted());
     }
-    // tempfile creates 0600 files; a log is an ordinary document.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = tmp
-            .as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    tmp.persist(out)
-        .map_err(|e| Failure::runtime(format!("cannot write {}: {}", out.display(), e.error)))?;
-    Ok(())
+    file.commit().map_err(Failure::runtime)
 }
 
 fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {

@@ -16,6 +16,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use coop_core::record::file::AtomicFile;
 use coop_core::record::RunResult;
 use coop_core::{RunError, RunOptions};
 use pyo3::prelude::*;
@@ -44,57 +45,26 @@ enum Failure {
     Log(String),
 }
 
-fn parent_dir(out: &Path) -> PathBuf {
-    match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
+/// Checks that `out` can take a log, before the run (see [`AtomicFile`]).
 fn check_output(out: &Path) -> Result<(), String> {
-    let dir = parent_dir(out);
-    if !dir.is_dir() {
-        return Err(format!(
-            "cannot write {}: directory {} does not exist",
-            out.display(),
-            dir.display()
-        ));
-    }
-    if out.is_dir() {
-        return Err(format!("cannot write {}: it is a directory", out.display()));
-    }
-    Ok(())
+    AtomicFile::create(out).map(drop)
 }
 
 /// Writes the log through a temporary file beside `out`, renamed into place
 /// only when complete and not cancelled (as `coop run -o` does).
 fn write_atomically(out: &Path, r: &RunResult, cancel: &AtomicBool) -> Result<(), Failure> {
-    let dir = parent_dir(out);
     let fail =
         |e: &dyn std::fmt::Display| Failure::Log(format!("cannot write {}: {e}", out.display()));
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".coop-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| Failure::Log(format!("cannot create a file in {}: {e}", dir.display())))?;
+    let mut file = AtomicFile::create(out).map_err(Failure::Log)?;
     {
-        let mut w = BufWriter::new(tmp.as_file_mut());
+        let mut w = BufWriter::new(file.file());
         coop_core::record::mcap::write_log(&mut w, r).map_err(|e| fail(&e))?;
         w.flush().map_err(|e| fail(&e))?;
     }
     if cancel.load(Ordering::SeqCst) {
         return Err(Failure::Run(RunError::Cancelled));
     }
-    // tempfile creates 0600 files; a log is an ordinary document.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = tmp
-            .as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    tmp.persist(out).map_err(|e| fail(&e.error))?;
-    Ok(())
+    file.commit().map_err(Failure::Log)
 }
 
 /// Runs every variant of `scenario` (a `Scenario`, a path or TOML text).

@@ -336,3 +336,52 @@ fn output_paths_that_a_rename_would_destroy_are_refused() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("is not a directory"));
 }
+
+#[test]
+fn damaged_logs_are_input_errors_not_crashes() {
+    let dir = common::tempdir();
+    let log = dir.path().join("run.mcap");
+    let s = common::scenario("swarm_async.toml");
+    let o = common::coop_run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--steps",
+        "10",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let good = std::fs::read(&log).unwrap();
+    let bad = dir.path().join("bad.mcap");
+    let inspect = |bytes: &[u8]| {
+        std::fs::write(&bad, bytes).unwrap();
+        common::coop_run(&["inspect", bad.to_str().unwrap()])
+    };
+    // The first chunk's stated uncompressed size (after the 8-byte magic, the
+    // header record, the chunk's opcode and length, and two timestamps).
+    let header_len = u64::from_le_bytes(good[9..17].try_into().unwrap()) as usize;
+    let chunk = 8 + 9 + header_len;
+    assert_eq!(good[chunk], 0x06, "a chunk follows the header");
+    let mut huge = good.clone();
+    huge[chunk + 9 + 16..chunk + 9 + 24].copy_from_slice(&u64::MAX.to_le_bytes());
+    // Eight bytes of compressed data overwritten (this used to make the
+    // reader reserve exabytes and abort), and single bits flipped all over.
+    let mut smashed = good.clone();
+    smashed[chunk + 200..chunk + 208].copy_from_slice(&[0xff; 8]);
+    let mut cases = vec![huge, smashed];
+    for at in (8..good.len()).step_by(good.len() / 40) {
+        let mut b = good.clone();
+        b[at] ^= 0x10;
+        cases.push(b);
+    }
+    for (i, bytes) in cases.iter().enumerate() {
+        let o = inspect(bytes);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.lines().count() == 1,
+            "case {i}: {err}"
+        );
+    }
+    assert!(inspect(&good).status.success());
+}

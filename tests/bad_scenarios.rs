@@ -110,13 +110,32 @@ fn impossible_values_name_their_keys_and_lines() {
             "map.learning_rate",
         ),
         ("loss = 0.2", "loss = 1.5", "comms.loss"),
+        // A million lanes across 60 units at most (the zamboni pattern).
+        ("count = 3", "count = 3\nswath = 1e-300", "vehicles.swath"),
         (
             "certainty = 1.0",
             "certainty = 2.0",
             "map.polygons[0].certainty",
         ),
     ];
-    for (old, new, key) in cases {
+    // A polygon of 10 001 vertices (filling would test each cell against each).
+    let circle: Vec<String> = (0..10_001)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 10_001.0;
+            format!("[{}, {}]", 30.0 + 10.0 * a.cos(), 25.0 + 10.0 * a.sin())
+        })
+        .collect();
+    let big = format!("vertices = [{}]", circle.join(", "));
+    let cases: Vec<(&str, &str, &str)> = cases
+        .iter()
+        .copied()
+        .chain([(
+            "vertices = [[5, 5], [20, 5], [12, 20]]",
+            big.as_str(),
+            "map.polygons[0].vertices",
+        )])
+        .collect();
+    for (old, new, key) in &cases {
         let t = with(old, new);
         let (path, line, msg) = first_problem(&t);
         assert_eq!(&path, key, "for `{new}`: {msg}");

@@ -28,6 +28,13 @@ fn d_turn_limit() -> f64 {
 fn d_headings() -> u32 {
     3
 }
+/// Most vertices of an a priori polygon.
+const MAX_POLYGON_VERTICES: usize = 10_000;
+
+/// Most sensor lanes (swaths) across the region: the zamboni pattern holds
+/// one per lane, and a narrower swath than this is no sensor.
+const MAX_LANES: f64 = 1e6;
+
 fn d_swath() -> f64 {
     8.0
 }
@@ -475,6 +482,17 @@ impl SearchOptions {
                 );
                 continue;
             }
+            if p.vertices.len() > MAX_POLYGON_VERTICES {
+                // Filling tests every cell of the box against every edge.
+                c.fail(
+                    format!("{base}.vertices"),
+                    format!(
+                        "a polygon may have at most {MAX_POLYGON_VERTICES} vertices (got {})",
+                        p.vertices.len()
+                    ),
+                );
+                continue;
+            }
             let mut finite = true;
             for (j, v) in p.vertices.iter().enumerate() {
                 for (k, x) in v.iter().enumerate() {
@@ -522,6 +540,20 @@ impl SearchOptions {
             );
         }
         c.positive("vehicles.swath", v.swath);
+        if v.swath > 0.0 && v.swath.is_finite() && r.width > 0.0 && r.width.is_finite() {
+            // The zamboni pattern keeps one lane per swath across the region.
+            let least = r.width / MAX_LANES;
+            if v.swath < least {
+                c.fail(
+                    "vehicles.swath",
+                    format!(
+                        "must be at least region.width / {MAX_LANES} = {least} \
+                         (at most {MAX_LANES} sensor lanes across the region; got {:?})",
+                        v.swath
+                    ),
+                );
+            }
+        }
         c.non_negative("vehicles.start_jitter", v.start_jitter);
         c.within(
             "vehicles.heading_jitter_deg",

@@ -64,18 +64,23 @@ impl Zamboni {
                     .max(x0)
             })
             .collect();
+        // Saturating: a turn far wider than the swath makes one block of
+        // every lane, flown in order.
         let skip = ((2.0 * radius / swath).ceil() as usize).max(1);
         let mut order = Vec::with_capacity(count);
+        let mut taken = vec![false; count];
         let mut block = 0;
         while block < count {
-            for i in 0..skip {
-                for j in [block + i, block + i + skip] {
-                    if j < count && !order.contains(&j) {
+            // Lanes from count on are outside: i stops where block + i does.
+            for i in 0..skip.min(count - block) {
+                for j in [block + i, (block + i).saturating_add(skip)] {
+                    if j < count && !taken[j] {
+                        taken[j] = true;
                         order.push(j);
                     }
                 }
             }
-            block += 2 * skip;
+            block = block.saturating_add(skip.saturating_mul(2));
         }
         let lanes = order.iter().map(|&j| xs[j]).collect();
         let margin = (radius + 1e-6).min(height / 2.0);
@@ -154,6 +159,19 @@ mod tests {
         assert_eq!(xs[0], 4.0);
         assert_eq!(xs[1], 20.0);
         assert_eq!(xs[2], 12.0);
+    }
+
+    #[test]
+    fn a_turn_far_wider_than_the_swath_makes_one_block_in_order() {
+        // 2r / swath = 2e9 lanes of skip over 1 000 lanes: one block, flown
+        // lane by lane, built without walking the skip (it used to hang).
+        let z = Zamboni::new(0.0, 1000.0, 200.0, 1.0, 1e9);
+        let xs = z.lane_order();
+        assert_eq!(xs.len(), 1000);
+        assert!(xs.windows(2).all(|w| w[1] - w[0] == 1.0), "in order");
+        // An infinite ratio saturates instead of overflowing.
+        let z = Zamboni::new(0.0, 10.0, 200.0, 1.0, f64::MAX);
+        assert_eq!(z.lane_order().len(), 10);
     }
 
     #[test]

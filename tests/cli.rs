@@ -154,6 +154,9 @@ fn inspect_tells_what_a_log_holds_and_it_repeats_the_run() {
         "9",
     ]);
     assert_eq!(first, again);
+    // It holds the run's seed and step count too: the file alone repeats it.
+    let alone = json_run(&["run", toml.to_str().unwrap(), "--json"]);
+    assert_eq!(first, alone);
 }
 
 #[test]

@@ -40,7 +40,7 @@ pub fn inspect(args: InspectArgs) -> Result<(), Failure> {
     let _ = writeln!(
         text,
         "repeat:   coop inspect {} --scenario > s.toml && coop run s.toml --seed {}",
-        args.log.display(),
+        shell_word(&args.log.display().to_string()),
         g("seed")
     );
     text.push('\n');
@@ -83,4 +83,31 @@ pub fn inspect(args: InspectArgs) -> Result<(), Failure> {
         text.push_str(&align(&rows));
     }
     emit(&text)
+}
+
+/// `word` as one shell word: as it is when it holds nothing a shell would
+/// split or expand, else in single quotes.
+fn shell_word(word: &str) -> String {
+    let plain = !word.is_empty()
+        && word
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-./,:@%+=".contains(c));
+    if plain {
+        word.to_owned()
+    } else {
+        format!("'{}'", word.replace('\'', r"'\''"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shell_word;
+
+    #[test]
+    fn paths_are_quoted_only_where_a_shell_needs_it() {
+        assert_eq!(shell_word("runs/a-1.mcap"), "runs/a-1.mcap");
+        assert_eq!(shell_word("my run.mcap"), "'my run.mcap'");
+        assert_eq!(shell_word("it's.mcap"), r"'it'\''s.mcap'");
+        assert_eq!(shell_word("$HOME/x"), "'$HOME/x'");
+    }
 }

@@ -142,7 +142,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunE
         kind: scenario.kind().to_owned(),
         seed,
         steps,
-        resolved_toml: scenario.resolved_toml(),
+        resolved_toml: scenario.resolved_toml_for(seed, steps),
         variants,
     })
 }

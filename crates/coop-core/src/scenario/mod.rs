@@ -131,4 +131,16 @@ impl Scenario {
         };
         r.expect("scenario options always serialise to TOML")
     }
+
+    /// [`Scenario::resolved_toml`] with the seed and step count of one run,
+    /// so that running the text repeats that run even where `--seed` or
+    /// `--steps` changed them.
+    pub fn resolved_toml_for(&self, seed: u64, steps: u64) -> String {
+        let mut s = self.clone();
+        match &mut s {
+            Scenario::Search(o) => (o.seed, o.steps) = (seed, steps),
+            Scenario::Swarm(o) => (o.seed, o.steps) = (seed, steps),
+        }
+        s.resolved_toml()
+    }
 }

@@ -499,6 +499,15 @@ impl SwarmOptions {
     pub fn check(&self, c: &mut Checker) {
         if self.steps == 0 {
             c.fail("steps", "must be >= 1 (got 0)");
+        } else if self.steps > super::search::MAX_STEPS {
+            c.fail(
+                "steps",
+                format!(
+                    "must be <= {} (got {})",
+                    super::search::MAX_STEPS,
+                    self.steps
+                ),
+            );
         }
         let s = &self.swarm;
         let (n, m) = (s.members as usize, s.dimensions as usize);
@@ -857,6 +866,30 @@ asynchrony = "total"
         assert_eq!(resolved, b.resolved_toml());
         assert!(resolved.contains("spread_deg = 20.0"), "{resolved}");
         assert!(resolved.contains("delay_scale = 1.0"), "{resolved}");
+    }
+
+    #[test]
+    fn too_many_steps_are_refused_at_load_naming_the_key_and_line() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/swarm_async.toml"
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        let at = text.lines().position(|l| l.starts_with("steps =")).unwrap();
+        let text = text
+            .lines()
+            .map(|l| {
+                if l.starts_with("steps =") {
+                    "steps = 100000001"
+                } else {
+                    l
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        let e = Scenario::load(&text, &[]).unwrap_err();
+        assert_eq!(e.problems[0].path, "steps");
+        assert_eq!(e.problems[0].line, Some(at + 1));
     }
 
     #[test]

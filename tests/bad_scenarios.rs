@@ -110,6 +110,17 @@ fn impossible_values_name_their_keys_and_lines() {
             "map.learning_rate",
         ),
         ("loss = 0.2", "loss = 1.5", "comms.loss"),
+        // Too many numbers are an error, not cut short.
+        (
+            "[10.0, 30.0, 0.0]",
+            "[10.0, 30.0, 0.0, 7.0]",
+            "vehicles.start",
+        ),
+        (
+            "vertices = [[5, 5], [20, 5], [12, 20]]",
+            "vertices = [[5, 5], [20, 5, 1], [12, 20]]",
+            "map.polygons[0].vertices",
+        ),
         // A million lanes across 60 units at most (the zamboni pattern).
         ("count = 3", "count = 3\nswath = 1e-300", "vehicles.swath"),
         (

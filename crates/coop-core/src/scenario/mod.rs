@@ -6,6 +6,7 @@
 
 mod doc;
 pub mod error;
+mod fixed;
 pub mod search;
 pub mod swarm;
 

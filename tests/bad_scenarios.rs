@@ -160,6 +160,25 @@ fn impossible_values_name_their_keys_and_lines() {
 }
 
 #[test]
+fn one_bad_value_gives_one_message() {
+    // A wrong region used to fail every start pose and the swath as well.
+    for (old, new, key) in [
+        ("width = 60.0", "width = nan", "region.width"),
+        ("width = 60.0", "width = 0.0", "region.width"),
+        ("width = 60.0", "width = 1e308", "region.width"),
+        (
+            "delay_jitter = 3",
+            "delay_jitter = 1000001",
+            "comms.delay_jitter",
+        ),
+    ] {
+        let e = coop_core::Scenario::load(&with(old, new), &[]).unwrap_err();
+        let paths: Vec<&str> = e.problems.iter().map(|p| p.path.as_str()).collect();
+        assert_eq!(paths, [key], "for `{new}`");
+    }
+}
+
+#[test]
 fn dense_maps_beyond_the_memory_cap_are_refused_naming_the_count() {
     // 8000 x 6000 cells, three vehicles with their own maps (lossy channel):
     // with prefix sums for the planner, 7 values per cell exceed 2^28.

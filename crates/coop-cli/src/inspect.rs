@@ -27,7 +27,13 @@ pub fn inspect(args: InspectArgs) -> Result<(), Failure> {
     let log = read_log(&bytes, false)
         .map_err(|e| Failure::input(format!("{}: {e}", args.log.display())))?;
     if args.scenario {
-        return emit(log.coop("scenario_toml").unwrap_or_default());
+        return match log.coop("scenario_toml") {
+            Some(toml) => emit(toml),
+            None => Err(Failure::input(format!(
+                "{}: the log holds no scenario to print",
+                args.log.display()
+            ))),
+        };
     }
     let g = |k: &str| log.coop(k).unwrap_or("?").to_owned();
     // Writing to a String cannot fail.

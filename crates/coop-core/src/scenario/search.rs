@@ -419,7 +419,31 @@ impl SearchOptions {
         c.positive("region.width", r.width);
         c.positive("region.height", r.height);
         c.positive("region.cell_size", r.cell_size);
-        if c.is_clean() {
+        // Each side first; the map's size and memory only for a sound region,
+        // and nothing else is checked against one that is not.
+        let mut region_ok = c.is_clean();
+        if region_ok {
+            for (key, len) in [("region.width", r.width), ("region.height", r.height)] {
+                let n = len / r.cell_size;
+                if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {
+                    region_ok = false;
+                    c.fail(
+                        key,
+                        format!(
+                            "must be a whole number of cells of size {} (got {len})",
+                            r.cell_size
+                        ),
+                    );
+                } else if n.round() > 1e5 {
+                    region_ok = false;
+                    c.fail(
+                        key,
+                        format!("is more than 100000 cells (got {n:.3e} cells)"),
+                    );
+                }
+            }
+        }
+        if region_ok {
             let cells = (r.width / r.cell_size).round() * (r.height / r.cell_size).round();
             if cells > MAX_CELLS as f64 {
                 c.fail(
@@ -442,23 +466,6 @@ impl SearchOptions {
                             self.vehicles.count,
                             if plans { " and its prefix sums" } else { "" }
                         ),
-                    );
-                }
-            }
-            for (key, len) in [("region.width", r.width), ("region.height", r.height)] {
-                let n = len / r.cell_size;
-                if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {
-                    c.fail(
-                        key,
-                        format!(
-                            "must be a whole number of cells of size {} (got {len})",
-                            r.cell_size
-                        ),
-                    );
-                } else if n.round() > 1e5 {
-                    c.fail(
-                        key,
-                        format!("is more than 100000 cells (got {} cells)", n.round()),
                     );
                 }
             }
@@ -547,7 +554,7 @@ impl SearchOptions {
             );
         }
         c.positive("vehicles.swath", v.swath);
-        if v.swath > 0.0 && v.swath.is_finite() && r.width > 0.0 && r.width.is_finite() {
+        if region_ok && v.swath > 0.0 && v.swath.is_finite() {
             // The zamboni pattern keeps one lane per swath across the region.
             let least = r.width / MAX_LANES;
             if v.swath < least {
@@ -578,10 +585,13 @@ impl SearchOptions {
                 ),
             );
         }
+        // Against a region that is itself wrong, every start would fail too.
         for (i, s) in v.start.iter().enumerate() {
             let p = format!("vehicles.start[{i}]");
             if s.iter().all(|x| x.is_finite()) {
-                if !(0.0..=r.width).contains(&s[0]) || !(0.0..=r.height).contains(&s[1]) {
+                if region_ok
+                    && (!(0.0..=r.width).contains(&s[0]) || !(0.0..=r.height).contains(&s[1]))
+                {
                     c.fail(
                         &p,
                         format!(
@@ -636,8 +646,13 @@ impl SearchOptions {
         if let Some(range) = cm.range {
             c.positive("comms.range", range);
         }
-        if cm.delay > 1_000_000 || cm.delay_jitter > 1_000_000 {
-            c.fail("comms.delay", "must be <= 1000000 steps");
+        for (key, steps) in [
+            ("comms.delay", cm.delay),
+            ("comms.delay_jitter", cm.delay_jitter),
+        ] {
+            if steps > 1_000_000 {
+                c.fail(key, format!("must be <= 1000000 steps (got {steps})"));
+            }
         }
         if self.record.map_every == 0 {
             c.fail("record.map_every", "must be >= 1 (got 0)");

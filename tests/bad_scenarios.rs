@@ -247,6 +247,17 @@ fn bad_overrides_are_named_as_overrides() {
     let o = vec![("vehicles.sped".to_owned(), "3".to_owned())];
     let e = Scenario::load(common::SMALL_SEARCH, &o).unwrap_err();
     assert_eq!(e.problems[0].path, "vehicles.sped");
+    // A value begun as TOML must be TOML, not quietly a string.
+    let o = vec![("planner.weights".to_owned(), "[0.2, 0.3, 0.5".to_owned())];
+    let e = Scenario::load(common::SMALL_SEARCH, &o).unwrap_err();
+    assert_eq!(e.problems[0].path, "planner.weights");
+    assert!(e.problems[0].message.contains("not a TOML value"), "{e}");
+    // A bare word still is one.
+    let o = vec![(
+        "variants.cooperative.strategy".to_owned(),
+        "random".to_owned(),
+    )];
+    assert!(Scenario::load(common::SMALL_SEARCH, &o).is_ok());
 }
 
 fn assert_refused(args: &[&str], expect_in_message: &str) {

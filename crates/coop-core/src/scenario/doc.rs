@@ -24,17 +24,30 @@ fn line_at(text: &str, offset: usize) -> usize {
 }
 
 /// Parses one override value as TOML (`3`, `true`, `[1, 2]`, `"x"`); a bare
-/// word that is not TOML is taken as a string.
-fn parse_value(raw: &str) -> toml_edit::Value {
+/// word that is not TOML is taken as a string. A value that starts like a
+/// number, an array, a table or a quoted string must be valid TOML: an
+/// unclosed `[0.2, 0.3` is an error, not the string "[0.2, 0.3".
+fn parse_value(raw: &str) -> Result<toml_edit::Value, String> {
     let probe = format!("v = {raw}");
-    if let Ok(doc) = probe.parse::<DocumentMut>() {
+    let parsed = probe.parse::<DocumentMut>();
+    if let Ok(doc) = &parsed {
         if let Some(v) = doc.get("v").and_then(Item::as_value) {
             let mut v = v.clone();
             v.decor_mut().clear();
-            return v;
+            return Ok(v);
         }
     }
-    toml_edit::Value::from(raw)
+    let meant_as_toml = raw
+        .chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_digit() || "[{\"'+-.".contains(c));
+    match parsed {
+        Err(e) if meant_as_toml => {
+            let why = e.message().trim().to_owned();
+            Err(format!("`{raw}` is not a TOML value: {why}"))
+        }
+        _ => Ok(toml_edit::Value::from(raw)),
+    }
 }
 
 fn set_path(doc: &mut DocumentMut, path: &str, raw: &str) -> Result<(), String> {
@@ -56,7 +69,7 @@ fn set_path(doc: &mut DocumentMut, path: &str, raw: &str) -> Result<(), String> 
             return Err(format!("`{parent}` is not a table"));
         };
         if last {
-            table.insert(seg, Item::Value(parse_value(raw)));
+            table.insert(seg, Item::Value(parse_value(raw)?));
             return Ok(());
         }
         if table.get(seg).is_none() {

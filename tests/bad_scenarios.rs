@@ -236,6 +236,21 @@ fn unknown_strategy_and_kind_are_named() {
     assert_eq!(first_problem(&t).0, "variants.standard.strategy");
     let t = with("kind = \"search\"", "kind = \"flock\"");
     assert_eq!(first_problem(&t).0, "kind");
+    // A kind of the wrong type is not a missing one.
+    let t = with("kind = \"search\"", "kind = 3");
+    let (path, line, msg) = first_problem(&t);
+    assert_eq!(
+        (path.as_str(), line),
+        ("kind", Some(line_of(&t, "kind = 3")))
+    );
+    assert!(msg.contains("must be the string"), "{msg}");
+    // A variant name is a topic prefix in the log: not empty, no `/` or spaces.
+    for bad in ["\"\"", "\"a b\"", "\"x/y\""] {
+        let t = with("[variants.cooperative]", &format!("[variants.{bad}]"));
+        let (path, _, msg) = first_problem(&t);
+        assert!(path.starts_with("variants."), "{bad}: {path}");
+        assert!(msg.contains("variant name"), "{bad}: {msg}");
+    }
 }
 
 #[test]

@@ -125,6 +125,13 @@ impl Source {
         doc.get(key)?.as_str().map(str::to_owned)
     }
 
+    /// Whether top-level `key` is present at all, whatever its type.
+    pub fn has_top(&self, key: &str) -> bool {
+        self.merged
+            .parse::<DocumentMut>()
+            .is_ok_and(|doc| doc.contains_key(key))
+    }
+
     /// The line of `path` in the original text, if the key stands there.
     pub fn line_of(&self, path: &str) -> Option<usize> {
         let mut cur = Cur::Item(self.original.as_item());

@@ -57,10 +57,12 @@ impl Scenario {
                 return Err(e);
             }
             None => {
-                return Err(src.locate(ScenarioError::one(
-                    "kind",
-                    "missing required key: kind = \"search\" or \"swarm\"",
-                )))
+                let why = if src.has_top("kind") {
+                    "must be the string \"search\" or \"swarm\""
+                } else {
+                    "missing required key: kind = \"search\" or \"swarm\""
+                };
+                return Err(src.locate(ScenarioError::one("kind", why)));
             }
         };
         let mut c = Checker::default();

@@ -660,6 +660,17 @@ impl SearchOptions {
         if self.variants.is_empty() {
             c.fail("variants", "needs at least one variant");
         }
+        for name in self.variants.keys() {
+            // A name becomes the log's topic prefix, /NAME/agents.
+            if name.is_empty() || name.contains(['/', ' ', '\t']) {
+                c.fail(
+                    format!("variants.{name}"),
+                    format!(
+                        "a variant name must be non-empty, without `/` or spaces (got {name:?})"
+                    ),
+                );
+            }
+        }
         for (name, var) in &self.variants {
             if let Some(w) = &var.weights {
                 check_weights(c, &format!("variants.{name}.weights"), w);

@@ -98,6 +98,24 @@ impl Checker {
         }
     }
 
+    /// At least one variant, each name usable as the log's topic prefix
+    /// (`/NAME/agents`): not empty, without `/` or spaces.
+    pub fn variant_names<'a>(&mut self, names: impl ExactSizeIterator<Item = &'a String>) {
+        if names.len() == 0 {
+            self.fail("variants", "needs at least one variant");
+        }
+        for name in names {
+            if name.is_empty() || name.contains(['/', ' ', '\t']) {
+                self.fail(
+                    format!("variants.{name}"),
+                    format!(
+                        "a variant name must be non-empty, without `/` or spaces (got {name:?})"
+                    ),
+                );
+            }
+        }
+    }
+
     /// `value` must be finite and >= 0.
     pub fn non_negative(&mut self, path: &str, value: f64) {
         if self.finite(path, value) && value < 0.0 {

@@ -657,20 +657,7 @@ impl SearchOptions {
         if self.record.map_every == 0 {
             c.fail("record.map_every", "must be >= 1 (got 0)");
         }
-        if self.variants.is_empty() {
-            c.fail("variants", "needs at least one variant");
-        }
-        for name in self.variants.keys() {
-            // A name becomes the log's topic prefix, /NAME/agents.
-            if name.is_empty() || name.contains(['/', ' ', '\t']) {
-                c.fail(
-                    format!("variants.{name}"),
-                    format!(
-                        "a variant name must be non-empty, without `/` or spaces (got {name:?})"
-                    ),
-                );
-            }
-        }
+        c.variant_names(self.variants.keys());
         for (name, var) in &self.variants {
             if let Some(w) = &var.weights {
                 check_weights(c, &format!("variants.{name}.weights"), w);

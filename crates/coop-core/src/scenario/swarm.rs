@@ -535,20 +535,7 @@ impl SwarmOptions {
         if self.record.every == 0 {
             c.fail("record.every", "must be >= 1 (got 0)");
         }
-        if self.variants.is_empty() {
-            c.fail("variants", "needs at least one variant");
-        }
-        for name in self.variants.keys() {
-            // A name becomes the log's topic prefix, /NAME/agents.
-            if name.is_empty() || name.contains(['/', ' ', '\t']) {
-                c.fail(
-                    format!("variants.{name}"),
-                    format!(
-                        "a variant name must be non-empty, without `/` or spaces (got {name:?})"
-                    ),
-                );
-            }
-        }
+        c.variant_names(self.variants.keys());
         for (name, v) in &self.variants {
             check_variant(c, &format!("variants.{name}"), v);
         }

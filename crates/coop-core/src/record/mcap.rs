@@ -27,9 +27,6 @@ pub enum LogError {
     /// The file is MCAP but not a coop log.
     #[error("not a coop log: {0}")]
     NotCoop(String),
-    /// The file's records do not hold together (a damaged or cut file).
-    #[error("damaged log: {0}")]
-    Damaged(String),
 }
 
 /// Writes `result` (whose variants carry log messages) as MCAP to `w`.
@@ -163,20 +160,19 @@ impl LogContents {
 pub fn read_log(bytes: &[u8], with_messages: bool) -> Result<LogContents, LogError> {
     use ::mcap::records::Record;
     use ::mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-    check_records(bytes)?;
     let mut out = LogContents::default();
     let mut schema_names: BTreeMap<u16, String> = BTreeMap::new();
     let mut channel_index: BTreeMap<u16, usize> = BTreeMap::new();
     // A chunk's CRC is checked over the whole chunk before any of its
     // records is trusted, and no record (or chunk) may claim more than
-    // MAX_CHUNK_BYTES: damage is an error, never a huge allocation.
+    // MAX_RECORD_BYTES: damage is an error, never a huge allocation.
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
             .with_validate_chunk_crcs(true)
             .with_prevalidate_chunk_crcs(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true)
-            .with_record_length_limit(MAX_CHUNK_BYTES as usize),
+            .with_record_length_limit(MAX_RECORD_BYTES),
     );
     let mut rest = bytes;
     while let Some(event) = reader.next_event() {
@@ -241,54 +237,7 @@ pub fn read_log(bytes: &[u8], with_messages: bool) -> Result<LogContents, LogErr
     Ok(out)
 }
 
-/// The largest uncompressed chunk a coop log holds is its chunk size plus
-/// one message, at most a map grid (about 100 MB for the largest map
-/// allowed); a chunk claiming more than this is damaged.
-const MAX_CHUNK_BYTES: u64 = 1 << 30;
-
-/// Walks the top-level records before the MCAP reader trusts them: each
-/// must fit in the file, and a chunk's stated uncompressed size must be
-/// plausible. A damaged size would otherwise make the reader reserve that
-/// much memory, and the process abort.
-fn check_records(bytes: &[u8]) -> Result<(), LogError> {
-    const MAGIC: &[u8] = b"\x89MCAP0\r\n";
-    const CHUNK: u8 = 0x06;
-    if !bytes.starts_with(MAGIC) {
-        // Not MCAP at all: the reader says so.
-        return Ok(());
-    }
-    let u64_at = |at: usize| {
-        bytes
-            .get(at..at + 8)
-            .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
-    };
-    let mut at = MAGIC.len();
-    // The file ends with the magic again, shorter than a record header.
-    while at + 9 <= bytes.len() {
-        let (op, body) = (bytes[at], at + 9);
-        let len = u64_at(at + 1).expect("checked above");
-        let end = usize::try_from(len)
-            .ok()
-            .and_then(|l| body.checked_add(l))
-            .filter(|&e| e <= bytes.len())
-            .ok_or_else(|| {
-                LogError::Damaged(format!(
-                    "the record at byte {at} runs past the end of the file ({len} bytes)"
-                ))
-            })?;
-        if op == CHUNK {
-            // Start and end times, then the uncompressed size.
-            match u64_at(body + 16) {
-                Some(size) if body + 24 <= end && size <= MAX_CHUNK_BYTES => {}
-                size => {
-                    return Err(LogError::Damaged(format!(
-                        "the chunk at byte {at} claims {} uncompressed bytes",
-                        size.map_or_else(|| "?".into(), |s| s.to_string())
-                    )))
-                }
-            }
-        }
-        at = end;
-    }
-    Ok(())
-}
+/// The largest record a coop log holds, uncompressed chunks included, is
+/// its chunk size plus one message, at most a map grid (about 100 MB for
+/// the largest map allowed); a record claiming more than this is damaged.
+const MAX_RECORD_BYTES: usize = 1 << 30;

@@ -28,13 +28,6 @@ fn d_turn_limit() -> f64 {
 fn d_headings() -> u32 {
     3
 }
-/// Most vertices of an a priori polygon.
-const MAX_POLYGON_VERTICES: usize = 10_000;
-
-/// Most sensor lanes (swaths) across the region: the zamboni pattern holds
-/// one per lane, and a narrower swath than this is no sensor.
-const MAX_LANES: f64 = 1e6;
-
 fn d_swath() -> f64 {
     8.0
 }
@@ -89,6 +82,13 @@ pub const MAX_CELLS: u64 = 1 << 26;
 /// run; an ideal channel shares one map, see `search::knowledge`). A
 /// planner variant's map counts twice: it also keeps prefix sums.
 pub const MAX_MAP_VALUES: u64 = 1 << 28;
+
+/// Most vertices of an a priori polygon.
+const MAX_POLYGON_VERTICES: usize = 10_000;
+
+/// Most sensor lanes (swaths) across the region: the zamboni pattern holds
+/// one per lane, and a narrower swath than this is no sensor.
+const MAX_LANES: f64 = 1e6;
 
 /// A whole search scenario.
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -247,17 +247,8 @@ fn output_stops_quietly_when_the_reader_goes_away() {
     // coop writes (it is still reading the log). coop must neither panic
     // nor report an error, and a full disk must still be an error.
     let dir = common::tempdir();
-    let log = dir.path().join("run.mcap");
     let s = common::scenario("low_uncertainty.toml");
-    let o = common::coop_run(&[
-        "run",
-        s.to_str().unwrap(),
-        "--steps",
-        "50",
-        "-o",
-        log.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = logged_run(dir.path(), &s, "50");
     let commands: [&[&str]; 3] = [
         &["inspect", log.to_str().unwrap()],
         &["run", s.to_str().unwrap(), "--steps", "50"],
@@ -343,17 +334,7 @@ fn output_paths_that_a_rename_would_destroy_are_refused() {
 #[test]
 fn damaged_logs_are_input_errors_not_crashes() {
     let dir = common::tempdir();
-    let log = dir.path().join("run.mcap");
-    let s = common::scenario("swarm_async.toml");
-    let o = common::coop_run(&[
-        "run",
-        s.to_str().unwrap(),
-        "--steps",
-        "10",
-        "-o",
-        log.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = logged_run(dir.path(), &common::scenario("swarm_async.toml"), "10");
     let good = std::fs::read(&log).unwrap();
     let bad = dir.path().join("bad.mcap");
     let inspect = |bytes: &[u8]| {
@@ -387,4 +368,23 @@ fn damaged_logs_are_input_errors_not_crashes() {
         );
     }
     assert!(inspect(&good).status.success());
+}
+
+/// `coop run SCENARIO --steps STEPS -o DIR/run.mcap`, which must succeed.
+fn logged_run(
+    dir: &std::path::Path,
+    scenario: &std::path::Path,
+    steps: &str,
+) -> std::path::PathBuf {
+    let log = dir.join("run.mcap");
+    let o = common::coop_run(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--steps",
+        steps,
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    log
 }

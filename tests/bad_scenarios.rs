@@ -232,7 +232,7 @@ fn toml_syntax_errors_give_the_line() {
 
 #[test]
 fn unknown_strategy_and_kind_are_named() {
-    let t = with("strategy = \"zamboni\"", "strategy = \"lawnmower\"");
+    let t = with("strategy = \"zamboni\"", "strategy = \"spiral\"");
     assert_eq!(first_problem(&t).0, "variants.standard.strategy");
     let t = with("kind = \"search\"", "kind = \"flock\"");
     assert_eq!(first_problem(&t).0, "kind");

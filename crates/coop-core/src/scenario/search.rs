@@ -370,6 +370,9 @@ pub enum Strategy {
     Random,
     /// The standard zamboni coverage pattern, one sector per vehicle.
     Zamboni,
+    /// The lawnmower (boustrophedon): adjacent lanes in order, one sector
+    /// per vehicle.
+    Lawnmower,
 }
 
 /// One variant: a strategy and, for the planner, optional weights.

@@ -6,6 +6,7 @@
 pub mod baseline;
 pub mod comms;
 pub mod cost;
+pub mod coverage;
 mod frames;
 pub mod knowledge;
 pub mod path_index;

@@ -22,8 +22,9 @@ use crate::rng::Stream;
 use crate::scenario::search::{SearchOptions, Strategy};
 use crate::Control;
 
-use super::baseline::{random_move, Zamboni};
+use super::baseline::random_move;
 use super::comms::{Comms, EVERYONE};
+use super::coverage::{Coverage, LaneOrder};
 use super::frames;
 use super::knowledge::{KnownMap, OwnMap, Pending};
 use super::path_index::PathIndex;
@@ -64,7 +65,7 @@ pub struct Vehicle {
     sensed: Vec<u32>,
     footprint: Spans,
     rng: Stream,
-    zamboni: Option<Zamboni>,
+    pattern: Option<Coverage>,
     scratch: Scratch,
     cands: Vec<Candidate>,
     near: Vec<u32>,
@@ -204,13 +205,20 @@ impl SearchSim {
                     Strategy::Planner => LookaheadPlanner::initial_plan(&kin, pose, q).into(),
                     _ => VecDeque::new(),
                 };
-                let zamboni = (var.strategy == Strategy::Zamboni).then(|| {
-                    Zamboni::new(
+                let order = match var.strategy {
+                    Strategy::Zamboni => Some(LaneOrder::Zamboni),
+                    Strategy::Lawnmower => Some(LaneOrder::Lawnmower),
+                    Strategy::Planner | Strategy::Random => None,
+                };
+                let pattern = order.map(|order| {
+                    Coverage::new(
+                        order,
                         sector * i as f64,
                         sector * (i + 1) as f64,
                         o.region.height,
                         v.swath,
                         kin.turn_radius,
+                        kin.step,
                     )
                 });
                 Vehicle {
@@ -240,7 +248,7 @@ impl SearchSim {
                     plan_sweeps: std::iter::repeat_with(|| None).take(q).collect(),
                     spare: Vec::new(),
                     rng: Stream::derive(seed, &format!("random/{variant}"), i as u64),
-                    zamboni,
+                    pattern,
                     scratch: Scratch::default(),
                     cands: Vec::new(),
                     near: Vec::new(),
@@ -532,10 +540,13 @@ fn decide_and_sense(
             p.kin.candidates(v.pose, &mut v.cands);
             random_move(&p.kin, v.pose, &v.cands, &mut v.rng).pose
         }
-        Strategy::Zamboni => {
+        Strategy::Zamboni | Strategy::Lawnmower => {
             p.kin.candidates(v.pose, &mut v.cands);
-            let z = v.zamboni.as_mut().expect("zamboni vehicles have a pattern");
-            z.next_move(&p.kin, v.pose, &v.cands).pose
+            let z = v
+                .pattern
+                .as_mut()
+                .expect("coverage vehicles have a pattern");
+            z.next_move(&p.kin, v.pose, &v.cands)
         }
     };
     let from = v.pose.pos;

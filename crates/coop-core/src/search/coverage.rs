@@ -1,0 +1,697 @@
+//! The standard coverage patterns of section 4.2's comparison: the zamboni
+//! pattern (Ablavsky and Snorrason, 2000) and the plain lawnmower
+//! (boustrophedon), each flown in one vertical sector per vehicle.
+//!
+//! Both lay lanes one lane spacing apart (the sector width over
+//! `ceil(sector width / swath)` lanes, so at most one swath) and differ in
+//! the order the lanes are flown:
+//!
+//! - **zamboni**: lanes are interleaved so that every lane change spans at
+//!   least a turn diameter D = 2 mu T_m / (2 sin(theta_m / 2)): out on lane
+//!   i, back on lane i + h, out on lane i + 1, ... ([`zamboni_order`]). The
+//!   turn between two passes is then a quarter turn, a straight stretch
+//!   along the top or bottom of the sector and a quarter turn: no loops.
+//! - **lawnmower**: adjacent lanes in order. One lane spacing is less than
+//!   D, so each turn is a loop (turn away, turn back over the top, and onto
+//!   the next lane), which flies extra ground and leaves a hole inside each
+//!   loop: the price of the simple pattern.
+//!
+//! The vehicle follows the pattern's reference path (lanes, and arcs of the
+//! turn radius between them) by pure pursuit, **steering continuously**
+//! within +-theta_m: each step it turns toward a carrot a little way down
+//! the path, by at most theta_m, at constant speed. Quantised to the m
+//! candidate headings it could not hold a lane on centre: with 15 degree
+//! steps from a jittered start heading it settles a unit or two beside the
+//! lane, and the strips at the sector borders are never sensed. Every move
+//! obeys the boundary rule; where the pursuit move would break it, the
+//! feasible turn closest to it is taken, and with none the kinematics'
+//! fallback. The pattern first flies a Dubins path (turn, straight, turn)
+//! from the start onto its first lane, then flies the lane order for as
+//! long as the run lasts: the zamboni round and round (every lane once a
+//! cycle), the lawnmower back and forth. It draws no random numbers.
+
+use std::collections::VecDeque;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+use crate::geom::{heading_of, unit, wrap_angle, Vec2};
+
+use super::vehicle::{Candidate, Kinematics, Pose};
+
+/// Which order the lanes are flown in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LaneOrder {
+    /// Interleaved: every lane change at least a turn diameter wide.
+    Zamboni,
+    /// Adjacent lanes in order (boustrophedon).
+    Lawnmower,
+}
+
+/// The zamboni order of `n` lanes when a turn spans at least `gap` lanes.
+///
+/// Lanes are cut into blocks of `2 * gap` or a few more (the last block
+/// takes an odd remainder). A block of 2h lanes is flown h-1, 2h-1, h-2,
+/// 2h-2, ..., 0, h and one of 2h+1 lanes h, 2h, h-1, 2h-1, ..., 1, h+1, 0:
+/// inside a block every lane change spans h or h + 1 lanes, and from one
+/// block to the next at least h. So with n >= 2 gap every change spans at
+/// least `gap` lanes; with fewer lanes the widest possible changes (n / 2
+/// lanes, rounded down) are flown.
+pub fn zamboni_order(n: usize, gap: usize) -> Vec<usize> {
+    let gap = gap.max(1);
+    let mut order = Vec::with_capacity(n);
+    if n == 0 {
+        return order;
+    }
+    // Blocks of 2 gap lanes; the rest is spread two lanes at a time over
+    // them, and a last odd lane goes to the last block.
+    let blocks = (n / gap.saturating_mul(2)).max(1);
+    let base = if n >= gap.saturating_mul(2) {
+        2 * gap
+    } else {
+        n
+    };
+    let rest = n - base * blocks;
+    let (pairs, odd) = (rest / 2, rest % 2);
+    let mut start = 0;
+    for b in 0..blocks {
+        let mut size = base + 2 * (pairs / blocks + usize::from(b < pairs % blocks));
+        if b + 1 == blocks {
+            size += odd;
+        }
+        let h = size / 2;
+        if size % 2 == 0 {
+            for j in 0..h {
+                order.push(start + h - 1 - j);
+                order.push(start + 2 * h - 1 - j);
+            }
+        } else {
+            for j in 0..h {
+                order.push(start + h - j);
+                order.push(start + 2 * h - j);
+            }
+            order.push(start);
+        }
+        start += size;
+    }
+    debug_assert_eq!(start, n);
+    order
+}
+
+/// One piece of a reference path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Seg {
+    /// From `a` to `b`.
+    Line { a: Vec2, b: Vec2 },
+    /// Around `c` at radius `r`, from angle `a0`, turning `sweep` radians
+    /// (positive: counter-clockwise, a left turn).
+    Arc {
+        c: Vec2,
+        r: f64,
+        a0: f64,
+        sweep: f64,
+    },
+}
+
+impl Seg {
+    fn len(&self) -> f64 {
+        match *self {
+            Seg::Line { a, b } => (b - a).norm(),
+            Seg::Arc { r, sweep, .. } => r * sweep.abs(),
+        }
+    }
+
+    fn point(&self, t: f64) -> Vec2 {
+        let len = self.len();
+        let f = if len > 0.0 {
+            (t / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        match *self {
+            Seg::Line { a, b } => a + (b - a) * f,
+            Seg::Arc { c, r, a0, sweep } => c + unit(a0 + sweep * f) * r,
+        }
+    }
+
+    /// The distance along the piece of its point closest to `p`.
+    fn project(&self, p: Vec2) -> f64 {
+        match *self {
+            Seg::Line { a, b } => {
+                let ab = b - a;
+                let len2 = ab.norm_squared();
+                if len2 == 0.0 {
+                    0.0
+                } else {
+                    ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) * len2.sqrt()
+                }
+            }
+            Seg::Arc { c, r, a0, sweep } => {
+                let d = p - c;
+                if d.norm_squared() == 0.0 || sweep == 0.0 {
+                    return 0.0;
+                }
+                let rel = (sweep.signum() * (heading_of(d) - a0)).rem_euclid(TAU);
+                if rel <= sweep.abs() {
+                    rel * r
+                } else {
+                    // Past the end or before the start: the nearer end.
+                    let (s, e) = (self.point(0.0), self.point(self.len()));
+                    if (p - s).norm_squared() <= (p - e).norm_squared() {
+                        0.0
+                    } else {
+                        self.len()
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The pieces of a path in the frame where it starts at the origin heading
+/// +y, mapped by `x -> o.x + sx x`, `y -> o.y + sy y` (a mirror image where
+/// a sign is negative).
+struct Frame {
+    o: Vec2,
+    sx: f64,
+    sy: f64,
+}
+
+impl Frame {
+    fn point(&self, x: f64, y: f64) -> Vec2 {
+        Vec2::new(self.o.x + self.sx * x, self.o.y + self.sy * y)
+    }
+
+    fn arc(&self, cx: f64, cy: f64, r: f64, a0: f64, sweep: f64) -> Seg {
+        Seg::Arc {
+            c: self.point(cx, cy),
+            r,
+            a0: (self.sy * a0.sin()).atan2(self.sx * a0.cos()),
+            sweep: sweep * self.sx * self.sy,
+        }
+    }
+}
+
+/// The turn from the end of a pass at `from` to the start of the next pass
+/// at `to` (same y), flown beyond the lane ends on side `sy` (+1 above).
+/// `r` is the turn radius. Wide lane changes (at least 2r) are a quarter
+/// turn, a straight stretch and a quarter turn; narrower ones a loop of
+/// three arcs: away from the next lane, back over the top, onto it.
+fn turn(from: Vec2, to: Vec2, r: f64, sy: f64, out: &mut Vec<Seg>) {
+    let dx = to.x - from.x;
+    let f = Frame {
+        o: from,
+        sx: if dx < 0.0 { -1.0 } else { 1.0 },
+        sy,
+    };
+    let d = dx.abs();
+    if r <= 0.0 {
+        out.push(Seg::Line { a: from, b: to });
+    } else if d >= 2.0 * r {
+        out.push(f.arc(r, 0.0, r, PI, -FRAC_PI_2));
+        out.push(Seg::Line {
+            a: f.point(r, r),
+            b: f.point(d - r, r),
+        });
+        out.push(f.arc(d - r, 0.0, r, FRAC_PI_2, -FRAC_PI_2));
+    } else {
+        let (cx, cy, phi) = loop_geometry(d, r);
+        out.push(f.arc(-r, 0.0, r, 0.0, phi));
+        out.push(f.arc(cx, cy, r, PI + phi, -(PI + 2.0 * phi)));
+        out.push(f.arc(d + r, 0.0, r, PI - phi, phi));
+    }
+}
+
+/// The middle circle's centre of a loop turn across `d` < 2r, and the
+/// angle phi each outer arc turns.
+fn loop_geometry(d: f64, r: f64) -> (f64, f64, f64) {
+    let half = d / 2.0 + r;
+    let cy = (4.0 * r * r - half * half).max(0.0).sqrt();
+    (d / 2.0, cy, cy.atan2(half))
+}
+
+/// How far beyond the lane end a turn across `d` reaches, radius `r`.
+fn turn_extent(d: f64, r: f64) -> f64 {
+    if d >= 2.0 * r {
+        r
+    } else {
+        let (_, cy, _) = loop_geometry(d, r);
+        cy + r
+    }
+}
+
+/// The shortest turn-straight-turn (Dubins CSC) path from `p0` to `p1`
+/// with turns of radius `r`.
+fn dubins_csc(p0: Pose, p1: Pose, r: f64, out: &mut Vec<Seg>) {
+    let mut best: Option<(f64, [Seg; 3])> = None;
+    for s0 in [1.0, -1.0] {
+        for s1 in [1.0, -1.0] {
+            let c0 = p0.pos + unit(p0.heading + s0 * FRAC_PI_2) * r;
+            let c1 = p1.pos + unit(p1.heading + s1 * FRAC_PI_2) * r;
+            let d = c1 - c0;
+            let dn = d.norm();
+            let psi = if s0 == s1 {
+                heading_of(d)
+            } else {
+                if dn < 2.0 * r {
+                    continue;
+                }
+                let l = (dn * dn - 4.0 * r * r).sqrt();
+                heading_of(d) + s0 * (2.0 * r).atan2(l)
+            };
+            let t0 = c0 + unit(psi - s0 * FRAC_PI_2) * r;
+            let t1 = c1 + unit(psi - s1 * FRAC_PI_2) * r;
+            let arc = |c: Vec2, from: Vec2, to: Vec2, s: f64| {
+                let a0 = heading_of(from - c);
+                let sweep = s * (s * (heading_of(to - c) - a0)).rem_euclid(TAU);
+                Seg::Arc { c, r, a0, sweep }
+            };
+            let segs = [
+                arc(c0, p0.pos, t0, s0),
+                Seg::Line { a: t0, b: t1 },
+                arc(c1, t1, p1.pos, s1),
+            ];
+            let len: f64 = segs.iter().map(Seg::len).sum();
+            if best.as_ref().map_or(true, |(l, _)| len < *l) {
+                best = Some((len, segs));
+            }
+        }
+    }
+    match best {
+        Some((_, segs)) => out.extend(segs),
+        None => out.push(Seg::Line {
+            a: p0.pos,
+            b: p1.pos,
+        }),
+    }
+}
+
+/// One vehicle's coverage pattern over its sector.
+#[derive(Clone, Debug)]
+pub struct Coverage {
+    /// Lane centre x positions, in flying order.
+    lanes: Vec<f64>,
+    /// Lane ends: passes run between these two heights.
+    y_lo: f64,
+    y_hi: f64,
+    /// Turn radius of the reference path.
+    radius: f64,
+    /// Pure-pursuit look-ahead along the path: one step, so the vehicle
+    /// settles on a lane within a step or two of a turn.
+    lookahead: f64,
+    /// The reference path ahead, and the distance along the whole path at
+    /// which its first piece starts.
+    route: VecDeque<Seg>,
+    route_start: f64,
+    /// Distance along the path of the point the vehicle was last nearest.
+    progress: f64,
+    /// The path's length so far (where the next piece will start).
+    route_end: f64,
+    /// Position in the lane order, the direction it is walked in, and
+    /// whether the next pass flies up (+y).
+    at: usize,
+    forward: bool,
+    /// Whether the order repeats from its first lane (the zamboni, where
+    /// that change is wide enough) or walks back (the lawnmower).
+    cyclic: bool,
+    up: bool,
+    started: bool,
+    buf: Vec<Seg>,
+}
+
+impl Coverage {
+    /// The pattern for the sector [x0, x1] of a region `height` high, for a
+    /// sensor `swath` wide and turns of radius `turn_radius`.
+    pub fn new(
+        order: LaneOrder,
+        x0: f64,
+        x1: f64,
+        height: f64,
+        swath: f64,
+        turn_radius: f64,
+        step: f64,
+    ) -> Self {
+        let radius = if turn_radius.is_finite() {
+            turn_radius
+        } else {
+            0.0
+        };
+        let width = x1 - x0;
+        let count = ((width / swath).ceil() as usize).max(1);
+        let spacing = width / count as f64;
+        let idx: Vec<usize> = match order {
+            LaneOrder::Lawnmower => (0..count).collect(),
+            LaneOrder::Zamboni => {
+                // Saturating: a turn far wider than the sector makes one
+                // block of every lane.
+                let gap = ((2.0 * radius / spacing).ceil() as usize).max(1);
+                zamboni_order(count, gap)
+            }
+        };
+        let lanes: Vec<f64> = idx
+            .iter()
+            .map(|&i| x0 + spacing * (i as f64 + 0.5))
+            .collect();
+        // Lane ends leave room for the tallest turn, with its outer edge
+        // half a swath inside the region so the turns sense the border.
+        let extent = lanes
+            .windows(2)
+            .map(|w| turn_extent((w[1] - w[0]).abs(), radius))
+            .fold(
+                if lanes.len() == 1 {
+                    turn_extent(0.0, radius)
+                } else {
+                    0.0
+                },
+                f64::max,
+            );
+        // The zamboni repeats its order, so every lane is flown once a
+        // cycle; where the change from the last lane back to the first is
+        // under a turn diameter (one block of an even count), and for the
+        // lawnmower, the order is walked back and forth instead.
+        let cyclic = order == LaneOrder::Zamboni
+            && lanes.len() > 2
+            && (lanes[lanes.len() - 1] - lanes[0]).abs() >= 2.0 * radius;
+        let extent = if cyclic {
+            extent.max(turn_extent(
+                (lanes[lanes.len() - 1] - lanes[0]).abs(),
+                radius,
+            ))
+        } else {
+            extent
+        };
+        let margin = swath / 2.0 + extent + 1e-6;
+        let (y_lo, y_hi) = if 2.0 * margin <= height {
+            (margin, height - margin)
+        } else {
+            (height / 2.0, height / 2.0)
+        };
+        Self {
+            lanes,
+            y_lo,
+            y_hi,
+            radius,
+            lookahead: step,
+            route: VecDeque::new(),
+            route_start: 0.0,
+            progress: 0.0,
+            route_end: 0.0,
+            at: 0,
+            forward: true,
+            cyclic,
+            up: true,
+            started: false,
+            buf: Vec::new(),
+        }
+    }
+
+    /// The lane centre x positions in flying order (for tests and docs).
+    pub fn lane_order(&self) -> &[f64] {
+        &self.lanes
+    }
+
+    /// The heights between which the lanes are flown.
+    pub fn lane_ends(&self) -> (f64, f64) {
+        (self.y_lo, self.y_hi)
+    }
+
+    fn push(&mut self) {
+        for s in self.buf.drain(..) {
+            self.route_end += s.len();
+            self.route.push_back(s);
+        }
+    }
+
+    /// Moves `at` to the next lane of the order: round again from the
+    /// first lane, or back and forth.
+    fn advance(&mut self) {
+        let n = self.lanes.len();
+        if n < 2 {
+            return;
+        }
+        if self.cyclic {
+            self.at = (self.at + 1) % n;
+        } else if self.forward {
+            if self.at + 1 < n {
+                self.at += 1;
+            } else {
+                self.forward = false;
+                self.at -= 1;
+            }
+        } else if self.at > 0 {
+            self.at -= 1;
+        } else {
+            self.forward = true;
+            self.at += 1;
+        }
+    }
+
+    /// Appends the current pass and the turn onto the next.
+    fn extend(&mut self) {
+        let x = self.lanes[self.at];
+        let (a, b) = if self.up {
+            (self.y_lo, self.y_hi)
+        } else {
+            (self.y_hi, self.y_lo)
+        };
+        self.buf.push(Seg::Line {
+            a: Vec2::new(x, a),
+            b: Vec2::new(x, b),
+        });
+        self.advance();
+        let next = self.lanes[self.at];
+        let sy = if self.up { 1.0 } else { -1.0 };
+        turn(
+            Vec2::new(x, b),
+            Vec2::new(next, b),
+            self.radius,
+            sy,
+            &mut self.buf,
+        );
+        self.up = !self.up;
+        self.push();
+    }
+
+    /// The point `s` along the path (which must hold it).
+    fn point_at(&self, s: f64) -> Vec2 {
+        let mut at = self.route_start;
+        for seg in &self.route {
+            let len = seg.len();
+            if s <= at + len {
+                return seg.point(s - at);
+            }
+            at += len;
+        }
+        self.route
+            .back()
+            .map_or(Vec2::zeros(), |seg| seg.point(seg.len()))
+    }
+
+    /// Chooses the next move and advances along the pattern.
+    pub fn next_move(&mut self, kin: &Kinematics, pose: Pose, cands: &[Candidate]) -> Pose {
+        if !self.started {
+            self.started = true;
+            // The first pass flies away from the nearer lane end.
+            self.up = pose.pos.y <= (self.y_lo + self.y_hi) / 2.0;
+            let start = Pose {
+                pos: Vec2::new(self.lanes[0], if self.up { self.y_lo } else { self.y_hi }),
+                heading: if self.up { FRAC_PI_2 } else { -FRAC_PI_2 },
+            };
+            dubins_csc(pose, start, self.radius, &mut self.buf);
+            self.push();
+        }
+        let reach = self.lookahead + 4.0 * kin.step;
+        while self.route_end < self.progress + reach {
+            self.extend();
+        }
+        // The nearest point of the path within reach of the last one.
+        let (lo, hi) = (self.progress, self.progress + reach);
+        let mut best = (f64::INFINITY, self.progress);
+        let mut at = self.route_start;
+        for seg in &self.route {
+            let len = seg.len();
+            if at + len >= lo && at <= hi {
+                let t = seg
+                    .project(pose.pos)
+                    .clamp(lo - at, hi - at)
+                    .clamp(0.0, len);
+                let d = (seg.point(t) - pose.pos).norm_squared();
+                if d < best.0 {
+                    best = (d, at + t);
+                }
+            }
+            at += len;
+            if at > hi {
+                break;
+            }
+        }
+        self.progress = best.1.max(self.progress);
+        while let Some(first) = self.route.front() {
+            let len = first.len();
+            if self.route_start + len < self.progress - kin.step {
+                self.route_start += len;
+                self.route.pop_front();
+            } else {
+                break;
+            }
+        }
+        let carrot = self.point_at(self.progress + self.lookahead);
+        let limit = if kin.turn_radius.is_finite() {
+            kin.turn_limit
+        } else {
+            0.0
+        };
+        let want = wrap_angle(heading_of(carrot - pose.pos) - pose.heading).clamp(-limit, limit);
+        let go = |turn: f64| {
+            let heading = wrap_angle(pose.heading + turn);
+            Pose {
+                pos: pose.pos + unit(heading) * kin.step,
+                heading,
+            }
+        };
+        let next = go(want);
+        if kin.feasible(next) {
+            return next;
+        }
+        // The feasible turn nearest the wanted one, on a fine grid.
+        const FINE: i32 = 16;
+        let mut best: Option<(f64, Pose)> = None;
+        for j in -FINE..=FINE {
+            let t = limit * f64::from(j) / f64::from(FINE);
+            let p = go(t);
+            let err = (t - want).abs();
+            if kin.feasible(p) && best.as_ref().map_or(true, |(e, _)| err < *e) {
+                best = Some((err, p));
+            }
+        }
+        match best {
+            Some((_, p)) => p,
+            None => kin.fallback(pose, cands).pose,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zamboni_order_visits_every_lane_once_with_wide_changes() {
+        for n in 1..80 {
+            for gap in 1..8 {
+                let order = zamboni_order(n, gap);
+                let mut seen = order.clone();
+                seen.sort_unstable();
+                assert_eq!(seen, (0..n).collect::<Vec<_>>(), "n {n}, gap {gap}");
+                let least = order
+                    .windows(2)
+                    .map(|w| w[0].abs_diff(w[1]))
+                    .min()
+                    .unwrap_or(usize::MAX);
+                let want = if n >= 2 * gap { gap } else { n / 2 };
+                assert!(least >= want, "n {n}, gap {gap}: {order:?}");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod flight {
+    use super::*;
+
+    /// Flies one vehicle's pattern over the sector [x0, x1] of a 200 x 200
+    /// region from `start`, returning its poses.
+    pub(super) fn fly(
+        order: LaneOrder,
+        x0: f64,
+        x1: f64,
+        start: Pose,
+        steps: usize,
+    ) -> (Coverage, Vec<Pose>) {
+        let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 200.0, 200.0);
+        let mut c = Coverage::new(order, x0, x1, 200.0, 8.0, kin.turn_radius, kin.step);
+        let mut pose = start;
+        let mut poses = vec![pose];
+        let mut cands = Vec::new();
+        for _ in 0..steps {
+            kin.candidates(pose, &mut cands);
+            let next = c.next_move(&kin, pose, &cands);
+            let turn = wrap_angle(next.heading - pose.heading).abs();
+            assert!(turn <= kin.turn_limit + 1e-12, "turned {turn}");
+            assert!(((next.pos - pose.pos).norm() - kin.step).abs() < 1e-9);
+            assert!(kin.feasible(next), "{next:?} breaks the boundary rule");
+            pose = next;
+            poses.push(pose);
+        }
+        (c, poses)
+    }
+
+    #[test]
+    fn lanes_are_flown_on_centre_and_turns_obey_the_limits() {
+        // Two sectors of the two-vehicle study and one of the five-vehicle
+        // study; `fly` checks every move against the turn limit, the speed
+        // and the boundary rule.
+        for (x0, x1, sx) in [(0.0, 40.0, 20.0), (0.0, 100.0, 30.0), (100.0, 200.0, 35.0)] {
+            let start = Pose {
+                pos: Vec2::new(sx, 15.0),
+                heading: 60f64.to_radians(),
+            };
+            let (c, poses) = fly(LaneOrder::Zamboni, x0, x1, start, 2000);
+            let (lo, hi) = c.lane_ends();
+            let lanes = c.lane_order().to_vec();
+            let mut passes = 0;
+            let mut worst = 0.0f64;
+            let mut was_on_lane = false;
+            for p in &poses {
+                let vertical = (p.heading.abs() - FRAC_PI_2).abs() < 0.3;
+                // 10 units (five steps) into the pass, and 10 short of its
+                // end, where the turn begins.
+                let inside = p.pos.y > lo + 10.0 && p.pos.y < hi - 10.0;
+                if vertical && inside {
+                    let e = lanes
+                        .iter()
+                        .map(|x| (p.pos.x - x).abs())
+                        .fold(f64::INFINITY, f64::min);
+                    worst = worst.max(e);
+                    passes += usize::from(!was_on_lane);
+                    was_on_lane = true;
+                } else {
+                    was_on_lane = false;
+                }
+            }
+            assert!(worst <= 0.1, "sector {x0}-{x1}: {worst} off centre");
+            // Every pass of 2000 steps flown: lanes of 176.7 and turns of
+            // about 30 units take some 105 steps each.
+            assert!(passes >= 17, "sector {x0}-{x1}: {passes} passes");
+        }
+    }
+
+    #[test]
+    fn the_lawnmower_flies_adjacent_lanes_with_loop_turns() {
+        let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 200.0, 200.0);
+        let c = Coverage::new(
+            LaneOrder::Lawnmower,
+            0.0,
+            40.0,
+            200.0,
+            8.0,
+            kin.turn_radius,
+            kin.step,
+        );
+        assert_eq!(c.lane_order(), [4.0, 12.0, 20.0, 28.0, 36.0]);
+        // The loop over a one-lane change reaches cy + r above the lane end,
+        // with cy from two tangent circles: (d/2 + r)^2 + cy^2 = (2r)^2.
+        let r = kin.turn_radius;
+        let cy = (4.0 * r * r - (4.0 + r).powi(2)).sqrt();
+        assert!((200.0 - c.lane_ends().1 - (4.0 + cy + r)).abs() < 1e-5);
+        let start = Pose {
+            pos: Vec2::new(4.0, 10.0),
+            heading: FRAC_PI_2,
+        };
+        // fly() checks the turn limit and the boundary rule on every move.
+        let (_, poses) = fly(LaneOrder::Lawnmower, 0.0, 40.0, start, 600);
+        let top = poses.iter().map(|p| p.pos.y).fold(0.0, f64::max);
+        assert!(
+            top > 194.0 && top < 200.0,
+            "the loops reach the top band: {top}"
+        );
+    }
+}

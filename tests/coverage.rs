@@ -1,0 +1,137 @@
+//! The standard coverage patterns (section 4.2's baseline): the zamboni
+//! pattern covers the region in one pass, leaving unsensed only what its
+//! turn zones can miss, and the lawnmower flies the same lanes in order.
+
+mod common;
+
+use coop_core::search::SearchSim;
+use coop_core::Scenario;
+
+/// An empty 200 x 200 region where one visit makes a cell certain, `n`
+/// vehicles starting along the bottom edge, heading north.
+fn empty_region(n: usize, strategy: &str) -> coop_core::scenario::SearchOptions {
+    let starts: Vec<String> = (0..n)
+        .map(|i| format!("[{}, 15.0, 90.0]", 20.0 + 15.0 * i as f64))
+        .collect();
+    let text = format!(
+        r#"
+kind = "search"
+steps = 1
+[region]
+width = 200.0
+height = 200.0
+[map]
+learning_rate = 1.0
+[vehicles]
+count = {n}
+speed = 2.0
+turn_limit_deg = 15.0
+headings = 3
+swath = 8.0
+start = [{}]
+[variants.pattern]
+strategy = "{strategy}"
+"#,
+        starts.join(", ")
+    );
+    match Scenario::load(&text, &[]).expect("valid scenario") {
+        Scenario::Search(o) => o,
+        Scenario::Swarm(_) => unreachable!(),
+    }
+}
+
+/// The fraction of cells never sensed after `steps` steps.
+fn never_sensed(o: &coop_core::scenario::SearchOptions, steps: u64) -> f64 {
+    let mut sim = SearchSim::new(o, "pattern", 0);
+    for _ in 0..steps {
+        sim.step();
+    }
+    let map = sim.team_map().values();
+    map.iter().filter(|&&c| c == 0.0).count() as f64 / map.len() as f64
+}
+
+/// Turn radius at 2 units per step and 15 degrees per step.
+fn turn_radius() -> f64 {
+    2.0 / (2.0 * 7.5f64.to_radians().sin())
+}
+
+/// The steps a single covering pass needs, at 16 cells per vehicle-step,
+/// plus 25 %.
+fn one_pass_plus_a_quarter(n: usize) -> u64 {
+    (1.25 * 40_000.0 / (n as f64 * 2.0 * 8.0)).ceil() as u64
+}
+
+#[test]
+fn the_zamboni_covers_the_region_in_one_pass_but_its_turn_zones() {
+    let (r, w) = (turn_radius(), 8.0);
+    for n in 1..=5usize {
+        let o = empty_region(n, "zamboni");
+        let steps = one_pass_plus_a_quarter(n);
+        let mut sim = SearchSim::new(&o, "pattern", 0);
+        for _ in 0..steps {
+            sim.step();
+        }
+        let map = sim.team_map().values();
+        // Lanes span every column between the turn bands at the top and
+        // bottom, each W/2 + r deep plus two steps (the pursuit leaves a
+        // lane a step before its end and is on centre two steps into the
+        // next): nothing between them stays unsensed (a lane off centre
+        // leaves strips at the sector borders).
+        let band = w / 2.0 + r + 2.0 * 2.0;
+        let missed_between = (0..map.len())
+            .filter(|&c| {
+                let y = (c / 200) as f64 + 0.5;
+                map[c] == 0.0 && y > band && y < 200.0 - band
+            })
+            .count();
+        assert_eq!(
+            missed_between, 0,
+            "{n} vehicles: cells missed between the turn bands"
+        );
+        // In the bands, each lane end's turn is an arc of radius r, sensed
+        // W/2 to either side; outside it a square corner of side r + W/2,
+        // less a quarter disc, is never reached: (r + W/2)^2 (1 - pi/4)
+        // = 29.2 cells per lane end, at most 2 x lanes x 29.2 in all
+        // (3.6 % with 25 lanes, 4.1 % with 28).
+        let lanes = n * (200.0 / n as f64 / w).ceil() as usize;
+        let corner = (r + w / 2.0).powi(2) * (1.0 - std::f64::consts::FRAC_PI_4);
+        let bound = 2.0 * lanes as f64 * corner / map.len() as f64;
+        let missed = map.iter().filter(|&&c| c == 0.0).count() as f64 / map.len() as f64;
+        assert!(
+            missed <= bound,
+            "{n} vehicles: {:.2} % never sensed, bound {:.2} %",
+            100.0 * missed,
+            100.0 * bound
+        );
+        // Random search over the same steps leaves about e^-1.25 = 29 %.
+        let random = never_sensed(&empty_region(n, "random"), steps);
+        assert!(random > 0.2, "{n} vehicles: random left {random}");
+    }
+}
+
+#[test]
+fn every_zamboni_lane_change_spans_a_turn_diameter() {
+    use coop_core::search::coverage::{Coverage, LaneOrder};
+    let d = 2.0 * turn_radius();
+    for n in 1..=5usize {
+        let sector = 200.0 / n as f64;
+        for i in 0..n {
+            let (x0, x1) = (sector * i as f64, sector * (i + 1) as f64);
+            let z = Coverage::new(LaneOrder::Zamboni, x0, x1, 200.0, 8.0, turn_radius(), 2.0);
+            let xs = z.lane_order();
+            let mut sorted = xs.to_vec();
+            sorted.sort_by(f64::total_cmp);
+            // Lanes at most a swath apart, across the whole sector.
+            assert!(sorted[0] - x0 <= 4.0 && x1 - sorted[sorted.len() - 1] <= 4.0);
+            assert!(sorted
+                .windows(2)
+                .all(|w| w[1] - w[0] > 0.0 && w[1] - w[0] <= 8.0));
+            for w in xs.windows(2) {
+                assert!((w[1] - w[0]).abs() >= d, "{n} vehicles, sector {i}: {xs:?}");
+            }
+            // The lawnmower's changes are one lane spacing: under D.
+            let l = Coverage::new(LaneOrder::Lawnmower, x0, x1, 200.0, 8.0, turn_radius(), 2.0);
+            assert!(l.lane_order().windows(2).all(|w| (w[1] - w[0]).abs() < d));
+        }
+    }
+}

@@ -8,6 +8,9 @@ repository's scenarios, at each scenario's own seed and step count:
   docs/figures/fig_1_11.png    low_uncertainty: paths over the target prior
                                (100, 100 and 200 steps, as the chapter shows)
                                and target search gain against time
+  docs/figures/zamboni.png     high_uncertainty_5, standard variant: one
+                               vehicle's first 500 steps of the zamboni
+                               pattern over its lane centre lines
   docs/figures/fig_1_13.png    swarm_async: (a) snapshots, (b) inter-member
                                distances
   docs/figures/swarm_formation.png   swarm_formation: the mobile V formation
@@ -53,6 +56,33 @@ def swarm(name: str, title: str, until=None) -> "cp.Figure":
     )
 
 
+def zamboni(name: str, vehicle: int, steps: int) -> "cp.Figure":
+    import matplotlib.pyplot as plt
+
+    s = scenario(name)
+    r = coop.run(s, steps=steps)
+    xy = r["standard"].trajectories[vehicle]
+    width, height = s.get("region.width"), s.get("region.height")
+    count, swath = s.get("vehicles.count"), s.get("vehicles.swath")
+    x0, x1 = width * vehicle / count, width * (vehicle + 1) / count
+    lanes = max(1, -(-(x1 - x0) // swath))
+    fig, ax = plt.subplots(figsize=(4.2, 7))
+    for i in range(int(lanes)):
+        x = x0 + (x1 - x0) * (i + 0.5) / lanes
+        ax.axvline(x, color="0.75", linestyle="--", linewidth=0.8)
+    ax.axvspan(x0, x1, color="0.95", zorder=-1)
+    ax.plot(xy[:, 0], xy[:, 1], linewidth=1.2, color="C0")
+    ax.plot(xy[0, 0], xy[0, 1], "o", color="C3", label="start")
+    ax.set_xlim(max(0, x0 - 25), min(width, x1 + 25))
+    ax.set_ylim(0, height)
+    ax.set_aspect("equal")
+    ax.set_title(f"zamboni, vehicle {vehicle}, first {steps} steps\n({s.name}, seed {r.seed}; dashed: lane centres)",
+                 fontsize=9)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 FIGURES = {
     "fig_1_9": lambda: search(
         "high_uncertainty_2", 500, "Fig. 1.9: two vehicles, first 500 steps of the paths"
@@ -65,6 +95,7 @@ FIGURES = {
         {"cooperative": 100, "weakly_cooperative": 100, "non_cooperative": 200},
         "Fig. 1.11: five vehicles, three targets",
     ),
+    "zamboni": lambda: zamboni("high_uncertainty_5", 2, 500),
     "fig_1_13": lambda: swarm("swarm_async", "Fig. 1.13: 10-member asynchronous swarm"),
     "swarm_formation": lambda: swarm("swarm_formation", "Mobile leader, V formation"),
 }

@@ -37,6 +37,9 @@ use crate::geom::{heading_of, unit, wrap_angle, Vec2};
 
 use super::vehicle::{Candidate, Kinematics, Pose};
 
+/// Most passes appended to the path in one step.
+const MAX_PASSES_A_STEP: usize = 8;
+
 /// Which order the lanes are flown in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LaneOrder {
@@ -314,6 +317,7 @@ pub struct Coverage {
     cyclic: bool,
     up: bool,
     started: bool,
+    stalled: bool,
     buf: Vec<Seg>,
 }
 
@@ -399,6 +403,7 @@ impl Coverage {
             cyclic,
             up: true,
             started: false,
+            stalled: false,
             buf: Vec::new(),
         }
     }
@@ -499,8 +504,18 @@ impl Coverage {
             self.push();
         }
         let reach = self.lookahead + 4.0 * kin.step;
-        while self.route_end < self.progress + reach {
+        // A bounded number of passes a step: with a step longer than many
+        // lanes (or a pattern of zero length) the carrot waits at the end
+        // of what is built instead of the loop running on.
+        for _ in 0..MAX_PASSES_A_STEP {
+            if self.stalled || self.route_end >= self.progress + reach {
+                break;
+            }
+            let before = self.route_end;
             self.extend();
+            // A pass and turn of no length (one lane, no room, no turning)
+            // will never lengthen the path: stop building it.
+            self.stalled = self.route_end - before <= 1e-9;
         }
         // The nearest point of the path within reach of the last one.
         let (lo, hi) = (self.progress, self.progress + reach);
@@ -661,6 +676,36 @@ mod flight {
             // Every pass of 2000 steps flown: lanes of 176.7 and turns of
             // about 30 units take some 105 steps each.
             assert!(passes >= 17, "sector {x0}-{x1}: {passes} passes");
+        }
+    }
+
+    #[test]
+    fn degenerate_patterns_end_each_step() {
+        // A step far longer than the region, no turning at all, a swath
+        // taller than the region: each move still comes back (it used to
+        // be possible to loop forever extending a path of zero length).
+        for (speed, limit, m, swath) in [
+            (1e15, 15.0, 3, 8.0),
+            (2.0, 0.0, 3, 8.0),
+            (2.0, 15.0, 1, 500.0),
+            (2.0, 0.0, 1, 500.0),
+        ] {
+            let kin = Kinematics::new(speed, 1.0, f64::to_radians(limit), m, 200.0, 200.0);
+            for order in [LaneOrder::Zamboni, LaneOrder::Lawnmower] {
+                let mut c =
+                    Coverage::new(order, 0.0, 200.0, 200.0, swath, kin.turn_radius, kin.step);
+                let mut pose = Pose {
+                    pos: Vec2::new(100.0, 100.0),
+                    heading: 1.0,
+                };
+                let mut cands = Vec::new();
+                for _ in 0..50 {
+                    kin.candidates(pose, &mut cands);
+                    pose = c.next_move(&kin, pose, &cands);
+                    assert!(pose.pos.x.is_finite() && pose.pos.y.is_finite());
+                }
+                assert!(c.route.len() < 1000, "the path ahead stays bounded");
+            }
         }
     }
 

@@ -16,24 +16,19 @@ Usage: python3 scripts/baseline_study.py {hu|starts|lu|common|all} [COOP_BINARY]
 """
 import json
 import statistics as st
-import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+import sensitivity  # noqa: E402  (its sweep runs the binary)
 COOP = sys.argv[2] if len(sys.argv) > 2 else str(ROOT / "target/release/coop")
 LAWNMOWER = 'variants.lawnmower.strategy="lawnmower"'
 
 
 def sweep(scenario, sets, seeds, metric):
-    args = [COOP, "sweep", str(ROOT / "scenarios" / scenario), "--seeds", seeds, "--json"]
-    for s in sets:
-        args += ["--set", s]
-    out = json.loads(subprocess.run(args, capture_output=True, check=True, text=True).stdout)
-    by = {}
-    for r in out["rows"]:
-        by.setdefault(r["variant"], {})[r["seed"]] = r[metric]
-    return by
+    sensitivity.COOP = COOP
+    return sensitivity.sweep(str(ROOT / "scenarios" / scenario), sets, seeds, metric)
 
 
 def cell(xs):

@@ -16,6 +16,7 @@
 //! The crate is pure: no printing, no files, no global state. Seed, thread
 //! count, cancellation and progress come in through [`RunOptions`].
 
+pub(crate) mod fixed;
 pub mod geom;
 pub mod map;
 pub mod record;

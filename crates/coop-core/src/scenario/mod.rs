@@ -6,7 +6,6 @@
 
 mod doc;
 pub mod error;
-mod fixed;
 pub mod search;
 pub mod swarm;
 

@@ -183,7 +183,7 @@ pub struct PolygonOptions {
     /// Certainty inside the polygon, in [0, 1] (required).
     pub certainty: f64,
     /// Vertices `[[x, y], ...]`, region units, at least 3 (required).
-    #[serde(deserialize_with = "super::fixed::rows")]
+    #[serde(deserialize_with = "crate::fixed::rows")]
     pub vertices: Vec<[f64; 2]>,
 }
 
@@ -192,7 +192,7 @@ pub struct PolygonOptions {
 #[serde(deny_unknown_fields)]
 pub struct TargetOptions {
     /// Centres `[[x, y], ...]`, region units (required).
-    #[serde(deserialize_with = "super::fixed::rows")]
+    #[serde(deserialize_with = "crate::fixed::rows")]
     pub centers: Vec<[f64; 2]>,
     /// sigma, squared region units (default: 2 pi sqrt(1200)).
     #[serde(default = "d_sigma")]
@@ -221,7 +221,7 @@ pub struct VehicleOptions {
     #[serde(default = "d_swath")]
     pub swath: f64,
     /// Start poses `[[x, y, heading_deg], ...]`, one per vehicle (required).
-    #[serde(deserialize_with = "super::fixed::rows")]
+    #[serde(deserialize_with = "crate::fixed::rows")]
     pub start: Vec<[f64; 3]>,
     /// Seeded start variation: each start moves uniformly within this radius (default: 0).
     #[serde(default)]
@@ -240,7 +240,7 @@ pub struct PlannerOptions {
     pub lookahead: u32,
     /// Weights [w1, w2, w3] of J_S1, J_S2, J_C1, in [0, 1], summing to 1
     /// (default: [0.3125, 0.375, 0.3125]).
-    #[serde(default = "d_weights", deserialize_with = "super::fixed::array")]
+    #[serde(default = "d_weights", deserialize_with = "crate::fixed::array")]
     pub weights: [f64; 3],
     /// Length of the triangular S2 region ahead of a candidate, region units (default: 20).
     #[serde(default = "d_ahead_length")]
@@ -385,7 +385,7 @@ pub struct VariantOptions {
     #[serde(
         default,
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "super::fixed::option"
+        deserialize_with = "crate::fixed::option"
     )]
     pub weights: Option<[f64; 3]>,
 }

@@ -194,7 +194,7 @@ pub struct InitialOptions {
     pub generator: Generator,
     /// Walk: each step's length range [min, max], multiples of d, 1 < min <= max
     /// (default: [1.5, 3.0]).
-    #[serde(default = "d_spacing", deserialize_with = "super::fixed::array")]
+    #[serde(default = "d_spacing", deserialize_with = "crate::fixed::array")]
     pub spacing: [f64; 2],
     /// Walk: largest turn of a step off its branch direction, degrees, 0 to 60
     /// (default: 20).

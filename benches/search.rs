@@ -9,11 +9,13 @@ use std::path::Path;
 
 use coop_core::geom::Vec2;
 use coop_core::map::{Grid, GridGeometry, LearningMap, SearchMap, Spans};
-use coop_core::search::planner::{LookaheadPlanner, Scratch};
+use coop_core::search::planner::Planner;
 use coop_core::search::rivaling::{KnownPath, RivalingForce};
 use coop_core::search::sensor::{sweep_spans, triangle_spans};
+use coop_core::search::terms::Objective;
 use coop_core::search::vehicle::{Kinematics, Pose};
 use coop_core::search::SearchSim;
+use coop_core::search::{Context, Policy};
 use coop_core::{Control, RunOptions, Scenario};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 
@@ -56,15 +58,10 @@ fn candidates(c: &mut Criterion) {
         .collect();
     // With prefix sums, as the simulation's planning maps keep them.
     let map = Grid::new(g, theta, 0.5, 0.0).with_prefix();
-    let planner = LookaheadPlanner {
-        weights: [0.3125, 0.375, 0.3125],
-        swath: 8.0,
-        ahead_length: 20.0,
-        ahead_half_angle: 30f64.to_radians(),
-        turn_penalty: 0.0,
-        gamma0: 1.0,
-        rivaling: RivalingForce::from_options(&Default::default()),
-    };
+    let sc = scenario("high_uncertainty_5.toml", &[]);
+    let o = search_options(&sc);
+    let mut planner = Planner::new(Objective::new(o, &o.planner.weights), 3);
+    let rivaling = RivalingForce::from_options(&Default::default());
     let others = [
         KnownPath {
             point: Vec2::new(110.0, 102.0),
@@ -79,9 +76,26 @@ fn candidates(c: &mut Criterion) {
         pos: Vec2::new(100.0, 100.0),
         heading: 0.3,
     };
-    let mut s = Scratch::default();
+    let mut cands = Vec::new();
+    let mut rng = coop_core::rng::Stream::derive(0, "bench", 0);
     c.bench_function("planner/decide_m3_S1_S2_C1", |b| {
-        b.iter(|| planner.decide(&kin, &map, black_box(origin), &others, &mut s))
+        b.iter(|| {
+            let origin = black_box(origin);
+            kin.candidates(origin, &mut cands);
+            let force = rivaling.total(origin.pos, origin.heading, &others);
+            let mut ctx = Context {
+                kin: &kin,
+                vehicle: 0,
+                step: 0,
+                pose: origin,
+                candidates: &cands,
+                map: &map,
+                others: &others,
+                force,
+                rng: &mut rng,
+            };
+            planner.decide(&mut ctx)
+        })
     });
 }
 

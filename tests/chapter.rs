@@ -6,8 +6,10 @@ mod common;
 
 use coop_core::geom::{unit, Vec2};
 use coop_core::map::{Grid, GridGeometry, LearningMap, SearchMap};
-use coop_core::search::cost::{c1_cos, weighted, Terms};
+use coop_core::search::cost::c1_cos;
 use coop_core::search::rivaling::{KnownPath, RivalingForce};
+use coop_core::search::terms::{Term, TermInput, C1};
+use coop_core::search::vehicle::{Kinematics, Pose};
 use coop_core::{RunOptions, Scenario};
 use proptest::prelude::*;
 
@@ -73,16 +75,25 @@ fn j_c1_prefers_the_candidate_aligned_with_the_force() {
     // -15, 0 and +15 degrees off a heading of 20 degrees.
     let force = Vec2::new(2.0, 0.0);
     let hs = [5f64, 20.0, 35.0].map(f64::to_radians);
-    let terms: Vec<Terms> = hs
-        .iter()
-        .map(|&h| Terms {
-            s1: 0.0,
-            s2: 0.0,
-            c1_cos: c1_cos(force, h),
-        })
-        .collect();
+    let raw: Vec<f64> = hs.iter().map(|&h| c1_cos(force, h)).collect();
+    let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 100.0, 100.0);
+    let map = Grid::new(
+        GridGeometry::new(100.0, 100.0, 1.0),
+        vec![0.0; 10_000],
+        0.5,
+        0.0,
+    );
+    let x = TermInput {
+        kin: &kin,
+        map: &map,
+        origin: Pose {
+            pos: Vec2::new(50.0, 50.0),
+            heading: 20f64.to_radians(),
+        },
+        force,
+    };
     let mut j = Vec::new();
-    weighted(&terms, [0.0, 0.0, 1.0], 2.0, 1.0, &mut j);
+    C1::with_gamma0(1.0).normalise(&x, &raw, &mut j);
     let raw = hs.map(|h| (2.0 * (h / 2.0).cos()).exp());
     for i in 0..3 {
         assert!((j[i] - raw[i] / raw[0]).abs() < 1e-12);

@@ -117,6 +117,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         log: args.output.is_some(),
         cancel: Some(&cancel),
         progress: Some(&progress),
+        policies: &[],
     };
     let result = coop_core::run(&scenario, &opts);
     if let Some(b) = &bar {
@@ -125,7 +126,14 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let result = match result {
         Ok(r) => r,
         Err(RunError::Cancelled) => return Err(Failure::interrupted()),
-        Err(e @ (RunError::Steps(_) | RunError::Threads { .. })) => {
+        Err(RunError::External(v)) => {
+            return Err(Failure::input(format!(
+                "variants.{v}.strategy: \"external\" needs a policy supplied at run time, \
+                 which the coop CLI cannot do; run it from Python: \
+                 coop.run(scenario, policies={{\"{v}\": policy}})"
+            )))
+        }
+        Err(e @ (RunError::Steps(_) | RunError::Threads { .. } | RunError::Policy { .. })) => {
             return Err(Failure::input(e.to_string()))
         }
     };

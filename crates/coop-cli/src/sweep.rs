@@ -91,7 +91,14 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     let rows = match coop_core::sweep(&scenario, &seeds, args.steps, args.threads, Some(&cancel)) {
         Ok(r) => r,
         Err(RunError::Cancelled) => return Err(Failure::interrupted()),
-        Err(e @ (RunError::Steps(_) | RunError::Threads { .. })) => {
+        Err(RunError::External(v)) => {
+            return Err(Failure::input(format!(
+                "variants.{v}.strategy: \"external\" needs a policy supplied at run time, \
+                 which the coop CLI cannot do; run it from Python: \
+                 coop.run(scenario, policies={{\"{v}\": policy}})"
+            )))
+        }
+        Err(e @ (RunError::Steps(_) | RunError::Threads { .. } | RunError::Policy { .. })) => {
             return Err(Failure::input(e.to_string()))
         }
     };

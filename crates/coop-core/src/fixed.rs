@@ -14,16 +14,6 @@ pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N]
     to_array(Vec::<f64>::deserialize(d)?).map_err(D::Error::custom)
 }
 
-/// Exactly `N` numbers, or nothing.
-pub fn option<'de, D: Deserializer<'de>, const N: usize>(
-    d: D,
-) -> Result<Option<[f64; N]>, D::Error> {
-    Option::<Vec<f64>>::deserialize(d)?
-        .map(to_array)
-        .transpose()
-        .map_err(D::Error::custom)
-}
-
 /// A list of rows of exactly `N` numbers each.
 pub fn rows<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Vec<[f64; N]>, D::Error> {
     Vec::<Vec<f64>>::deserialize(d)?
@@ -47,8 +37,6 @@ mod tests {
     struct T {
         #[serde(default, deserialize_with = "super::array")]
         a: [f64; 3],
-        #[serde(default, deserialize_with = "super::option")]
-        o: Option<[f64; 2]>,
         #[serde(default, deserialize_with = "super::rows")]
         r: Vec<[f64; 2]>,
     }
@@ -59,15 +47,12 @@ mod tests {
 
     #[test]
     fn exactly_n_numbers_or_an_error() {
-        let t = load("a = [1, 2.5, 3]\no = [4, 5]\nr = [[1, 2], [3, 4]]").unwrap();
+        let t = load("a = [1, 2.5, 3]\nr = [[1, 2], [3, 4]]").unwrap();
         assert_eq!(t.a, [1.0, 2.5, 3.0]);
-        assert_eq!(t.o, Some([4.0, 5.0]));
         assert_eq!(t.r, vec![[1.0, 2.0], [3.0, 4.0]]);
-        assert_eq!(load("").unwrap().o, None);
         for (text, want) in [
             ("a = [1, 2, 3, 4]", "invalid length 4, expected 3"),
             ("a = [1, 2]", "invalid length 2, expected 3"),
-            ("o = [1, 2, 3]", "invalid length 3, expected 2"),
             (
                 "r = [[1, 2], [3, 4, 5]]",
                 "row 1: invalid length 3, expected 2",

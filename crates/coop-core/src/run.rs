@@ -28,6 +28,9 @@ pub struct RunOptions<'a> {
     pub cancel: Option<&'a AtomicBool>,
     /// Called as steps complete.
     pub progress: Option<&'a ProgressFn<'a>>,
+    /// Policies that drive search variants, by variant name: each replaces
+    /// that variant's own strategy for the run.
+    pub policies: &'a [(&'a str, &'a dyn crate::search::Decider)],
 }
 
 /// Why a run stopped.
@@ -47,6 +50,17 @@ pub enum RunError {
     /// The step count is zero or above the limit.
     #[error("steps must be in 1..={max} (got {0})", max = crate::scenario::search::MAX_STEPS)]
     Steps(u64),
+    /// A policy failed or gave actions that cannot be flown.
+    #[error("variant `{variant}`: {message}")]
+    Policy {
+        /// The variant it drove.
+        variant: String,
+        /// What went wrong, naming the step (and vehicle).
+        message: String,
+    },
+    /// A variant whose strategy is `external` was run with no policy.
+    #[error("variant `{0}` has strategy = \"external\": it runs only with a policy supplied at run time (from Python: coop.run(scenario, policies={{\"{0}\": obj}}))")]
+    External(String),
 }
 
 /// What a variant runner sees of the run: logging, cancellation, progress.
@@ -109,9 +123,13 @@ fn run_one(
     seed: u64,
     steps: u64,
     ctl: &Control<'_>,
+    policies: &[(&str, &dyn crate::search::Decider)],
 ) -> Result<VariantResult, RunError> {
     match scenario {
-        Scenario::Search(o) => crate::search::run_variant(o, variant, seed, steps, ctl),
+        Scenario::Search(o) => {
+            let policy = policies.iter().find(|p| p.0 == variant).map(|p| p.1);
+            crate::search::sim::run_variant_with(o, variant, seed, steps, ctl, policy)
+        }
         Scenario::Swarm(o) => crate::swarm::run_variant(o, variant, seed, steps, ctl),
     }
 }
@@ -134,7 +152,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunE
     let variants = pool(opts.threads)?.install(|| {
         names
             .par_iter()
-            .map(|name| run_one(scenario, name, seed, steps, &ctl))
+            .map(|name| run_one(scenario, name, seed, steps, &ctl, opts.policies))
             .collect::<Result<Vec<_>, _>>()
     })?;
     Ok(RunResult {
@@ -186,7 +204,7 @@ pub fn sweep(
     pool(threads)?.install(|| {
         jobs.par_iter()
             .map(|&(seed, name)| {
-                let r = run_one(scenario, name, seed, steps, &ctl)?;
+                let r = run_one(scenario, name, seed, steps, &ctl, &[])?;
                 Ok(SweepRow {
                     seed,
                     variant: name.clone(),

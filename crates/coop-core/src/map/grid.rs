@@ -1,6 +1,6 @@
 //! Piecewise-constant search map on a regular grid (section 4.2).
 
-use super::{to_fixed, LearningMap, SearchMap, Spans, MAGIC};
+use super::{to_fixed, LearningMap, MapOptions, SearchMap, Spans, MAGIC};
 use crate::geom::Vec2;
 
 /// A regular grid of square cells over [0, width] x [0, height].
@@ -384,9 +384,25 @@ impl SearchMap for Grid {
     fn gain_sum(&self, region: &Spans) -> f64 {
         self.lambda * self.uncertainty_sum(region)
     }
+
+    fn values(&self) -> std::borrow::Cow<'_, [f64]> {
+        std::borrow::Cow::Borrowed(&self.theta)
+    }
 }
 
 impl LearningMap for Grid {
+    fn from_prior(geometry: GridGeometry, theta0: Vec<f64>, o: &MapOptions) -> Self {
+        Grid::new(geometry, theta0, o.learning_rate, o.decay)
+    }
+
+    fn for_planning(self) -> Self {
+        self.with_prefix()
+    }
+
+    fn refresh(&mut self) {
+        Grid::refresh(self);
+    }
+
     #[inline]
     fn visit(&mut self, cell: usize) {
         self.theta[cell] = self.learned(self.theta[cell]);
@@ -394,6 +410,11 @@ impl LearningMap for Grid {
             let cols = self.geometry.cols;
             p.mark(cell / cols, cell % cols, cell % cols + 1);
         }
+    }
+
+    #[inline]
+    fn visit_span(&mut self, row: usize, a: u32, b: u32) {
+        Grid::visit_span(self, row, a, b);
     }
 
     fn decay(&mut self) {
@@ -404,6 +425,24 @@ impl LearningMap for Grid {
                 p.all_stale = true;
             }
         }
+    }
+
+    fn visits_commute(&self) -> bool {
+        self.decay == 0.0
+    }
+
+    #[inline]
+    fn certainty_after(&self, cell: usize, visits: usize) -> f64 {
+        self.learned_times(self.theta[cell], visits)
+    }
+
+    #[inline]
+    fn gain_after(&self, cell: usize, visits: usize) -> f64 {
+        self.gain_at(self.certainty_after(cell, visits))
+    }
+
+    fn gain_from_uncertainty(&self, uncertainty: f64) -> Option<f64> {
+        Some(self.lambda * uncertainty)
     }
 }
 

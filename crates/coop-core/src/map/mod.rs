@@ -7,11 +7,13 @@
 //! theta <- (1 - lambda) theta + lambda on each visit.
 
 mod grid;
+mod options;
 pub mod prior;
 mod spans;
 
 pub(crate) use grid::centre_range;
 pub use grid::{Grid, GridGeometry};
+pub use options::{MapOptions, PolygonOptions, TargetOptions};
 pub use spans::Spans;
 
 /// Fractional bits of the fixed-point uncertainty sums.
@@ -67,12 +69,58 @@ pub trait SearchMap {
     fn uncertainty_sum(&self, region: &Spans) -> f64 {
         from_fixed(self.uncertainty_fixed(region))
     }
+    /// Every cell's certainty, row-major.
+    fn values(&self) -> std::borrow::Cow<'_, [f64]> {
+        (0..self.geometry().len())
+            .map(|c| self.certainty(c))
+            .collect::<Vec<f64>>()
+            .into()
+    }
 }
 
 /// A search map that learns: the learning function L_i of section 2.
-pub trait LearningMap: SearchMap {
+///
+/// The simulation is generic over it: a second map kind implements this
+/// trait (and [`SearchMap`]) and is built with [`LearningMap::from_prior`].
+pub trait LearningMap: SearchMap + Clone + Send + Sync + std::fmt::Debug {
+    /// The map of the a priori certainties `theta0` (one per cell of
+    /// `geometry`), learning as `o` says.
+    fn from_prior(geometry: GridGeometry, theta0: Vec<f64>, o: &MapOptions) -> Self;
+    /// The same map, keeping what makes the planner's region sums fast
+    /// (for [`Grid`], per-row prefix sums); brought up to date by
+    /// [`LearningMap::refresh`].
+    fn for_planning(self) -> Self {
+        self
+    }
+    /// Brings the planning sums up to date with every visit so far.
+    fn refresh(&mut self) {}
     /// Applies one visit's learning update to `cell`.
     fn visit(&mut self, cell: usize);
+    /// Applies one visit to each cell `a..b` of row `row`.
+    fn visit_span(&mut self, row: usize, a: u32, b: u32) {
+        let base = row * self.geometry().cols;
+        for c in a as usize..b as usize {
+            self.visit(base + c);
+        }
+    }
     /// Applies one step of decay toward uncertainty to every cell.
     fn decay(&mut self);
+    /// Whether the certainty of a cell depends only on how many visits it
+    /// had, not on when (no decay, a fixed update): then the team can share
+    /// one map plus each vehicle's pending visits (`search::knowledge`).
+    fn visits_commute(&self) -> bool;
+    /// The certainty `cell` would have after `visits` more visits, with the
+    /// same bits as applying them.
+    fn certainty_after(&self, cell: usize, visits: usize) -> f64;
+    /// The gain one more visit would give `cell` after `visits` more.
+    fn gain_after(&self, cell: usize, visits: usize) -> f64 {
+        self.certainty_after(cell, visits + 1) - self.certainty_after(cell, visits)
+    }
+    /// The S1 gain of visiting every cell of a region once, from the
+    /// region's uncertainty sum, where that is linear in it (for [`Grid`],
+    /// lambda times it); `None` sums the cells' gains one by one.
+    fn gain_from_uncertainty(&self, uncertainty: f64) -> Option<f64> {
+        let _ = uncertainty;
+        None
+    }
 }

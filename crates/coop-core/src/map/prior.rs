@@ -2,8 +2,8 @@
 //! known certainty and a Gaussian target prior (eq. 8).
 
 use super::GridGeometry;
+use super::MapOptions;
 use crate::geom::{point_in_polygon, Vec2};
-use crate::scenario::search::MapOptions;
 
 /// p(x, y) = exp(-d_c(x, y)^2 / sigma) with d_c the distance to the nearest centre (eq. 8).
 pub fn target_probability(p: Vec2, centers: &[Vec2], sigma: f64) -> f64 {

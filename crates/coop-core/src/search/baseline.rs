@@ -2,34 +2,50 @@
 //! turn limit and the boundary. The standard patterns are in
 //! [`super::coverage`].
 //!
-//! Random search draws its move uniformly from the feasible candidates.
+//! Random search draws its move uniformly from the feasible candidates,
+//! from the vehicle's own stream; with none feasible it takes the fallback
+//! toward the centre.
 
-use crate::rng::Stream;
+use super::policy::{Context, Move, Policy};
 
-use super::vehicle::{Candidate, Kinematics, Pose};
+/// Random search.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RandomSearch;
 
-/// A uniformly random feasible candidate.
-pub fn random_move(
-    kin: &Kinematics,
-    pose: Pose,
-    cands: &[Candidate],
-    rng: &mut Stream,
-) -> Candidate {
-    let feasible: Vec<&Candidate> = cands.iter().filter(|c| c.feasible).collect();
-    if feasible.is_empty() {
-        return kin.fallback(pose, cands);
+impl Policy for RandomSearch {
+    fn decide(&mut self, ctx: &mut Context<'_>) -> Move {
+        let n = ctx.candidates.iter().filter(|c| c.feasible).count();
+        if n == 0 {
+            return Move::Pose(ctx.kin.fallback(ctx.pose, ctx.candidates).pose);
+        }
+        let k = ctx.rng.below(n as u64) as usize;
+        let c = ctx
+            .candidates
+            .iter()
+            .filter(|c| c.feasible)
+            .nth(k)
+            .expect("k < the feasible count");
+        Move::Candidate(c.index)
     }
-    *feasible[rng.below(feasible.len() as u64) as usize]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geom::Vec2;
+    use crate::map::{Grid, GridGeometry};
+    use crate::rng::Stream;
+    use crate::search::vehicle::{Kinematics, Pose};
 
     #[test]
     fn random_moves_are_feasible_and_seeded() {
         let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 200.0, 200.0);
+        let map = Grid::new(
+            GridGeometry::new(200.0, 200.0, 1.0),
+            vec![0.0; 40_000],
+            0.5,
+            0.0,
+        );
         let run = |seed| {
             let mut rng = Stream::derive(seed, "r", 0);
             let mut pose = Pose {
@@ -38,9 +54,23 @@ mod tests {
             };
             let mut path = Vec::new();
             let mut cands = Vec::new();
-            for _ in 0..2000 {
+            for step in 0..2000 {
                 kin.candidates(pose, &mut cands);
-                pose = random_move(&kin, pose, &cands, &mut rng).pose;
+                let mut ctx = Context {
+                    kin: &kin,
+                    vehicle: 0,
+                    step,
+                    pose,
+                    candidates: &cands,
+                    map: &map,
+                    others: &[],
+                    force: Vec2::zeros(),
+                    rng: &mut rng,
+                };
+                pose = match RandomSearch.decide(&mut ctx) {
+                    Move::Candidate(i) => cands[i].pose,
+                    Move::Pose(p) => p,
+                };
                 assert!(kin.feasible(pose));
                 path.push(pose.pos);
             }

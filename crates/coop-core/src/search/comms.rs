@@ -5,15 +5,13 @@
 //! U{0..=delay_jitter} steps later; all draws come from one seeded stream per
 //! variant, in sender-then-receiver order, whatever the outcome.
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 
 use crate::geom::Vec2;
 use crate::rng::Stream;
 
 use super::rivaling::KnownPath;
-
-/// The receiver of a broadcast that reaches every other vehicle at once.
-pub const EVERYONE: usize = usize::MAX;
 
 /// One message from `sender` to `receiver`.
 #[derive(Clone, Debug)]
@@ -25,7 +23,7 @@ pub struct Message {
     /// Receiving vehicle.
     pub receiver: usize,
     /// Cells the sender sensed since its previous message, one entry per
-    /// visit (empty for a broadcast to [`EVERYONE`]).
+    /// visit.
     pub cells: Arc<Vec<u32>>,
     /// The sender's plan point and heading.
     pub path: KnownPath,
@@ -75,26 +73,6 @@ impl Comms {
     /// (no loss, range limit or delay jitter).
     pub fn is_ideal(&self) -> bool {
         self.loss == 0.0 && self.range.is_none() && self.jitter == 0
-    }
-
-    /// Queues one broadcast that reaches all `n - 1` other vehicles at once
-    /// (receiver [`EVERYONE`]); only for an ideal channel. Its cells stay
-    /// with the sender (see [`super::knowledge::Pending`]), so the message
-    /// carries none. Returns whether a message was queued (not for a lone
-    /// vehicle).
-    pub fn broadcast_to_all(&mut self, now: u64, sender: usize, n: usize, path: KnownPath) -> bool {
-        debug_assert!(self.is_ideal());
-        self.sent += n.saturating_sub(1) as u64;
-        if n > 1 {
-            self.in_flight.push(Message {
-                deliver_at: now + self.delay,
-                sender,
-                receiver: EVERYONE,
-                cells: Arc::default(),
-                path,
-            });
-        }
-        n > 1
     }
 
     /// Whether step `k` (just completed) ends with an exchange.
@@ -149,6 +127,52 @@ impl Comms {
             .partition(|m| m.deliver_at <= now);
         self.in_flight = keep;
         due
+    }
+}
+
+/// An ideal channel (no loss, range limit or jitter): every broadcast
+/// reaches every other vehicle `delay` steps later, so one message stands
+/// for all of them. What it carries is the sender's plan point; its sensed
+/// cells are the sender's pending visits (`super::knowledge`).
+#[derive(Clone, Debug)]
+pub struct IdealChannel {
+    delay: u64,
+    /// (deliver_at, sender, plan point), in sending order (which, with one
+    /// delay for all, is delivery order).
+    in_flight: VecDeque<(u64, usize, KnownPath)>,
+    /// Messages sent, one per receiver.
+    pub sent: u64,
+}
+
+impl IdealChannel {
+    /// Delivering `delay` steps after sending.
+    pub fn new(delay: u64) -> Self {
+        Self {
+            delay,
+            in_flight: VecDeque::new(),
+            sent: 0,
+        }
+    }
+
+    /// `sender` broadcasts `path` at step `now` to the other `n - 1`
+    /// vehicles; false when there is nobody to tell.
+    pub fn broadcast(&mut self, now: u64, sender: usize, n: usize, path: KnownPath) -> bool {
+        self.sent += n.saturating_sub(1) as u64;
+        if n > 1 {
+            self.in_flight.push_back((now + self.delay, sender, path));
+        }
+        n > 1
+    }
+
+    /// The next message due at step `now` (sender, plan point), oldest first.
+    pub fn next_due(&mut self, now: u64) -> Option<(usize, KnownPath)> {
+        match self.in_flight.front() {
+            Some(&(at, sender, path)) if at <= now => {
+                self.in_flight.pop_front();
+                Some((sender, path))
+            }
+            _ => None,
+        }
     }
 }
 

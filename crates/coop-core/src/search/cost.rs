@@ -15,20 +15,15 @@ use crate::map::{SearchMap, Spans};
 
 use super::sensor::{sweep_spans, triangle_spans_axis};
 
-/// The raw and normalised terms for one candidate.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Terms {
-    /// J_S1, raw.
-    pub s1: f64,
-    /// J_S2, raw.
-    pub s2: f64,
-    /// cos(theta_i(j) / 2), the exponent's angular factor in J_C1.
-    pub c1_cos: f64,
-}
-
 /// J_S1 (eq. 4) for the move `p0` -> `p1`; `region` is scratch space and
 /// holds the sweep rectangle afterwards.
-pub fn j_s1(map: &impl SearchMap, p0: Vec2, p1: Vec2, swath: f64, region: &mut Spans) -> f64 {
+pub fn j_s1(
+    map: &(impl SearchMap + ?Sized),
+    p0: Vec2,
+    p1: Vec2,
+    swath: f64,
+    region: &mut Spans,
+) -> f64 {
     sweep_spans(map.geometry(), p0, p1, swath, region);
     map.gain_sum(region)
 }
@@ -37,7 +32,7 @@ pub fn j_s1(map: &impl SearchMap, p0: Vec2, p1: Vec2, swath: f64, region: &mut S
 /// `dir`, with `tan_half` = tan(half-angle); `region` holds the triangle
 /// afterwards.
 pub fn j_s2(
-    map: &impl SearchMap,
+    map: &(impl SearchMap + ?Sized),
     apex: Vec2,
     dir: Vec2,
     length: f64,
@@ -67,32 +62,6 @@ pub fn j_c1(force: Vec2, heading: f64, gamma0: f64) -> f64 {
     (gamma0 * force.norm() * c1_cos(force, heading)).exp()
 }
 
-/// The weighted, normalised cost J (eq. 7) of each candidate, written into `out`.
-pub fn weighted(
-    terms: &[Terms],
-    weights: [f64; 3],
-    force_norm: f64,
-    gamma0: f64,
-    out: &mut Vec<f64>,
-) {
-    out.clear();
-    let max1 = terms.iter().map(|t| t.s1).fold(0.0, f64::max);
-    let max2 = terms.iter().map(|t| t.s2).fold(0.0, f64::max);
-    let maxc = terms
-        .iter()
-        .map(|t| t.c1_cos)
-        .fold(f64::NEG_INFINITY, f64::max);
-    for t in terms {
-        let n1 = if max1 > 0.0 { t.s1 / max1 } else { 0.0 };
-        let n2 = if max2 > 0.0 { t.s2 / max2 } else { 0.0 };
-        // exp(0) = 1 exactly: the best-aligned candidate, and every one
-        // without a force, skip the call.
-        let x = gamma0 * force_norm * (t.c1_cos - maxc);
-        let nc = if x == 0.0 { 1.0 } else { x.exp() };
-        out.push(weights[0] * n1 + weights[1] * n2 + weights[2] * nc);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -111,52 +80,42 @@ mod tests {
 
     #[test]
     fn c1_prefers_the_candidate_aligned_with_the_force() {
+        use crate::search::terms::{Term, TermInput, C1};
+        use crate::search::vehicle::{Kinematics, Pose};
         let force = Vec2::new(0.0, -5.0); // pushes toward -y
         let headings = [-15f64.to_radians(), 0.0, 15f64.to_radians()];
-        let terms: Vec<Terms> = headings
-            .iter()
-            .map(|&h| Terms {
-                s1: 1.0,
-                s2: 1.0,
-                c1_cos: c1_cos(force, h),
-            })
-            .collect();
+        let raw: Vec<f64> = headings.iter().map(|&h| c1_cos(force, h)).collect();
+        let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 20.0, 20.0);
+        let g = GridGeometry::new(20.0, 20.0, 1.0);
+        let m = Grid::new(g, vec![0.0; 400], 0.5, 0.0);
+        let x = |force| TermInput {
+            kin: &kin,
+            map: &m,
+            origin: Pose {
+                pos: Vec2::new(10.0, 10.0),
+                heading: 0.0,
+            },
+            force,
+        };
+        let c1 = C1::with_gamma0(1.0);
         let mut j = Vec::new();
-        weighted(&terms, [0.0, 0.0, 1.0], force.norm(), 1.0, &mut j);
+        c1.normalise(&x(force), &raw, &mut j);
         assert!(j[0] > j[1] && j[1] > j[2], "{j:?}");
         assert_eq!(j[0], 1.0);
         // The normalised value is the ratio of eq. 6 values.
         let ratio = j_c1(force, headings[1], 1.0) / j_c1(force, headings[0], 1.0);
         assert!((j[1] - ratio).abs() < 1e-12);
         // Without force every candidate scores the same.
-        let flat: Vec<Terms> = headings
-            .iter()
-            .map(|_| Terms {
-                s1: 1.0,
-                s2: 1.0,
-                c1_cos: 1.0,
-            })
-            .collect();
-        weighted(&flat, [0.0, 0.0, 1.0], 0.0, 1.0, &mut j);
+        c1.normalise(&x(Vec2::zeros()), &[1.0, 1.0, 1.0], &mut j);
         assert_eq!(j, vec![1.0, 1.0, 1.0]);
     }
 
     #[test]
     fn normalisation_divides_by_the_maximum() {
-        let terms = [
-            Terms {
-                s1: 2.0,
-                s2: 0.0,
-                c1_cos: 1.0,
-            },
-            Terms {
-                s1: 4.0,
-                s2: 0.0,
-                c1_cos: 1.0,
-            },
-        ];
         let mut j = Vec::new();
-        weighted(&terms, [0.5, 0.25, 0.25], 0.0, 1.0, &mut j);
-        assert_eq!(j, vec![0.5 * 0.5 + 0.25, 0.5 + 0.25]);
+        crate::search::terms::by_max(&[2.0, 4.0], &mut j);
+        assert_eq!(j, vec![0.5, 1.0]);
+        crate::search::terms::by_max(&[0.0, 0.0], &mut j);
+        assert_eq!(j, vec![0.0, 0.0]);
     }
 }

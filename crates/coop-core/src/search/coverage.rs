@@ -584,6 +584,12 @@ impl Coverage {
     }
 }
 
+impl super::policy::Policy for Coverage {
+    fn decide(&mut self, ctx: &mut super::policy::Context<'_>) -> super::policy::Move {
+        super::policy::Move::Pose(self.next_move(ctx.kin, ctx.pose, ctx.candidates))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -14,20 +14,22 @@
 //! ([`crate::map::FIXED_BITS`]), the shared map's prefix sums less the
 //! vehicle's pending visits inside the region.
 //!
-//! Any other channel, or a decaying map, keeps one dense map per vehicle.
+//! Any other channel, or a map whose visits do not commute (a decaying
+//! one), keeps one dense map per vehicle. [`TeamKnowledge`] owns the team's
+//! knowledge in one representation or the other, with the channel that
+//! feeds it, so no other combination can be built. It is generic over the
+//! map ([`LearningMap`]).
 
 use std::collections::VecDeque;
 
-use crate::map::{to_fixed, Grid, GridGeometry, SearchMap, Spans};
+use std::sync::Arc;
 
-/// A vehicle's own knowledge.
-#[derive(Clone, Debug)]
-pub enum OwnMap {
-    /// A dense map of everything the vehicle knows.
-    Dense(Grid),
-    /// The vehicle's visits not yet delivered to the others.
-    Pending(Pending),
-}
+use crate::geom::Vec2;
+use crate::map::{to_fixed, GridGeometry, LearningMap, SearchMap, Spans};
+
+use super::comms::{Comms, IdealChannel};
+use super::path_index::PathIndex;
+use super::rivaling::KnownPath;
 
 /// One vehicle's visits not yet delivered to the others: the footprint of
 /// each step (its row spans), oldest first. A footprint is usually a few
@@ -100,7 +102,7 @@ impl Pending {
     }
 
     /// Applies the oldest sent message's visits to the shared `base`.
-    pub fn deliver_oldest(&mut self, base: &mut Grid) {
+    pub fn deliver_oldest<M: LearningMap>(&mut self, base: &mut M) {
         let k = self.sent.pop_front().expect("a message was sent");
         for _ in 0..k {
             let s = self.steps.pop_front().expect("its footprints are pending");
@@ -127,7 +129,7 @@ impl Pending {
     /// the fall in its cell's uncertainty, the visits of a cell taken in
     /// the order they were sensed. Only footprints whose box meets the
     /// region are looked at, and within them only the rows in common.
-    pub fn correction(&self, base: &Grid, region: &Spans) -> i64 {
+    pub fn correction<M: LearningMap>(&self, base: &M, region: &Spans) -> i64 {
         if !self.box_meets(region) {
             return 0;
         }
@@ -151,8 +153,9 @@ impl Pending {
                         .take(j)
                         .filter(|s| s.contains(r, col))
                         .count();
-                    let t = base.learned_times(base.certainty(r * cols + col as usize), earlier);
-                    corr += to_fixed(1.0 - t) - to_fixed(1.0 - base.learned(t));
+                    let cell = r * cols + col as usize;
+                    corr += to_fixed(1.0 - base.certainty_after(cell, earlier))
+                        - to_fixed(1.0 - base.certainty_after(cell, earlier + 1));
                 }
             }
         }
@@ -160,30 +163,317 @@ impl Pending {
     }
 }
 
+/// The team's knowledge of the map and of each other's plans.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one per variant: boxing would buy nothing
+pub enum TeamKnowledge<M> {
+    /// One shared map of delivered visits plus each vehicle's pending ones,
+    /// over an ideal channel.
+    Shared(Shared<M>),
+    /// A dense map per vehicle, over any channel.
+    Dense(Dense<M>),
+}
+
+/// The shared representation.
+#[derive(Clone, Debug)]
+pub struct Shared<M> {
+    /// Every delivered visit applied.
+    base: M,
+    /// Each vehicle's visits not yet delivered.
+    pending: Vec<Pending>,
+    /// The last plan point everyone has received from each vehicle.
+    known: Vec<Option<KnownPath>>,
+    /// The index of `known`, so a vehicle looks only at near ones.
+    index: PathIndex,
+    channel: IdealChannel,
+}
+
+/// The dense representation.
+#[derive(Clone, Debug)]
+pub struct Dense<M> {
+    own: Vec<Own<M>>,
+    comms: Comms,
+}
+
+/// One vehicle's dense knowledge.
+#[derive(Clone, Debug)]
+pub struct Own<M> {
+    map: M,
+    /// The last plan point received from each other vehicle.
+    known: Vec<Option<KnownPath>>,
+    /// Cells sensed since the last message.
+    outbox: Vec<u32>,
+}
+
+impl<M: LearningMap> TeamKnowledge<M> {
+    /// The shared representation for `n` vehicles, every vehicle starting
+    /// from `prior`.
+    pub fn shared(n: usize, prior: M, index: PathIndex, delay: u64) -> Self {
+        TeamKnowledge::Shared(Shared {
+            base: prior,
+            pending: vec![Pending::default(); n],
+            known: vec![None; n],
+            index,
+            channel: IdealChannel::new(delay),
+        })
+    }
+
+    /// The dense representation for `n` vehicles, each starting from `prior`.
+    pub fn dense(n: usize, prior: M, comms: Comms) -> Self {
+        TeamKnowledge::Dense(Dense {
+            own: (0..n)
+                .map(|_| Own {
+                    map: prior.clone(),
+                    known: vec![None; n],
+                    outbox: Vec::new(),
+                })
+                .collect(),
+            comms,
+        })
+    }
+
+    /// Whether the team shares one map.
+    pub fn is_shared(&self) -> bool {
+        matches!(self, TeamKnowledge::Shared(_))
+    }
+
+    /// Delivers the messages due at step `now` and brings the planning sums
+    /// (and the plan index) up to date.
+    pub fn deliver(&mut self, now: u64) {
+        match self {
+            TeamKnowledge::Shared(s) => {
+                while let Some((sender, path)) = s.channel.next_due(now) {
+                    s.pending[sender].deliver_oldest(&mut s.base);
+                    s.known[sender] = Some(path);
+                }
+                s.base.refresh();
+                s.index.rebuild(&s.known);
+            }
+            TeamKnowledge::Dense(d) => {
+                for m in d.comms.due(now) {
+                    let own = &mut d.own[m.receiver];
+                    for &c in m.cells.iter() {
+                        own.map.visit(c as usize);
+                    }
+                    own.known[m.sender] = Some(m.path);
+                }
+            }
+        }
+    }
+
+    /// Each vehicle's slot, in id order, with `f` called on each (in
+    /// parallel when `parallel`): what it reads of the team's knowledge and
+    /// what it may change of its own.
+    pub fn for_each_slot<V, F>(&mut self, items: &mut [V], parallel: bool, f: F)
+    where
+        V: Send,
+        F: Fn(&mut V, Slot<'_, M>) + Sync + Send,
+    {
+        use rayon::prelude::*;
+        match self {
+            TeamKnowledge::Shared(s) => {
+                let (base, known, index) = (&s.base, &s.known[..], &s.index);
+                let slot = |p| Slot::Shared {
+                    base,
+                    pending: p,
+                    known,
+                    index,
+                };
+                if parallel {
+                    items
+                        .par_iter_mut()
+                        .zip(s.pending.par_iter_mut())
+                        .for_each(|(v, p)| f(v, slot(p)));
+                } else {
+                    items
+                        .iter_mut()
+                        .zip(s.pending.iter_mut())
+                        .for_each(|(v, p)| f(v, slot(p)));
+                }
+            }
+            TeamKnowledge::Dense(d) => {
+                if parallel {
+                    items
+                        .par_iter_mut()
+                        .zip(d.own.par_iter_mut())
+                        .for_each(|(v, o)| f(v, Slot::Dense(o)));
+                } else {
+                    items
+                        .iter_mut()
+                        .zip(d.own.iter_mut())
+                        .for_each(|(v, o)| f(v, Slot::Dense(o)));
+                }
+            }
+        }
+    }
+
+    /// Applies one step of decay to every vehicle's map (the shared
+    /// representation exists only for maps that do not decay).
+    pub fn decay(&mut self) {
+        if let TeamKnowledge::Dense(d) = self {
+            for o in &mut d.own {
+                o.map.decay();
+            }
+        }
+    }
+
+    /// Every vehicle broadcasts at step `now`: `senders` gives each one's
+    /// position and plan point, in id order.
+    pub fn broadcast(&mut self, now: u64, senders: &[(Vec2, KnownPath)]) {
+        let n = senders.len();
+        match self {
+            TeamKnowledge::Shared(s) => {
+                for (i, &(_, path)) in senders.iter().enumerate() {
+                    let pending = &mut s.pending[i];
+                    pending.send();
+                    if !s.channel.broadcast(now, i, n, path) {
+                        // Nobody to tell: the lone vehicle's view is the same
+                        // with its visits moved into the base map.
+                        pending.deliver_oldest(&mut s.base);
+                    }
+                }
+            }
+            TeamKnowledge::Dense(d) => {
+                let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
+                for (i, own) in d.own.iter_mut().enumerate() {
+                    let cells = Arc::new(std::mem::take(&mut own.outbox));
+                    let (pos, path) = senders[i];
+                    d.comms.broadcast(now, i, pos, cells, path, &positions);
+                }
+            }
+        }
+    }
+
+    /// Vehicle `i`'s map as it plans on it.
+    pub fn map(&self, i: usize) -> KnownMap<'_, M> {
+        match self {
+            TeamKnowledge::Shared(s) => KnownMap::Shared {
+                base: &s.base,
+                pending: &s.pending[i],
+            },
+            TeamKnowledge::Dense(d) => KnownMap::Dense(&d.own[i].map),
+        }
+    }
+
+    /// The plan points vehicle `i` knows of the others, in vehicle order.
+    pub fn known_paths(&self, i: usize) -> Vec<KnownPath> {
+        let known = match self {
+            TeamKnowledge::Shared(s) => &s.known,
+            TeamKnowledge::Dense(d) => &d.own[i].known,
+        };
+        known
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .filter_map(|(_, k)| *k)
+            .collect()
+    }
+
+    /// The plan points vehicle `id` knows of the others that may act on it
+    /// at `at`, into `out` (`near` is scratch), as [`Slot::others`].
+    pub fn others(&self, id: usize, at: Vec2, near: &mut Vec<u32>, out: &mut Vec<KnownPath>) {
+        out.clear();
+        match self {
+            TeamKnowledge::Shared(s) => {
+                s.index.near(at, id, near);
+                out.extend(near.iter().filter_map(|&j| s.known[j as usize]));
+            }
+            TeamKnowledge::Dense(d) => out.extend(d.own[id].known.iter().filter_map(|k| *k)),
+        }
+    }
+
+    /// Messages sent and dropped so far.
+    pub fn message_counts(&self) -> (u64, u64) {
+        match self {
+            TeamKnowledge::Shared(s) => (s.channel.sent, 0),
+            TeamKnowledge::Dense(d) => (d.comms.sent, d.comms.dropped),
+        }
+    }
+}
+
+/// One vehicle's part of the team's knowledge during a decision.
+pub enum Slot<'a, M> {
+    /// In the shared representation.
+    Shared {
+        /// The shared map.
+        base: &'a M,
+        /// The vehicle's pending visits.
+        pending: &'a mut Pending,
+        /// The plan points everyone knows.
+        known: &'a [Option<KnownPath>],
+        /// Their index.
+        index: &'a PathIndex,
+    },
+    /// In the dense representation.
+    Dense(&'a mut Own<M>),
+}
+
+impl<M: LearningMap> Slot<'_, M> {
+    /// Brings the vehicle's own planning sums up to date.
+    pub fn refresh(&mut self) {
+        if let Slot::Dense(o) = self {
+            o.map.refresh();
+        }
+    }
+
+    /// The vehicle's map.
+    pub fn map(&self) -> KnownMap<'_, M> {
+        match self {
+            Slot::Shared { base, pending, .. } => KnownMap::Shared { base, pending },
+            Slot::Dense(o) => KnownMap::Dense(&o.map),
+        }
+    }
+
+    /// The plan points vehicle `id` knows of the others that may act on it
+    /// at `at`, into `out` (`near` is scratch).
+    pub fn others(&self, id: usize, at: Vec2, near: &mut Vec<u32>, out: &mut Vec<KnownPath>) {
+        out.clear();
+        match self {
+            Slot::Shared { known, index, .. } => {
+                index.near(at, id, near);
+                out.extend(near.iter().filter_map(|&j| known[j as usize]));
+            }
+            Slot::Dense(o) => out.extend(o.known.iter().filter_map(|k| *k)),
+        }
+    }
+
+    /// Records the cells `sensed` (the row spans `footprint`) as visited.
+    pub fn sense(&mut self, footprint: &Spans, sensed: &[u32]) {
+        match self {
+            Slot::Shared { pending, .. } => pending.sense(footprint),
+            Slot::Dense(o) => {
+                for (r, a, b) in footprint.iter() {
+                    o.map.visit_span(r, a, b);
+                }
+                o.outbox.extend_from_slice(sensed);
+            }
+        }
+    }
+}
+
 /// A vehicle's map as the planner reads it.
-#[derive(Clone, Copy)]
-pub enum KnownMap<'a> {
+#[derive(Debug)]
+pub enum KnownMap<'a, M> {
     /// Its own dense map.
-    Dense(&'a Grid),
+    Dense(&'a M),
     /// The shared map with its pending visits on top.
     Shared {
         /// Every delivered visit applied.
-        base: &'a Grid,
+        base: &'a M,
         /// The vehicle's pending visits.
         pending: &'a Pending,
     },
 }
 
-impl<'a> KnownMap<'a> {
-    /// The view of `own` (with the shared map `base` in shared mode).
-    pub fn of(own: &'a OwnMap, base: Option<&'a Grid>) -> Self {
-        match (own, base) {
-            (OwnMap::Dense(g), _) => KnownMap::Dense(g),
-            (OwnMap::Pending(p), Some(base)) => KnownMap::Shared { base, pending: p },
-            (OwnMap::Pending(_), None) => unreachable!("pending visits need the shared map"),
-        }
+impl<M> Clone for KnownMap<'_, M> {
+    fn clone(&self) -> Self {
+        *self
     }
+}
 
+impl<M> Copy for KnownMap<'_, M> {}
+
+impl<M: LearningMap> KnownMap<'_, M> {
     /// The whole map, row-major.
     pub fn to_vec(&self) -> Vec<f64> {
         (0..self.geometry().len())
@@ -192,7 +482,7 @@ impl<'a> KnownMap<'a> {
     }
 }
 
-impl SearchMap for KnownMap<'_> {
+impl<M: LearningMap> SearchMap for KnownMap<'_, M> {
     fn geometry(&self) -> &GridGeometry {
         match self {
             KnownMap::Dense(g) => g.geometry(),
@@ -206,8 +496,7 @@ impl SearchMap for KnownMap<'_> {
             KnownMap::Dense(g) => g.certainty(cell),
             KnownMap::Shared { base, pending } => {
                 let cols = base.geometry().cols;
-                let k = pending.count(cell / cols, (cell % cols) as u32);
-                base.learned_times(base.certainty(cell), k)
+                base.certainty_after(cell, pending.count(cell / cols, (cell % cols) as u32))
             }
         }
     }
@@ -216,7 +505,10 @@ impl SearchMap for KnownMap<'_> {
     fn visit_gain(&self, cell: usize) -> f64 {
         match self {
             KnownMap::Dense(g) => g.visit_gain(cell),
-            KnownMap::Shared { base, .. } => base.gain_at(self.certainty(cell)),
+            KnownMap::Shared { base, pending } => {
+                let cols = base.geometry().cols;
+                base.gain_after(cell, pending.count(cell / cols, (cell % cols) as u32))
+            }
         }
     }
 
@@ -224,17 +516,25 @@ impl SearchMap for KnownMap<'_> {
         match self {
             KnownMap::Dense(g) => g.uncertainty_fixed(region),
             KnownMap::Shared { base, pending } => {
-                base.uncertainty_fixed(region) - pending.correction(base, region)
+                base.uncertainty_fixed(region) - pending.correction(*base, region)
             }
         }
     }
 
     fn gain_sum(&self, region: &Spans) -> f64 {
-        let lambda = match self {
-            KnownMap::Dense(g) => g.learning_rate(),
-            KnownMap::Shared { base, .. } => base.learning_rate(),
-        };
-        lambda * self.uncertainty_sum(region)
+        match self {
+            KnownMap::Dense(g) => g.gain_sum(region),
+            KnownMap::Shared { base, .. } => {
+                match base.gain_from_uncertainty(self.uncertainty_sum(region)) {
+                    Some(g) => g,
+                    None => {
+                        let mut s = 0.0;
+                        region.for_each_cell(base.geometry().cols, |c| s += self.visit_gain(c));
+                        s
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -242,6 +542,7 @@ impl SearchMap for KnownMap<'_> {
 mod tests {
     use super::*;
     use crate::geom::{unit, Vec2};
+    use crate::map::Grid;
     use crate::rng::Stream;
     use crate::search::sensor::{sweep_spans, triangle_spans};
 

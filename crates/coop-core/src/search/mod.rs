@@ -1,19 +1,29 @@
 //! Cooperative search (sections 2-4): vehicles that learn a search map,
 //! plan a recursive q-step path with the multi-objective cost J, cooperate
 //! through the rivaling force of each other's paths and talk every T_c steps;
-//! and the random and zamboni baselines they are compared against.
+//! and the random, zamboni, lawnmower and greedy strategies they are compared
+//! against, each a [`Policy`].
 
 pub mod baseline;
 pub mod comms;
 pub mod cost;
 pub mod coverage;
 mod frames;
+pub mod greedy;
 pub mod knowledge;
+pub mod observe;
+pub mod options;
 pub mod path_index;
 pub mod planner;
+pub mod policy;
 pub mod rivaling;
 pub mod sensor;
 pub mod sim;
+pub mod terms;
 pub mod vehicle;
+pub mod weights;
 
+pub use observe::{ActionError, Decider, Observation};
+pub use options::SearchOptions;
+pub use policy::{Context, Move, Policy};
 pub use sim::{run_variant, Knowledge, SearchSim};

@@ -13,7 +13,7 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::geom::{closest_on_segment, heading_of, unit, wrap_angle, Vec2};
-use crate::scenario::search::RivalingOptions;
+use serde::{Deserialize, Serialize};
 
 /// Parameters of eqs. 1-2, angles in radians.
 #[derive(Clone, Debug)]
@@ -103,6 +103,73 @@ impl RivalingForce {
         others
             .into_iter()
             .fold(Vec2::zeros(), |acc, o| acc + self.force(pos, heading, o))
+    }
+}
+
+fn d_k1() -> f64 {
+    50.0
+}
+fn d_one() -> f64 {
+    1.0
+}
+fn d_mu_bar() -> f64 {
+    40.0
+}
+fn d_phi_bar() -> f64 {
+    60.0
+}
+fn d_chi_bar() -> f64 {
+    30.0
+}
+fn d_path_ahead() -> f64 {
+    40.0
+}
+fn d_path_behind() -> f64 {
+    20.0
+}
+
+/// The rivaling force F_ij (eqs. 1-2) and cooperation cost (eq. 3).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RivalingOptions {
+    /// k1, force at zero distance (default: 50).
+    #[serde(default = "d_k1")]
+    pub k1: f64,
+    /// alpha, decay rate of the force with distance, per region unit (default: 1).
+    #[serde(default = "d_one")]
+    pub alpha: f64,
+    /// gamma0 in eq. 3 (default: 1).
+    #[serde(default = "d_one")]
+    pub gamma0: f64,
+    /// mu_bar, condition 1's maximum distance, region units (default: 40).
+    #[serde(default = "d_mu_bar")]
+    pub max_distance: f64,
+    /// phi_bar, condition 1's maximum bearing off the heading, degrees (default: 60).
+    #[serde(default = "d_phi_bar")]
+    pub max_bearing_deg: f64,
+    /// chi_bar, condition 2's maximum heading difference, degrees (default: 30).
+    #[serde(default = "d_chi_bar")]
+    pub max_heading_diff_deg: f64,
+    /// Length of the other vehicle's path ahead of its last known plan point (default: 40).
+    #[serde(default = "d_path_ahead")]
+    pub path_ahead: f64,
+    /// Length of the other vehicle's path behind its last known plan point (default: 20).
+    #[serde(default = "d_path_behind")]
+    pub path_behind: f64,
+}
+
+impl Default for RivalingOptions {
+    fn default() -> Self {
+        Self {
+            k1: d_k1(),
+            alpha: d_one(),
+            gamma0: d_one(),
+            max_distance: d_mu_bar(),
+            max_bearing_deg: d_phi_bar(),
+            max_heading_diff_deg: d_chi_bar(),
+            path_ahead: d_path_ahead(),
+            path_behind: d_path_behind(),
+        }
     }
 }
 

@@ -2,35 +2,41 @@
 //!
 //! Each step k: (1) messages due at k are delivered: receivers apply the
 //! sender's sensed cells to their own maps and store its plan point;
-//! (2) every vehicle decides its move from its own state only (so deciding
-//! in parallel cannot change results), moves p(k) -> p(k+1) and senses the
-//! sweep rectangle into its own map; (3) in vehicle-id order the sensed cells
-//! update the team's combined map and the metrics; (4) maps decay; (5) every
-//! T_c steps each vehicle broadcasts.
+//! (2) every vehicle's policy decides its move from the vehicle's own state
+//! only (so deciding in parallel cannot change results), the vehicle moves
+//! p(k) -> p(k+1) and senses the sweep rectangle into its own knowledge;
+//! (3) in vehicle-id order the sensed cells update the team's combined map
+//! and the metrics; (4) maps decay; (5) every T_c steps each vehicle
+//! broadcasts.
+//!
+//! A variant may instead be *driven*: its moves come from outside
+//! ([`SearchSim::observe`], then [`SearchSim::step_with`]), a Python
+//! policy for instance. A driven variant plans `planner.lookahead` steps
+//! ahead, as the planner does, whatever its strategy, and each vehicle
+//! given no action (-1) decides by the variant's own strategy.
 
 use std::collections::VecDeque;
-use std::sync::Arc;
 
 use indexmap::IndexMap;
-use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::geom::Vec2;
-use crate::map::{prior, Grid, GridGeometry, LearningMap, SearchMap, Spans};
+use crate::map::{prior, Grid, GridGeometry, LearningMap, Spans};
 use crate::record::{Array, Column, VariantResult};
 use crate::rng::Stream;
-use crate::scenario::search::{SearchOptions, Strategy};
 use crate::Control;
 
-use super::baseline::random_move;
-use super::comms::{Comms, EVERYONE};
-use super::coverage::{Coverage, LaneOrder};
+use super::comms::Comms;
 use super::frames;
-use super::knowledge::{KnownMap, OwnMap, Pending};
+use super::knowledge::{KnownMap, Slot, TeamKnowledge};
+use super::observe::{ActionError, Decider, Observation};
+use super::options::{SearchOptions, Strategy};
 use super::path_index::PathIndex;
-use super::planner::{LookaheadPlanner, Scratch};
+use super::planner::initial_plan;
+use super::policy::{self, Context, Move, Policy};
 use super::rivaling::{KnownPath, RivalingForce};
 use super::sensor::sweep_spans;
+use super::terms::{Evaluation, Objective, TermInput};
 use super::vehicle::{Candidate, Kinematics, Pose};
 
 /// Vehicle counts from which decisions run in parallel.
@@ -39,40 +45,34 @@ const PARALLEL_FROM: usize = 32;
 const NOBODY: u32 = u32::MAX;
 
 /// One vehicle's state.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Vehicle {
     /// Vehicle id (0-based).
     pub id: usize,
     /// p(k), h(k).
     pub pose: Pose,
-    /// p(k+1), ..., p(k+q) for the planner; empty for the baselines.
+    /// p(k+1), ..., p(k+q) for a look-ahead policy; empty otherwise.
     pub plan: VecDeque<Pose>,
-    /// For each planned move, its sweep rectangle if the planner computed
+    /// For each planned move, its sweep rectangle if the policy computed
     /// it (the a priori first q moves have none).
     plan_sweeps: VecDeque<Option<Spans>>,
     /// Spare region buffers, so planning and sensing do not allocate.
     spare: Vec<Spans>,
-    /// The vehicle's own knowledge (see [`SearchSim::known_map`]).
-    own: OwnMap,
-    /// The last plan point received from each other vehicle (dense mode;
-    /// in shared mode every vehicle knows the same, see [`SearchSim::known_paths`]).
-    known: Vec<Option<KnownPath>>,
-    /// F_i at the last decision.
+    /// F_i at the last decision (zero for policies that do not read it).
     pub force: Vec2,
     /// The last move, p(k-1) -> p(k).
     pub last_move: (Vec2, Vec2),
-    outbox: Vec<u32>,
     sensed: Vec<u32>,
     footprint: Spans,
     rng: Stream,
-    pattern: Option<Coverage>,
-    scratch: Scratch,
+    policy: Box<dyn Policy>,
     cands: Vec<Candidate>,
     near: Vec<u32>,
+    others: Vec<KnownPath>,
 }
 
 impl Vehicle {
-    /// The plan point others learn: p(k+q) and its heading (p(k) for baselines).
+    /// The plan point others learn: p(k+q) and its heading (p(k) without a plan).
     pub fn plan_point(&self) -> KnownPath {
         let p = self.plan.back().copied().unwrap_or(self.pose);
         KnownPath {
@@ -80,46 +80,55 @@ impl Vehicle {
             heading: p.heading,
         }
     }
+
+    /// The pose its policy chooses from: the last planned one, or p(k).
+    fn origin(&self) -> Pose {
+        self.plan.back().copied().unwrap_or(self.pose)
+    }
 }
 
 /// Shared, read-only parameters of a variant.
 #[derive(Clone, Debug)]
 struct Params {
     kin: Kinematics,
-    strategy: Strategy,
-    planner: LookaheadPlanner,
     swath: f64,
+    rivaling: RivalingForce,
+    /// The variant's planner terms and weights (what observations report).
+    objective: Objective,
+    period: u64,
+    /// Moves come from outside.
+    driven: bool,
+    /// The variant only runs driven.
+    external: bool,
 }
 
-/// A search variant in progress.
-#[derive(Clone, Debug)]
-pub struct SearchSim {
+/// A search variant in progress, generic over the map kind.
+#[derive(Debug)]
+pub struct SearchSim<M = Grid> {
     params: Params,
     geometry: GridGeometry,
     /// The vehicles, by id.
     pub vehicles: Vec<Vehicle>,
-    team: Grid,
-    /// In shared mode: every delivered visit applied (with prefix sums).
-    shared: Option<Grid>,
-    known_shared: Vec<Option<KnownPath>>,
-    path_index: PathIndex,
+    team: M,
+    knowledge: TeamKnowledge<M>,
     decay: f64,
     uncertainty_sum: f64,
     target_p: Vec<f64>,
     target_total: f64,
     has_targets: bool,
     first_visitor: Vec<u32>,
-    comms: Comms,
     step: u64,
+    /// Whether this step's messages are delivered.
+    begun: bool,
     visits: u64,
     overlap_visits: u64,
     gain: f64,
 }
 
-impl SearchSim {
+impl SearchSim<Grid> {
     /// The variant `variant` of `o` under master seed `seed`.
     pub fn new(o: &SearchOptions, variant: &str, seed: u64) -> Self {
-        Self::with_knowledge(o, variant, seed, Knowledge::Auto)
+        Self::build(o, variant, seed, Knowledge::Auto, false)
     }
 
     /// As [`SearchSim::new`], choosing how vehicles store what they know.
@@ -128,6 +137,26 @@ impl SearchSim {
         variant: &str,
         seed: u64,
         knowledge: Knowledge,
+    ) -> Self {
+        Self::build(o, variant, seed, knowledge, false)
+    }
+
+    /// As [`SearchSim::new`], with moves to come from outside
+    /// ([`SearchSim::step_with`]).
+    pub fn driven(o: &SearchOptions, variant: &str, seed: u64) -> Self {
+        Self::build(o, variant, seed, Knowledge::Auto, true)
+    }
+}
+
+impl<M: LearningMap> SearchSim<M> {
+    /// The variant `variant` of `o` under master seed `seed`, on maps of
+    /// kind `M`; `driven` for moves from outside.
+    pub fn build(
+        o: &SearchOptions,
+        variant: &str,
+        seed: u64,
+        knowledge: Knowledge,
+        driven: bool,
     ) -> Self {
         let v = &o.vehicles;
         let turn_limit = v.turn_limit_deg.to_radians();
@@ -143,46 +172,41 @@ impl SearchSim {
         let target_p = prior::target_field(&geometry, &o.map);
         let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p);
         let var = &o.variants[variant];
-        let weights = var.weights.unwrap_or(o.planner.weights);
-        let r = &o.rivaling;
-        let planner = LookaheadPlanner {
-            weights,
-            swath: v.swath,
-            ahead_length: o.planner.ahead_length,
-            ahead_half_angle: o.planner.ahead_half_angle_deg.to_radians(),
-            turn_penalty: o.planner.turn_penalty,
-            gamma0: r.gamma0,
-            rivaling: RivalingForce::from_options(r),
-        };
-        let team = Grid::new(
-            geometry.clone(),
-            theta0.clone(),
-            o.map.learning_rate,
-            o.map.decay,
-        );
+        let objective = Objective::new(o, var.weights.as_ref().unwrap_or(&o.planner.weights));
+        let prior_map = M::from_prior(geometry.clone(), theta0.clone(), &o.map);
+        let team = prior_map.clone();
         let n = v.count as usize;
-        let q = o.planner.lookahead as usize;
         let c = &o.comms;
-        let comms = Comms::new(
-            c.period,
-            c.delay,
-            c.delay_jitter,
-            c.range,
-            c.loss,
-            Stream::derive(seed, "comms", 0),
-        );
-        let use_shared = knowledge == Knowledge::Auto && shared_knowledge_applies(o);
-        let plans = var.strategy == Strategy::Planner;
-        let planning_map = |g: Grid| if plans { g.with_prefix() } else { g };
-        let shared = use_shared.then(|| {
-            planning_map(Grid::new(
-                geometry.clone(),
-                theta0.clone(),
-                o.map.learning_rate,
-                o.map.decay,
-            ))
-        });
-        let sector = o.region.width / n as f64;
+        let reads_map = driven || var.strategy.reads_map();
+        let planning = if reads_map {
+            prior_map.for_planning()
+        } else {
+            prior_map
+        };
+        let use_shared = knowledge == Knowledge::Auto
+            && shared_knowledge_applies(o)
+            && planning.visits_commute();
+        let knowledge = if use_shared {
+            TeamKnowledge::shared(
+                n,
+                planning,
+                PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
+                c.delay,
+            )
+        } else {
+            TeamKnowledge::dense(
+                n,
+                planning,
+                Comms::new(
+                    c.period,
+                    c.delay,
+                    c.delay_jitter,
+                    c.range,
+                    c.loss,
+                    Stream::derive(seed, "comms", 0),
+                ),
+            )
+        };
         let vehicles = (0..n)
             .map(|i| {
                 let s = v.start[i];
@@ -201,57 +225,27 @@ impl SearchSim {
                     pos,
                     heading: crate::geom::wrap_angle((s[2] + dh).to_radians()),
                 };
-                let plan = match var.strategy {
-                    Strategy::Planner => LookaheadPlanner::initial_plan(&kin, pose, q).into(),
-                    _ => VecDeque::new(),
+                let policy = policy::build(var.strategy, o, &objective, &kin, i);
+                let q = if driven {
+                    o.planner.lookahead as usize
+                } else {
+                    policy.lookahead()
                 };
-                let order = match var.strategy {
-                    Strategy::Zamboni => Some(LaneOrder::Zamboni),
-                    Strategy::Lawnmower => Some(LaneOrder::Lawnmower),
-                    Strategy::Planner | Strategy::Random => None,
-                };
-                let pattern = order.map(|order| {
-                    Coverage::new(
-                        order,
-                        sector * i as f64,
-                        sector * (i + 1) as f64,
-                        o.region.height,
-                        v.swath,
-                        kin.turn_radius,
-                        kin.step,
-                    )
-                });
                 Vehicle {
                     id: i,
                     pose,
-                    plan,
-                    own: if use_shared {
-                        OwnMap::Pending(Pending::default())
-                    } else {
-                        OwnMap::Dense(planning_map(Grid::new(
-                            geometry.clone(),
-                            theta0.clone(),
-                            o.map.learning_rate,
-                            o.map.decay,
-                        )))
-                    },
-                    known: if use_shared {
-                        Vec::new()
-                    } else {
-                        vec![None; n]
-                    },
-                    force: Vec2::zeros(),
-                    last_move: (pos, pos),
-                    outbox: Vec::new(),
-                    sensed: Vec::new(),
-                    footprint: Spans::default(),
+                    plan: initial_plan(&kin, pose, q).into(),
                     plan_sweeps: std::iter::repeat_with(|| None).take(q).collect(),
                     spare: Vec::new(),
+                    force: Vec2::zeros(),
+                    last_move: (pos, pos),
+                    sensed: Vec::new(),
+                    footprint: Spans::default(),
                     rng: Stream::derive(seed, &format!("random/{variant}"), i as u64),
-                    pattern,
-                    scratch: Scratch::default(),
+                    policy,
                     cands: Vec::new(),
                     near: Vec::new(),
+                    others: Vec::new(),
                 }
             })
             .collect();
@@ -260,28 +254,25 @@ impl SearchSim {
         Self {
             params: Params {
                 kin,
-                strategy: var.strategy,
-                planner,
                 swath: v.swath,
+                rivaling: RivalingForce::from_options(&o.rivaling),
+                objective,
+                period: c.period,
+                driven,
+                external: var.strategy == Strategy::External,
             },
             first_visitor: vec![NOBODY; geometry.len()],
             geometry,
             vehicles,
             team,
-            path_index: PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
-            known_shared: if use_shared {
-                vec![None; n]
-            } else {
-                Vec::new()
-            },
-            shared,
+            knowledge,
             decay: o.map.decay,
             uncertainty_sum,
             target_p,
             target_total,
             has_targets: o.map.targets.is_some(),
-            comms,
             step: 0,
+            begun: false,
             visits: 0,
             overlap_visits: 0,
             gain: 0.0,
@@ -299,13 +290,28 @@ impl SearchSim {
     }
 
     /// The team's combined map: every visit by any vehicle applied at once.
-    pub fn team_map(&self) -> &Grid {
+    pub fn team_map(&self) -> &M {
         &self.team
     }
 
     /// Sensor swath width.
     pub fn swath(&self) -> f64 {
         self.params.swath
+    }
+
+    /// Whether moves come from outside ([`SearchSim::step_with`]).
+    pub fn is_driven(&self) -> bool {
+        self.params.driven
+    }
+
+    /// Whether the variant's strategy is `external`: it runs only driven.
+    pub fn is_external(&self) -> bool {
+        self.params.external
+    }
+
+    /// The variant's planner terms and weights.
+    pub fn objective(&self) -> &Objective {
+        &self.params.objective
     }
 
     /// Percentage of uncertainty over the region, on the team's combined map (section 4.2).
@@ -327,50 +333,153 @@ impl SearchSim {
         }
     }
 
-    /// Advances one step.
+    /// Delivers this step's messages, once.
+    fn begin(&mut self) {
+        if !self.begun {
+            self.knowledge.deliver(self.step);
+            self.begun = true;
+        }
+    }
+
+    /// Advances one step, every vehicle deciding by the variant's strategy.
     pub fn step(&mut self) {
-        let k = self.step;
-        for m in self.comms.due(k) {
-            if m.receiver == EVERYONE {
-                let base = self
-                    .shared
-                    .as_mut()
-                    .expect("broadcasts to all only in shared mode");
-                let OwnMap::Pending(pending) = &mut self.vehicles[m.sender].own else {
-                    unreachable!("shared mode keeps pending visits")
-                };
-                pending.deliver_oldest(base);
-                self.known_shared[m.sender] = Some(m.path);
-            } else {
-                let v = &mut self.vehicles[m.receiver];
-                let OwnMap::Dense(map) = &mut v.own else {
-                    unreachable!("per-receiver messages only in dense mode")
-                };
-                for &c in m.cells.iter() {
-                    map.visit(c as usize);
-                }
-                v.known[m.sender] = Some(m.path);
+        self.advance(None);
+    }
+
+    /// Advances one step with `actions`: one candidate index per vehicle, in
+    /// id order (the vehicles of [`SearchSim::observe`]), or -1 to leave that
+    /// vehicle to the variant's strategy. Nothing changes on an error.
+    pub fn step_with(&mut self, actions: &[i64]) -> Result<(), ActionError> {
+        self.check_actions(actions)?;
+        self.advance(Some(actions));
+        Ok(())
+    }
+
+    /// Checks `actions` against the candidates each vehicle chooses among.
+    pub fn check_actions(&self, actions: &[i64]) -> Result<(), ActionError> {
+        let step = self.step;
+        let n = self.vehicles.len();
+        if actions.len() != n {
+            return Err(ActionError {
+                step,
+                vehicle: None,
+                message: format!(
+                    "{} actions for {n} deciding vehicles (one candidate index, or -1, per vehicle)",
+                    actions.len()
+                ),
+            });
+        }
+        let m = self.params.kin.m();
+        let mut cands = Vec::new();
+        for (v, &a) in self.vehicles.iter().zip(actions) {
+            let fail = |message: String| ActionError {
+                step,
+                vehicle: Some(v.id),
+                message,
+            };
+            if a < -1 || a >= m as i64 {
+                return Err(fail(format!(
+                    "action {a} is not a candidate index in 0..{m} (or -1)"
+                )));
+            }
+            self.params.kin.candidates(v.origin(), &mut cands);
+            let any = cands.iter().any(|c| c.feasible);
+            if a >= 0 && !cands[a as usize].feasible {
+                return Err(fail(format!(
+                    "candidate {a} is not feasible (the boundary rule); feasible: {:?}",
+                    cands
+                        .iter()
+                        .filter(|c| c.feasible)
+                        .map(|c| c.index)
+                        .collect::<Vec<_>>()
+                )));
+            }
+            if a == -1 && self.params.external && any {
+                return Err(fail(
+                    "-1 leaves the move to the variant's strategy, but it is `external`: \
+                     give a feasible candidate index (-1 only where none is feasible)"
+                        .into(),
+                ));
             }
         }
-        if let Some(base) = &mut self.shared {
-            base.refresh();
-            self.path_index.rebuild(&self.known_shared);
+        Ok(())
+    }
+
+    /// What the vehicles deciding at this step see: for each, the pose it
+    /// chooses from, its candidates and which are feasible, the variant's
+    /// planner terms raw and normalised, the weights and the rivaling force.
+    pub fn observe(&mut self) -> Observation {
+        self.begin();
+        let n = self.vehicles.len();
+        let names = self.params.objective.names();
+        let t = names.len();
+        let m = self.params.kin.m();
+        let mut o = Observation {
+            step: self.step,
+            m,
+            term_names: names,
+            vehicles: (0..n).collect(),
+            pose: Vec::with_capacity(n),
+            candidates: Vec::with_capacity(n * m),
+            turn: Vec::with_capacity(n * m),
+            feasible: Vec::with_capacity(n * m),
+            raw_terms: vec![f64::NAN; n * m * t],
+            terms: vec![f64::NAN; n * m * t],
+            weights: Vec::with_capacity(n * t),
+            force: Vec::with_capacity(n),
+        };
+        let p = &self.params;
+        let mut eval = Evaluation::default();
+        let mut feasible = Vec::new();
+        for (i, v) in self.vehicles.iter_mut().enumerate() {
+            let origin = v.origin();
+            p.kin.candidates(origin, &mut v.cands);
+            self.knowledge
+                .others(v.id, origin.pos, &mut v.near, &mut v.others);
+            let force = p.rivaling.total(origin.pos, origin.heading, &v.others);
+            let map = self.knowledge.map(v.id);
+            feasible.clear();
+            feasible.extend(v.cands.iter().filter(|c| c.feasible).copied());
+            if !feasible.is_empty() {
+                let x = TermInput {
+                    kin: &p.kin,
+                    map: &map,
+                    origin,
+                    force,
+                };
+                p.objective.evaluate(&x, &feasible, true, &mut eval);
+                for (j, c) in feasible.iter().enumerate() {
+                    for k in 0..t {
+                        let at = (i * m + c.index) * t + k;
+                        o.raw_terms[at] = eval.raw[k][j];
+                        o.terms[at] = eval.norm[k][j];
+                    }
+                }
+            }
+            o.pose.push([origin.pos.x, origin.pos.y, origin.heading]);
+            for c in &v.cands {
+                o.candidates
+                    .push([c.pose.pos.x, c.pose.pos.y, c.pose.heading]);
+                o.turn.push(c.turn);
+                o.feasible.push(c.feasible);
+            }
+            o.weights.extend_from_slice(p.objective.weights());
+            o.force.push([force.x, force.y]);
         }
+        o
+    }
+
+    fn advance(&mut self, actions: Option<&[i64]>) {
+        self.begin();
+        let k = self.step;
         let params = &self.params;
         let geometry = &self.geometry;
-        let shared = self
-            .shared
-            .as_ref()
-            .map(|s| (s, &self.known_shared[..], &self.path_index));
-        if self.vehicles.len() >= PARALLEL_FROM {
-            self.vehicles
-                .par_iter_mut()
-                .for_each(|v| decide_and_sense(params, geometry, shared, v));
-        } else {
-            self.vehicles
-                .iter_mut()
-                .for_each(|v| decide_and_sense(params, geometry, shared, v));
-        }
+        let parallel = self.vehicles.len() >= PARALLEL_FROM;
+        self.knowledge
+            .for_each_slot(&mut self.vehicles, parallel, |v, slot| {
+                let action = actions.map_or(-1, |a| a[v.id]);
+                decide_and_sense(params, geometry, k, action, v, slot);
+            });
         for v in &mut self.vehicles {
             let id = v.id as u32;
             for &c in &v.sensed {
@@ -393,40 +502,17 @@ impl SearchSim {
             let n = self.geometry.len() as f64;
             self.uncertainty_sum += self.decay * (n - self.uncertainty_sum);
             self.team.decay();
-            for v in &mut self.vehicles {
-                if let OwnMap::Dense(map) = &mut v.own {
-                    map.decay();
-                }
-            }
+            self.knowledge.decay();
         }
         self.step += 1;
-        if self.comms.exchange_after(self.step) {
-            let positions: Vec<Vec2> = self.vehicles.iter().map(|v| v.pose.pos).collect();
-            let n = self.vehicles.len();
-            for v in &mut self.vehicles {
-                if let Some(base) = &mut self.shared {
-                    let path = v.plan_point();
-                    let OwnMap::Pending(pending) = &mut v.own else {
-                        unreachable!("shared mode keeps pending visits")
-                    };
-                    pending.send();
-                    if !self.comms.broadcast_to_all(self.step, v.id, n, path) {
-                        // Nobody to tell: the lone vehicle's view is the same
-                        // with its visits moved into the base map.
-                        pending.deliver_oldest(base);
-                    }
-                } else {
-                    let cells = Arc::new(std::mem::take(&mut v.outbox));
-                    self.comms.broadcast(
-                        self.step,
-                        v.id,
-                        v.pose.pos,
-                        cells,
-                        v.plan_point(),
-                        &positions,
-                    );
-                }
-            }
+        self.begun = false;
+        if self.step % self.params.period == 0 {
+            let senders: Vec<(Vec2, KnownPath)> = self
+                .vehicles
+                .iter()
+                .map(|v| (v.pose.pos, v.plan_point()))
+                .collect();
+            self.knowledge.broadcast(self.step, &senders);
         }
     }
 
@@ -440,39 +526,24 @@ impl SearchSim {
     }
 
     /// Vehicle `i`'s map as it plans on it.
-    pub fn known_map(&self, i: usize) -> KnownMap<'_> {
-        KnownMap::of(&self.vehicles[i].own, self.shared.as_ref())
+    pub fn known_map(&self, i: usize) -> KnownMap<'_, M> {
+        self.knowledge.map(i)
     }
 
     /// The plan points vehicle `i` knows of the others, in vehicle order.
     pub fn known_paths(&self, i: usize) -> Vec<KnownPath> {
-        match &self.shared {
-            Some(_) => known_iter(&self.known_shared, Some(i)).copied().collect(),
-            None => known_iter(&self.vehicles[i].known, None).copied().collect(),
-        }
+        self.knowledge.known_paths(i)
     }
 
     /// Whether the team shares one map (see [`crate::search::knowledge`]).
     pub fn shares_knowledge(&self) -> bool {
-        self.shared.is_some()
+        self.knowledge.is_shared()
     }
 
     /// Messages sent and dropped so far.
     pub fn message_counts(&self) -> (u64, u64) {
-        (self.comms.sent, self.comms.dropped)
+        self.knowledge.message_counts()
     }
-}
-
-/// The known plan points of `known`, skipping vehicle `skip`.
-fn known_iter(
-    known: &[Option<KnownPath>],
-    skip: Option<usize>,
-) -> impl Iterator<Item = &KnownPath> {
-    known
-        .iter()
-        .enumerate()
-        .filter(move |(j, _)| Some(*j) != skip)
-        .filter_map(|(_, k)| k.as_ref())
 }
 
 /// Whether every vehicle's map is the shared map plus its own pending
@@ -491,73 +562,63 @@ pub enum Knowledge {
     Dense,
 }
 
-/// The shared map, the plan points everyone knows and their index.
-type Shared<'a> = (&'a Grid, &'a [Option<KnownPath>], &'a PathIndex);
-
-fn decide_and_sense(
+fn decide_and_sense<M: LearningMap>(
     p: &Params,
     geometry: &GridGeometry,
-    shared: Option<Shared<'_>>,
+    step: u64,
+    action: i64,
     v: &mut Vehicle,
+    mut slot: Slot<'_, M>,
 ) {
-    if let OwnMap::Dense(map) = &mut v.own {
-        map.refresh();
-    }
-    let next = match p.strategy {
-        Strategy::Planner => {
-            let origin = *v.plan.back().expect("q >= 1 keeps the plan non-empty");
-            let d = match shared {
-                Some((map, known, index)) => {
-                    index.near(origin.pos, v.id, &mut v.near);
-                    let others = v.near.iter().filter_map(|&j| known[j as usize].as_ref());
-                    let map = KnownMap::of(&v.own, Some(map));
-                    p.planner
-                        .decide(&p.kin, &map, origin, others, &mut v.scratch)
-                }
-                None => {
-                    let map = KnownMap::of(&v.own, None);
-                    p.planner.decide(
-                        &p.kin,
-                        &map,
-                        origin,
-                        known_iter(&v.known, None),
-                        &mut v.scratch,
-                    )
-                }
-            };
-            v.force = d.force;
-            v.plan.push_back(d.chosen.pose);
-            let mut sweep = v.spare.pop().unwrap_or_default();
-            if v.scratch.take_chosen_sweep(&mut sweep) {
-                v.plan_sweeps.push_back(Some(sweep));
-            } else {
-                v.spare.push(sweep);
-                v.plan_sweeps.push_back(None);
-            }
-            v.plan.pop_front().expect("plan holds q + 1 poses")
-        }
-        Strategy::Random => {
-            p.kin.candidates(v.pose, &mut v.cands);
-            random_move(&p.kin, v.pose, &v.cands, &mut v.rng).pose
-        }
-        Strategy::Zamboni | Strategy::Lawnmower => {
-            p.kin.candidates(v.pose, &mut v.cands);
-            let z = v
-                .pattern
-                .as_mut()
-                .expect("coverage vehicles have a pattern");
-            z.next_move(&p.kin, v.pose, &v.cands)
-        }
-    };
-    let from = v.pose.pos;
-    // The planner's S1 rectangle for this move, from the same two points
-    // with the same swath, is the footprint; otherwise it is computed here.
-    let planned = if p.strategy == Strategy::Planner {
-        v.plan_sweeps.pop_front().flatten()
+    slot.refresh();
+    let origin = v.origin();
+    p.kin.candidates(origin, &mut v.cands);
+    let own = action < 0;
+    let force = if p.driven || v.policy.needs_force() {
+        slot.others(v.id, origin.pos, &mut v.near, &mut v.others);
+        p.rivaling.total(origin.pos, origin.heading, &v.others)
     } else {
-        None
+        v.others.clear();
+        Vec2::zeros()
     };
-    match planned {
+    let chosen = if own {
+        let map = slot.map();
+        let mut ctx = Context {
+            kin: &p.kin,
+            vehicle: v.id,
+            step,
+            pose: origin,
+            candidates: &v.cands,
+            map: &map,
+            others: &v.others,
+            force,
+            rng: &mut v.rng,
+        };
+        v.policy.decide(&mut ctx)
+    } else {
+        Move::Candidate(action as usize)
+    };
+    if p.driven || v.policy.needs_force() {
+        v.force = force;
+    }
+    let chosen = match chosen {
+        Move::Candidate(i) => v.cands[i].pose,
+        Move::Pose(pose) => pose,
+    };
+    let mut sweep = v.spare.pop().unwrap_or_default();
+    if own && v.policy.take_sweep(&mut sweep) {
+        v.plan_sweeps.push_back(Some(sweep));
+    } else {
+        v.spare.push(sweep);
+        v.plan_sweeps.push_back(None);
+    }
+    v.plan.push_back(chosen);
+    let next = v.plan.pop_front().expect("the plan holds the chosen pose");
+    let from = v.pose.pos;
+    // The S1 rectangle a policy computed for this move, from the same two
+    // points with the same swath, is the footprint; otherwise it is
+    // computed here.
+    match v.plan_sweeps.pop_front().flatten() {
         Some(s) => {
             debug_assert_eq!(s, {
                 let mut check = Spans::default();
@@ -573,15 +634,7 @@ fn decide_and_sense(
     let sensed = &mut v.sensed;
     v.footprint
         .for_each_cell(geometry.cols, |c| sensed.push(c as u32));
-    match &mut v.own {
-        OwnMap::Dense(map) => {
-            for (r, a, b) in v.footprint.iter() {
-                map.visit_span(r, a, b);
-            }
-            v.outbox.extend_from_slice(&v.sensed);
-        }
-        OwnMap::Pending(pending) => pending.sense(&v.footprint),
-    }
+    slot.sense(&v.footprint, &v.sensed);
     v.last_move = (from, next.pos);
     v.pose = next;
 }
@@ -594,7 +647,30 @@ pub fn run_variant(
     steps: u64,
     ctl: &Control<'_>,
 ) -> Result<VariantResult, crate::RunError> {
-    let mut sim = SearchSim::new(o, variant, seed);
+    run_variant_with(o, variant, seed, steps, ctl, None)
+}
+
+/// As [`run_variant`], driven by `policy` when given (it replaces the
+/// variant's own strategy; an `external` variant needs one).
+pub fn run_variant_with(
+    o: &SearchOptions,
+    variant: &str,
+    seed: u64,
+    steps: u64,
+    ctl: &Control<'_>,
+    policy: Option<&dyn Decider>,
+) -> Result<VariantResult, crate::RunError> {
+    let mut sim = match policy {
+        Some(_) => SearchSim::driven(o, variant, seed),
+        None if o.variants[variant].strategy == Strategy::External => {
+            return Err(crate::RunError::External(variant.to_owned()))
+        }
+        None => SearchSim::new(o, variant, seed),
+    };
+    let failed = |message: String| crate::RunError::Policy {
+        variant: variant.to_owned(),
+        message,
+    };
     let n = sim.vehicles.len();
     // Buffers grow with the steps actually run (no up-front allocation for
     // the full step count: an interrupted long run holds only what it did).
@@ -630,7 +706,16 @@ pub fn run_variant(
     record(&sim, &mut log, &mut trails);
     for _ in 0..steps {
         ctl.tick()?;
-        sim.step();
+        match policy {
+            None => sim.step(),
+            Some(p) => {
+                let obs = sim.observe();
+                let actions = p
+                    .decide(&obs)
+                    .map_err(|m| failed(format!("step {}: {m}", obs.step)))?;
+                sim.step_with(&actions).map_err(|e| failed(e.to_string()))?;
+            }
+        }
         record(&sim, &mut log, &mut trails);
     }
     let len = step_col.len();

@@ -10,9 +10,20 @@
 //! wanted link vector is r^j (from j to p, |r^j| = d) and j's error is
 //! |e^j - r^j|, which bounds ||e^j| - d| from above.
 
+use serde::{Deserialize, Serialize};
+
 use super::space::{dist, orthonormalise, unit};
 use super::topology::Topology;
-use crate::scenario::swarm::FormationShape;
+
+/// The formation's shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FormationShape {
+    /// Every follower at the same bearing behind its leader.
+    Line,
+    /// Two lines joined at member 1, one per follower of member 1.
+    V,
+}
 
 /// Why a formation cannot be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -234,7 +245,7 @@ impl Formation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::swarm::TopologyShape;
+    use crate::swarm::topology::TopologyShape;
 
     fn spec(shape: FormationShape, heading: &[f64]) -> FormationSpec<'_> {
         FormationSpec {

@@ -25,10 +25,23 @@
 
 use std::f64::consts::{PI, TAU};
 
+use serde::{Deserialize, Serialize};
+
 use super::formation::Formation;
 use super::space::{dist, random_unit};
 use super::topology::Topology;
 use crate::rng::Stream;
+
+/// How initial positions are made.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Generator {
+    /// The seeded random walk along the topology (see `swarm::initial`).
+    #[default]
+    Walk,
+    /// `positions`, as given.
+    Given,
+}
 
 /// The walk's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -238,7 +251,7 @@ pub fn min_pair(x: &[f64], n: usize, m: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::swarm::TopologyShape;
+    use crate::swarm::topology::TopologyShape;
 
     const WALK: Walk = Walk {
         spacing: [1.5, 3.0],

@@ -3,8 +3,57 @@
 //! last waypoint. The leader moves at every time index: it follows its own
 //! plan and senses nobody, so it has no T^1 and no delays.
 
+use serde::{Deserialize, Serialize};
+
 use super::space::{dist, unit};
-use crate::scenario::swarm::{LeaderMotion, LeaderOptions};
+
+fn d_speed() -> f64 {
+    0.1
+}
+
+/// How member 1 moves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LeaderMotion {
+    /// It stays put (eq. 15).
+    #[default]
+    Stationary,
+    /// It moves by `velocity` every time index.
+    Velocity,
+    /// It flies through `waypoints` at `speed` and stops at the last.
+    Waypoints,
+}
+
+/// Member 1's motion (the mobile swarm).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeaderOptions {
+    /// `"stationary"`, `"velocity"` or `"waypoints"` (default: `"stationary"`).
+    #[serde(default)]
+    pub motion: LeaderMotion,
+    /// Velocity: displacement per time index, M numbers, length units
+    /// (required for `"velocity"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
+    /// Waypoints: the path, lists of M numbers, length units (required for
+    /// `"waypoints"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waypoints: Option<Vec<Vec<f64>>>,
+    /// Waypoints: distance flown per time index, length units (default: 0.1).
+    #[serde(default = "d_speed")]
+    pub speed: f64,
+}
+
+impl Default for LeaderOptions {
+    fn default() -> Self {
+        Self {
+            motion: LeaderMotion::Stationary,
+            velocity: None,
+            waypoints: None,
+            speed: d_speed(),
+        }
+    }
+}
 
 /// Member 1's motion, in units per time index.
 #[derive(Clone, Debug, PartialEq)]

@@ -220,7 +220,7 @@ impl Tracker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::swarm::TopologyShape;
+    use crate::swarm::topology::TopologyShape;
 
     #[test]
     fn bound_matches_the_formula() {

@@ -16,6 +16,7 @@ mod frames;
 pub mod initial;
 pub mod leader;
 pub mod metrics;
+pub mod options;
 mod run;
 pub mod schedule;
 pub mod sim;

@@ -5,9 +5,10 @@ use serde_json::{json, Value};
 
 use super::frames;
 use super::metrics::{theorem1_bound, Tracker};
+use super::options::SwarmOptions;
 use super::sim::SwarmSim;
+use super::stepfn::StepKind;
 use crate::record::{Array, Column, VariantResult};
-use crate::scenario::swarm::{StepKind, SwarmOptions};
 use crate::{Control, RunError};
 
 /// Runs variant `variant` of the checked scenario `o` for `steps` time

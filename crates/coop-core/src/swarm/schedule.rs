@@ -13,8 +13,21 @@
 //!   bound, yet T^i is infinite and tau(t) >= t - a sqrt(t+1) still tends to
 //!   infinity, so old information is purged.
 
+use serde::{Deserialize, Serialize};
+
 use crate::rng::Stream;
-use crate::scenario::swarm::AsynchronyMode;
+
+/// Which timing model for T^i and tau.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AsynchronyMode {
+    /// Every member updates at every t with current information.
+    Synchronous,
+    /// Assumption 2 with bound `bound`.
+    Partial,
+    /// Assumption 1, delays growing like `delay_scale` sqrt(t).
+    Total,
+}
 
 /// Which of the three timing models, with its parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -13,14 +13,14 @@
 //! Decisions read only x(t) and older positions, so the member order in which
 //! they are computed cannot change the result.
 
-use super::formation::Formation;
-use super::initial::{self, Walk};
+use super::formation::{Formation, FormationShape};
+use super::initial::{self, Generator, Walk};
 use super::leader::LeaderPath;
+use super::options::SwarmOptions;
 use super::schedule::{Asynchrony, Schedule};
 use super::space::{at, dist};
 use super::stepfn::StepFunction;
 use super::topology::Topology;
-use crate::scenario::swarm::{FormationShape, Generator, SwarmOptions};
 
 /// What a follower last learnt of its parent's position.
 #[derive(Clone, Debug)]

@@ -8,7 +8,28 @@
 //! in floating point over a sweep of errors, because a gain a rounding error
 //! away from 1/beta or 1 breaks them after all (c x rounds to x or to x / beta).
 
-use crate::scenario::swarm::StepKind;
+use serde::{Deserialize, Serialize};
+
+/// Which attraction-repulsion function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StepKind {
+    /// g_a (eqs. 9-11): asymptotic convergence (Lemma 1).
+    #[serde(rename = "g_a")]
+    Ga,
+    /// g_f (eqs. 12-14): finite-time convergence (Lemma 2, Theorem 1).
+    #[serde(rename = "g_f")]
+    Gf,
+}
+
+impl StepKind {
+    /// `"g_a"` or `"g_f"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepKind::Ga => "g_a",
+            StepKind::Gf => "g_f",
+        }
+    }
+}
 
 /// Why a step function is not in the family or breaks eqs. 9-14.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -3,7 +3,20 @@
 //! line, parent(i+1) = i). Members are 0-based here and 1-based in scenarios,
 //! messages and the chapter.
 
-use crate::scenario::swarm::TopologyShape;
+use serde::{Deserialize, Serialize};
+
+/// The shape of the communication topology.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TopologyShape {
+    /// Member i+1 follows member i (eq. 15).
+    #[default]
+    Line,
+    /// Two lines joined at member 1: members 2 and 3 follow 1, member k follows k - 2.
+    V,
+    /// Any tree rooted at member 1, given by `parents`.
+    Tree,
+}
 
 /// Why a topology is not a tree rooted at member 1.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]

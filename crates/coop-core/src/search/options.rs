@@ -1,0 +1,256 @@
+//! A search scenario's options (sections 2-4 of the chapter), with the
+//! chapter's values as defaults. `crate::scenario::search` reads and checks
+//! them; the map's and the rivaling force's own options live with
+//! [`crate::map`] and [`super::rivaling`].
+
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+
+pub use super::weights::Weights;
+
+fn d_cell_size() -> f64 {
+    1.0
+}
+fn d_speed() -> f64 {
+    2.0
+}
+fn d_dt() -> f64 {
+    1.0
+}
+fn d_turn_limit() -> f64 {
+    15.0
+}
+fn d_headings() -> u32 {
+    3
+}
+fn d_swath() -> f64 {
+    8.0
+}
+fn d_lookahead() -> u32 {
+    3
+}
+fn d_ahead_length() -> f64 {
+    20.0
+}
+fn d_ahead_half_angle() -> f64 {
+    30.0
+}
+fn d_period() -> u64 {
+    5
+}
+fn d_map_every() -> u64 {
+    10
+}
+
+/// A whole search scenario.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchOptions {
+    /// Simulation kind: `"search"`.
+    pub kind: String,
+    /// Scenario name (default: the file stem, or empty).
+    #[serde(default)]
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Default master seed (default: 0); `--seed` overrides it.
+    #[serde(default)]
+    pub seed: u64,
+    /// Number of movement steps k (required); `--steps` overrides it.
+    pub steps: u64,
+    /// The search region X.
+    pub region: RegionOptions,
+    /// The search map S(x, y; theta) and the a priori knowledge.
+    #[serde(default)]
+    pub map: crate::map::MapOptions,
+    /// The vehicles (section 2.2).
+    pub vehicles: VehicleOptions,
+    /// The recursive q-step look-ahead planner and its cost J (eqs. 4-7).
+    #[serde(default)]
+    pub planner: PlannerOptions,
+    /// The rivaling force (section 3, eqs. 1-3).
+    #[serde(default)]
+    pub rivaling: crate::search::rivaling::RivalingOptions,
+    /// Inter-vehicle communication.
+    #[serde(default)]
+    pub comms: CommsOptions,
+    /// What the MCAP log records.
+    #[serde(default)]
+    pub record: RecordOptions,
+    /// Named variants run side by side on the same world and seed.
+    pub variants: IndexMap<String, VariantOptions>,
+}
+
+/// The rectangular search region [0, width] x [0, height].
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionOptions {
+    /// Width, region units (required).
+    pub width: f64,
+    /// Height, region units (required).
+    pub height: f64,
+    /// Side of one piecewise-constant map cell, region units (default: 1).
+    #[serde(default = "d_cell_size")]
+    pub cell_size: f64,
+}
+
+/// The vehicles' kinematics, sensor and start (section 2.2).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleOptions {
+    /// Number of vehicles N (required).
+    pub count: u32,
+    /// Constant speed mu, region units per unit time (default: 2).
+    #[serde(default = "d_speed")]
+    pub speed: f64,
+    /// Movement sampling time T_m, seconds (default: 1).
+    #[serde(default = "d_dt")]
+    pub dt: f64,
+    /// Turn limit theta_m per step, degrees (default: 15).
+    #[serde(default = "d_turn_limit")]
+    pub turn_limit_deg: f64,
+    /// Number m of candidate headings spread evenly over +-theta_m (default: 3).
+    #[serde(default = "d_headings")]
+    pub headings: u32,
+    /// Sensor swath width W, region units (default: 8).
+    #[serde(default = "d_swath")]
+    pub swath: f64,
+    /// Start poses `[[x, y, heading_deg], ...]`, one per vehicle (required).
+    #[serde(deserialize_with = "crate::fixed::rows")]
+    pub start: Vec<[f64; 3]>,
+    /// Seeded start variation: each start moves uniformly within this radius (default: 0).
+    #[serde(default)]
+    pub start_jitter: f64,
+    /// Seeded heading variation: uniform in +- this, degrees (default: 0).
+    #[serde(default)]
+    pub heading_jitter_deg: f64,
+}
+
+/// The recursive q-step look-ahead planner (section 2.2, eqs. 4-7).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerOptions {
+    /// Look-ahead q, steps (default: 3).
+    #[serde(default = "d_lookahead")]
+    pub lookahead: u32,
+    /// Weights of the cost terms by name, `{ S1 = .., S2 = .., C1 = .. }`,
+    /// or the shorthand `[w1, w2, w3]` for S1, S2, C1; the sub-goal weights
+    /// are in [0, 1] and sum to 1 (default: [0.3125, 0.375, 0.3125]).
+    #[serde(default)]
+    pub weights: Weights,
+    /// Length of the triangular S2 region ahead of a candidate, region units (default: 20).
+    #[serde(default = "d_ahead_length")]
+    pub ahead_length: f64,
+    /// Half-angle of the S2 triangle, degrees (default: 30).
+    #[serde(default = "d_ahead_half_angle")]
+    pub ahead_half_angle_deg: f64,
+    /// Extra cost per unit of |turn| / theta_m (section 2.2; default: 0).
+    #[serde(default)]
+    pub turn_penalty: f64,
+}
+
+impl Default for PlannerOptions {
+    fn default() -> Self {
+        Self {
+            lookahead: d_lookahead(),
+            weights: Weights::default(),
+            ahead_length: d_ahead_length(),
+            ahead_half_angle_deg: d_ahead_half_angle(),
+            turn_penalty: 0.0,
+        }
+    }
+}
+
+/// Inter-vehicle communication (sections 2 and 4.2).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommsOptions {
+    /// T_c / T_m: steps between exchanges (default: 5).
+    #[serde(default = "d_period")]
+    pub period: u64,
+    /// Fixed delivery delay, steps (default: 0).
+    #[serde(default)]
+    pub delay: u64,
+    /// Extra seeded delay, uniform in 0..=delay_jitter steps (default: 0).
+    #[serde(default)]
+    pub delay_jitter: u64,
+    /// Range limit, region units; omitted means unlimited.
+    #[serde(default)]
+    pub range: Option<f64>,
+    /// Probability that one message to one receiver is lost (default: 0).
+    #[serde(default)]
+    pub loss: f64,
+}
+
+impl Default for CommsOptions {
+    fn default() -> Self {
+        Self {
+            period: d_period(),
+            delay: 0,
+            delay_jitter: 0,
+            range: None,
+            loss: 0.0,
+        }
+    }
+}
+
+/// What the log records.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordOptions {
+    /// Steps between search-map grids in the log (default: 10).
+    #[serde(default = "d_map_every")]
+    pub map_every: u64,
+}
+
+impl Default for RecordOptions {
+    fn default() -> Self {
+        Self {
+            map_every: d_map_every(),
+        }
+    }
+}
+
+/// How a variant's vehicles choose their moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Strategy {
+    /// The recursive q-step look-ahead planner with cost J.
+    Planner,
+    /// Random search within the turn limit and the boundary.
+    Random,
+    /// The standard zamboni coverage pattern, one sector per vehicle.
+    Zamboni,
+    /// The lawnmower (boustrophedon): adjacent lanes in order, one sector
+    /// per vehicle.
+    Lawnmower,
+    /// The one-step S1 maximiser: the feasible move that senses the most
+    /// uncertainty now (a lower bound on planning).
+    Greedy,
+    /// A policy supplied at run time (from Python); the CLI cannot run it.
+    External,
+}
+
+impl Strategy {
+    /// Whether its vehicles read region sums of their maps (so their maps
+    /// keep prefix sums).
+    pub fn reads_map(self) -> bool {
+        matches!(
+            self,
+            Strategy::Planner | Strategy::Greedy | Strategy::External
+        )
+    }
+}
+
+/// One variant: a strategy and, for the planner, optional weights.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantOptions {
+    /// The move strategy (required).
+    pub strategy: Strategy,
+    /// Planner weights for this variant, as `planner.weights` (default:
+    /// `planner.weights`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<Weights>,
+}

@@ -1,0 +1,145 @@
+//! How a vehicle chooses its moves: the [`Policy`] trait, and the one place
+//! a variant's `strategy` becomes a policy ([`build`]).
+//!
+//! Each step every vehicle decides from its own state only. The simulation
+//! gives its policy a [`Context`]: the pose it chooses from, the m
+//! candidates around it and which of them the boundary rule allows, its own
+//! knowledge of the search map, the plan points it knows of the others and
+//! the rivaling force they exert, the step index and the vehicle's own
+//! seeded stream. The policy answers with a [`Move`].
+//!
+//! A policy that plans ahead ([`Policy::lookahead`] = q > 0) chooses
+//! p(k+q+1) from p(k+q) while the vehicle flies p(k) -> p(k+1): the
+//! simulation keeps the q planned poses (the first q a priori, straight
+//! ahead where the boundary allows) and tells the others the last of them.
+//!
+//! Adding a strategy: one file with a type implementing [`Policy`], a
+//! variant of [`Strategy`] and one arm in [`build`] (docs/extending.md).
+
+use std::fmt;
+
+use crate::geom::Vec2;
+use crate::map::{SearchMap, Spans};
+use crate::rng::Stream;
+
+use super::baseline::RandomSearch;
+use super::coverage::{Coverage, LaneOrder};
+use super::greedy::Greedy;
+use super::options::{SearchOptions, Strategy};
+use super::planner::Planner;
+use super::rivaling::KnownPath;
+use super::terms::Objective;
+use super::vehicle::{choose, Candidate, Kinematics, Pose};
+
+/// What one vehicle's policy sees when it decides.
+pub struct Context<'a> {
+    /// The vehicles' kinematics and the boundary rule.
+    pub kin: &'a Kinematics,
+    /// The deciding vehicle's id.
+    pub vehicle: usize,
+    /// The step k being decided.
+    pub step: u64,
+    /// The pose it chooses from: p(k), or p(k+q) for a look-ahead policy.
+    pub pose: Pose,
+    /// The m candidates around `pose`, in turn order (`feasible` set where
+    /// the boundary rule allows them).
+    pub candidates: &'a [Candidate],
+    /// The vehicle's own knowledge of the search map.
+    pub map: &'a dyn SearchMap,
+    /// The last plan points it knows of the others (near ones only, where
+    /// an index picks them).
+    pub others: &'a [KnownPath],
+    /// The rivaling force F_i at `pose` (zero unless the policy
+    /// [`needs_force`](Policy::needs_force)).
+    pub force: Vec2,
+    /// The vehicle's own seeded stream.
+    pub rng: &'a mut Stream,
+}
+
+/// A policy's answer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Move {
+    /// Candidate `i` of [`Context::candidates`] (by its index).
+    Candidate(usize),
+    /// Any pose one step from [`Context::pose`] within the turn limit (a
+    /// coverage pattern steering continuously, or a fallback).
+    Pose(Pose),
+}
+
+/// A strategy, as one vehicle runs it (it owns the vehicle's strategy state).
+pub trait Policy: Send + fmt::Debug {
+    /// Steps q it plans ahead (0: it chooses the move flown now).
+    fn lookahead(&self) -> usize {
+        0
+    }
+
+    /// Whether it reads [`Context::force`] (computing it costs a look at
+    /// the others' paths).
+    fn needs_force(&self) -> bool {
+        false
+    }
+
+    /// Chooses the move from `ctx.pose`.
+    fn decide(&mut self, ctx: &mut Context<'_>) -> Move;
+
+    /// Moves the sweep rectangle of the last chosen move into `out`, if the
+    /// decision computed it (it is the footprint the sensor will sense).
+    fn take_sweep(&mut self, out: &mut Spans) -> bool {
+        let _ = out;
+        false
+    }
+}
+
+/// Builds vehicle `i`'s policy for `strategy` in `o`, with `objective` the
+/// variant's weighted terms.
+pub fn build(
+    strategy: Strategy,
+    o: &SearchOptions,
+    objective: &Objective,
+    kin: &Kinematics,
+    i: usize,
+) -> Box<dyn Policy> {
+    let coverage = |order| {
+        let n = o.vehicles.count as f64;
+        let sector = o.region.width / n;
+        Box::new(Coverage::new(
+            order,
+            sector * i as f64,
+            sector * (i + 1) as f64,
+            o.region.height,
+            o.vehicles.swath,
+            kin.turn_radius,
+            kin.step,
+        ))
+    };
+    match strategy {
+        Strategy::Planner => Box::new(Planner::new(
+            objective.clone(),
+            o.planner.lookahead as usize,
+        )),
+        Strategy::Random => Box::new(RandomSearch),
+        Strategy::Zamboni => coverage(LaneOrder::Zamboni),
+        Strategy::Lawnmower => coverage(LaneOrder::Lawnmower),
+        Strategy::Greedy => Box::new(Greedy::new(o)),
+        Strategy::External => Box::new(ExternalOnly),
+    }
+}
+
+/// The own strategy of an `external` variant, which only runs with a
+/// policy supplied at run time: where that policy leaves the choice
+/// (no candidate is feasible), the feasible candidate with the smallest
+/// turn, else the fallback toward the centre.
+#[derive(Clone, Copy, Debug)]
+pub struct ExternalOnly;
+
+impl Policy for ExternalOnly {
+    fn decide(&mut self, ctx: &mut Context<'_>) -> Move {
+        Move::Pose(choose(ctx.kin, ctx.pose, ctx.candidates, |c| -c.turn.abs()).pose)
+    }
+}
+
+/// The feasible candidates of `cands`, into `out`.
+pub(crate) fn feasible_into(cands: &[Candidate], out: &mut Vec<Candidate>) {
+    out.clear();
+    out.extend(cands.iter().filter(|c| c.feasible).copied());
+}

@@ -1,0 +1,61 @@
+//! C1 (eqs. 3, 6): cooperation, through the rivaling force of the others'
+//! paths.
+
+use crate::geom::heading_of;
+use crate::search::cost::c1_cos_from;
+use crate::search::options::SearchOptions;
+use crate::search::vehicle::Candidate;
+
+use super::{Term, TermInput, TermScratch};
+
+/// J_C1 = exp(gamma0 |F_i| cos(theta_i(j) / 2)), theta_i(j) the angle
+/// between F_i and candidate j's heading. Raw: the angular factor
+/// cos(theta_i(j) / 2) (1 for every candidate without a force). Normalised
+/// by the maximum in log space, exp(gamma0 |F_i| (c_j - max c)): the same
+/// ratio, but it cannot overflow for large forces.
+#[derive(Clone, Debug)]
+pub struct C1 {
+    gamma0: f64,
+}
+
+impl C1 {
+    /// With the rivaling gamma0.
+    pub fn new(o: &SearchOptions) -> Self {
+        Self {
+            gamma0: o.rivaling.gamma0,
+        }
+    }
+
+    /// With `gamma0`.
+    pub fn with_gamma0(gamma0: f64) -> Self {
+        Self { gamma0 }
+    }
+}
+
+impl Term for C1 {
+    fn name(&self) -> &'static str {
+        "C1"
+    }
+
+    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], _: &mut TermScratch, out: &mut Vec<f64>) {
+        let bearing = (x.force.norm() != 0.0).then(|| heading_of(x.force));
+        out.clear();
+        out.extend(cands.iter().map(|c| c1_cos_from(bearing, c.pose.heading)));
+    }
+
+    fn normalise(&self, x: &TermInput<'_>, raw: &[f64], out: &mut Vec<f64>) {
+        let force_norm = x.force.norm();
+        let maxc = raw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        out.clear();
+        out.extend(raw.iter().map(|&c| {
+            // exp(0) = 1 exactly: the best-aligned candidate, and every one
+            // without a force, skip the call.
+            let e = self.gamma0 * force_norm * (c - maxc);
+            if e == 0.0 {
+                1.0
+            } else {
+                e.exp()
+            }
+        }));
+    }
+}

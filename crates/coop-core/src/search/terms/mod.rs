@@ -1,0 +1,253 @@
+//! The terms of the multi-objective cost J (section 4.1, eqs. 4-7), as a
+//! list: each sub-goal is a [`Term`] with a name, a raw value per candidate
+//! and the chapter's normalisation, and J is the weighted sum of the
+//! normalised values over whichever terms a variant names ([`Objective`]).
+//!
+//! Adding a term is one file here implementing [`Term`], plus its name in
+//! [`NAMES`] and one line in [`build`] (see docs/extending.md).
+
+mod c1;
+mod s1;
+mod s2;
+mod turn;
+
+use std::fmt;
+use std::sync::Arc;
+
+use crate::geom::Vec2;
+use crate::map::{SearchMap, Spans};
+
+use super::options::SearchOptions;
+use super::vehicle::{Candidate, Kinematics, Pose};
+use super::weights::Weights;
+
+pub use c1::C1;
+pub use s1::S1;
+pub use s2::S2;
+pub use turn::Turn;
+
+/// Every term a scenario may weight, in the order J sums them.
+pub const NAMES: [&str; 4] = ["S1", "S2", "C1", "turn"];
+
+/// Terms that penalise rather than reward: their weight is any number
+/// >= 0 and does not count toward the sub-goal weights' sum of 1.
+pub const PENALTIES: [&str; 1] = ["turn"];
+
+/// The term named `name`, with its parameters from `o`.
+pub fn build(name: &str, o: &SearchOptions) -> Option<Arc<dyn Term>> {
+    Some(match name {
+        "S1" => Arc::new(S1::new(o)),
+        "S2" => Arc::new(S2::new(o)),
+        "C1" => Arc::new(C1::new(o)),
+        "turn" => Arc::new(Turn),
+        _ => return None,
+    })
+}
+
+/// What a term sees of one decision.
+pub struct TermInput<'a> {
+    /// The vehicle's kinematics.
+    pub kin: &'a Kinematics,
+    /// Its knowledge of the search map.
+    pub map: &'a dyn SearchMap,
+    /// The pose it chooses from.
+    pub origin: Pose,
+    /// The rivaling force F_i at the origin.
+    pub force: Vec2,
+}
+
+/// Buffers terms reuse between decisions.
+#[derive(Clone, Debug, Default)]
+pub struct TermScratch {
+    /// A region buffer.
+    pub region: Spans,
+    /// Each candidate's sweep rectangle, when S1 computed them.
+    pub sweeps: Vec<Spans>,
+    /// Whether `sweeps` holds the current candidates' rectangles.
+    pub swept: bool,
+}
+
+/// One sub-goal of J.
+pub trait Term: Send + Sync + fmt::Debug {
+    /// The name scenarios weight it by.
+    fn name(&self) -> &'static str;
+    /// The raw value of each of `cands` (the feasible candidates), into
+    /// `out`.
+    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], s: &mut TermScratch, out: &mut Vec<f64>);
+    /// The normalised values, from the raw ones of every candidate, into
+    /// `out`.
+    fn normalise(&self, x: &TermInput<'_>, raw: &[f64], out: &mut Vec<f64>);
+}
+
+/// J / max_j J (eqs. 4-5): a term whose maximum is zero (nothing left to
+/// gain) normalises to zero for every candidate.
+pub fn by_max(raw: &[f64], out: &mut Vec<f64>) {
+    let max = raw.iter().copied().fold(0.0, f64::max);
+    out.clear();
+    out.extend(raw.iter().map(|&r| if max > 0.0 { r / max } else { 0.0 }));
+}
+
+/// The weighted terms a variant's J sums.
+#[derive(Clone, Debug)]
+pub struct Objective {
+    terms: Vec<Arc<dyn Term>>,
+    weights: Vec<f64>,
+}
+
+/// One evaluation of an [`Objective`] over the feasible candidates.
+#[derive(Clone, Debug, Default)]
+pub struct Evaluation {
+    /// Raw values, one row per term.
+    pub raw: Vec<Vec<f64>>,
+    /// Normalised values, one row per term.
+    pub norm: Vec<Vec<f64>>,
+    /// J per candidate.
+    pub scores: Vec<f64>,
+    /// Term buffers.
+    pub scratch: TermScratch,
+}
+
+impl Objective {
+    /// The terms `weights` names, in [`NAMES`] order, plus the turn penalty
+    /// `planner.turn_penalty` when the weights do not name `turn` and it is
+    /// not zero. Unknown names are skipped (the scenario check rejects them).
+    pub fn new(o: &SearchOptions, weights: &Weights) -> Self {
+        let mut terms = Vec::new();
+        let mut ws = Vec::new();
+        for name in NAMES {
+            let w = match weights.get(name) {
+                Some(w) => w,
+                None if name == "turn" && o.planner.turn_penalty > 0.0 => o.planner.turn_penalty,
+                None => continue,
+            };
+            terms.push(build(name, o).expect("a known name"));
+            ws.push(w);
+        }
+        Self { terms, weights: ws }
+    }
+
+    /// The terms' names, in the order J sums them.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.terms.iter().map(|t| t.name()).collect()
+    }
+
+    /// The weights, in the same order.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Whether `name` is summed with a weight above zero.
+    pub fn weighs(&self, name: &str) -> bool {
+        self.terms
+            .iter()
+            .zip(&self.weights)
+            .any(|(t, &w)| t.name() == name && w > 0.0)
+    }
+
+    /// Evaluates every term over `cands` (the feasible candidates) and J =
+    /// sum of weight x normalised term, in order from 0, into `e.scores`.
+    /// With `all` false a term of weight zero is not computed (its raw and
+    /// normalised values are zero; its product would be zero either way).
+    pub fn evaluate(&self, x: &TermInput<'_>, cands: &[Candidate], all: bool, e: &mut Evaluation) {
+        let t = self.terms.len();
+        e.raw.resize_with(t, Vec::new);
+        e.norm.resize_with(t, Vec::new);
+        e.scratch.swept = false;
+        for (i, (term, &w)) in self.terms.iter().zip(&self.weights).enumerate() {
+            if all || w != 0.0 {
+                term.raw(x, cands, &mut e.scratch, &mut e.raw[i]);
+                term.normalise(x, &e.raw[i], &mut e.norm[i]);
+            } else {
+                e.raw[i].clear();
+                e.raw[i].resize(cands.len(), 0.0);
+                e.norm[i].clone_from(&e.raw[i]);
+            }
+        }
+        e.scores.clear();
+        e.scores.extend((0..cands.len()).map(|j| {
+            self.weights
+                .iter()
+                .zip(&e.norm)
+                .fold(0.0, |acc, (&w, n)| acc + w * n[j])
+        }));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::{Grid, GridGeometry};
+
+    fn scenario(weights: &str, turn_penalty: f64) -> SearchOptions {
+        let text = format!(
+            "kind = 'search'\nsteps = 1\n[region]\nwidth = 50\nheight = 50\n\
+             [vehicles]\ncount = 1\nstart = [[25, 25, 0]]\n\
+             [planner]\nweights = {weights}\nturn_penalty = {turn_penalty}\n\
+             [variants.a]\nstrategy = 'planner'\n"
+        );
+        match crate::Scenario::load(&text, &[]).unwrap() {
+            crate::Scenario::Search(o) => o,
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn terms_in_canonical_order_with_the_turn_penalty_as_a_term() {
+        let o = scenario("{ C1 = 0.5, S1 = 0.5 }", 0.0);
+        let obj = Objective::new(&o, &o.planner.weights);
+        assert_eq!(obj.names(), ["S1", "C1"]);
+        assert_eq!(obj.weights(), [0.5, 0.5]);
+        let o = scenario("[0.25, 0.25, 0.5]", 0.3);
+        let obj = Objective::new(&o, &o.planner.weights);
+        assert_eq!(obj.names(), ["S1", "S2", "C1", "turn"]);
+        assert_eq!(obj.weights(), [0.25, 0.25, 0.5, 0.3]);
+    }
+
+    #[test]
+    fn j_is_the_weighted_sum_of_normalised_terms() {
+        let o = scenario("[0.25, 0.25, 0.5]", 0.5);
+        let obj = Objective::new(&o, &o.planner.weights);
+        let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 50.0, 50.0);
+        let g = GridGeometry::new(50.0, 50.0, 1.0);
+        // Unknown only above y = 26: the left turn senses more.
+        let theta = (0..g.len())
+            .map(|c| if g.center(c).y > 26.0 { 0.0 } else { 1.0 })
+            .collect();
+        let map = Grid::new(g, theta, 0.5, 0.0);
+        let origin = Pose {
+            pos: Vec2::new(25.0, 25.0),
+            heading: 0.0,
+        };
+        let mut cands = Vec::new();
+        kin.candidates(origin, &mut cands);
+        let x = TermInput {
+            kin: &kin,
+            map: &map,
+            origin,
+            force: Vec2::new(0.0, -3.0),
+        };
+        let mut e = Evaluation::default();
+        obj.evaluate(&x, &cands, true, &mut e);
+        // S1 and S2 normalise by their maximum, the left turn's.
+        assert_eq!(e.norm[0][2], 1.0);
+        assert!(e.norm[0][0] < 1.0, "{:?}", e.norm[0]);
+        // C1 prefers the right turn, along the force; turn costs |turn| / limit.
+        assert_eq!(e.norm[2][0], 1.0);
+        assert_eq!(e.norm[3], vec![-1.0, 0.0, -1.0]);
+        for j in 0..3 {
+            let want = 0.25 * e.norm[0][j] + 0.25 * e.norm[1][j] + 0.5 * e.norm[2][j]
+                - 0.5 * e.raw[3][j] / kin.turn_limit;
+            assert!((e.scores[j] - want).abs() < 1e-12, "{j}: {:?}", e.scores);
+        }
+        // Skipping a zero-weight term gives the same J.
+        let o0 = scenario("{ S1 = 1.0, S2 = 0.0 }", 0.0);
+        let obj0 = Objective::new(&o0, &o0.planner.weights);
+        let mut all = Evaluation::default();
+        obj0.evaluate(&x, &cands, true, &mut all);
+        let mut some = Evaluation::default();
+        obj0.evaluate(&x, &cands, false, &mut some);
+        assert_eq!(all.scores, some.scores);
+        assert!(all.raw[1].iter().any(|&r| r > 0.0));
+        assert!(some.raw[1].iter().all(|&r| r == 0.0));
+    }
+}

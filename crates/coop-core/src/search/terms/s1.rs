@@ -1,0 +1,46 @@
+//! S1 (eq. 4): the certainty gained over a move's sweep rectangle.
+
+use crate::map::Spans;
+use crate::search::cost::j_s1;
+use crate::search::options::SearchOptions;
+use crate::search::vehicle::Candidate;
+
+use super::{by_max, Term, TermInput, TermScratch};
+
+/// J_S1: raw, the certainty gain sum over the rectangle the sensor sweeps
+/// from the origin to the candidate; normalised by the maximum.
+#[derive(Clone, Debug)]
+pub struct S1 {
+    swath: f64,
+}
+
+impl S1 {
+    /// With the vehicles' swath W.
+    pub fn new(o: &SearchOptions) -> Self {
+        Self {
+            swath: o.vehicles.swath,
+        }
+    }
+}
+
+impl Term for S1 {
+    fn name(&self) -> &'static str {
+        "S1"
+    }
+
+    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], s: &mut TermScratch, out: &mut Vec<f64>) {
+        if s.sweeps.len() < cands.len() {
+            s.sweeps.resize_with(cands.len(), Spans::default);
+        }
+        out.clear();
+        for (c, sweep) in cands.iter().zip(&mut s.sweeps) {
+            out.push(j_s1(x.map, x.origin.pos, c.pose.pos, self.swath, sweep));
+        }
+        // Kept: the chosen move's rectangle is the footprint it will sense.
+        s.swept = true;
+    }
+
+    fn normalise(&self, _: &TermInput<'_>, raw: &[f64], out: &mut Vec<f64>) {
+        by_max(raw, out);
+    }
+}

@@ -4,15 +4,21 @@
 //! coop.CoopError(Exception)
 //! ├── coop.ScenarioError(CoopError, ValueError)   scenario::ScenarioError: .problems
 //! ├── coop.LogError(CoopError, OSError)           record::mcap::LogError, log file I/O
-//! └── coop.RunError(CoopError)                    RunError::Threads, RunError::Steps
+//! └── coop.RunError(CoopError)                    RunError::Threads, RunError::Steps,
+//!     │                                           RunError::External, a policy that raised
 //!     └── coop.Interrupted(RunError, KeyboardInterrupt)   RunError::Cancelled (Ctrl-C)
 //! ```
+//!
+//! Actions that cannot be flown (RunError::Policy, a policy's bad answer, or
+//! bad `Simulation.step(actions)`) are a `ValueError` naming the step and
+//! vehicle.
 //!
 //! Messages are the CLI's: a scenario loaded from a file names the file in
 //! every line (`path: line 4: vehicles.speeed: unknown field ...`).
 
 use coop_core::scenario::Problem as CoreProblem;
 use coop_core::{RunError, ScenarioError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
@@ -226,12 +232,20 @@ pub fn scenario_problem(
     scenario_error(py, &e, origin)
 }
 
-/// `coop.RunError` or `coop.Interrupted` for `e`.
+/// `coop.RunError(message)`.
+pub fn run_failure(py: Python<'_>, message: impl Into<String>) -> PyErr {
+    PyErr::from_type(classes(py).run.bind(py).clone(), message.into())
+}
+
+/// `coop.RunError` or `coop.Interrupted` for `e`; a `ValueError` for
+/// actions that cannot be flown ([`RunError::Policy`]: where the policy
+/// raised instead, the caller chains that exception to a `coop.RunError`).
 pub fn run_error(py: Python<'_>, e: &RunError) -> PyErr {
     let c = classes(py);
     let ty = match e {
         RunError::Cancelled => &c.interrupted,
-        _ => &c.run,
+        RunError::Policy { .. } => return PyValueError::new_err(e.to_string()),
+        RunError::Threads { .. } | RunError::Steps(_) | RunError::External(_) => &c.run,
     };
     PyErr::from_type(ty.bind(py).clone(), e.to_string())
 }

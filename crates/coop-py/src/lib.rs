@@ -7,6 +7,7 @@ mod conv;
 mod errors;
 mod interrupt;
 mod log;
+mod policy;
 mod result;
 mod scenario;
 mod simulation;
@@ -18,11 +19,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use coop_core::record::file::AtomicFile;
 use coop_core::record::RunResult;
-use coop_core::{RunError, RunOptions};
+use coop_core::search::Decider;
+use coop_core::{RunError, RunOptions, Scenario};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use crate::errors::{log_error, run_error};
 use crate::interrupt::cancellable;
+use crate::policy::{check_policy, policy_raised, PyObservation, PyPolicy};
 use crate::result::{PyRunResult, PyVariant, RunData};
 use crate::scenario::{as_scenario, PyScenario};
 use crate::simulation::PySimulation;
@@ -67,11 +72,53 @@ fn write_atomically(out: &Path, r: &RunResult, cancel: &AtomicBool) -> Result<()
     file.commit().map_err(Failure::Log)
 }
 
+/// `policies=`: a dict of variant names to objects with `decide`, each
+/// checked against the scenario.
+fn policies_from_py(
+    sc: &PyScenario,
+    policies: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Vec<PyPolicy>> {
+    let Some(p) = policies.filter(|p| !p.is_none()) else {
+        return Ok(Vec::new());
+    };
+    let d = p.cast::<PyDict>().map_err(|_| {
+        PyTypeError::new_err(
+            "policies must be a dict of variant names to objects with decide(observation)",
+        )
+    })?;
+    if d.is_empty() {
+        return Ok(Vec::new());
+    }
+    if let Scenario::Swarm(_) = sc.inner {
+        return Err(PyValueError::new_err(
+            "policies drive search variants; this scenario is a swarm",
+        ));
+    }
+    let names = sc.inner.variant_names();
+    let mut out = Vec::with_capacity(d.len());
+    for (k, obj) in d.iter() {
+        let name: String = k.extract().map_err(|_| {
+            PyTypeError::new_err(format!("policies keys must be variant names (got {k})"))
+        })?;
+        if !names.contains(&name) {
+            return Err(PyValueError::new_err(format!(
+                "policies: unknown variant `{name}`; the variants are {}",
+                names.join(", ")
+            )));
+        }
+        check_policy(&obj, &format!("policies[{name:?}]"))?;
+        out.push(PyPolicy::new(name, obj.unbind()));
+    }
+    Ok(out)
+}
+
 /// Runs every variant of `scenario` (a `Scenario`, a path or TOML text).
 /// `seed` and `steps` default to the scenario's; `log` writes an MCAP log
 /// there; `threads` (default: one per core) never changes the results.
+/// `policies` maps variant names to objects with `decide(observation) ->
+/// actions`, each driving its variant in place of its own strategy.
 #[pyfunction]
-#[pyo3(signature = (scenario, seed=None, steps=None, log=None, threads=None))]
+#[pyo3(signature = (scenario, seed=None, steps=None, log=None, threads=None, policies=None))]
 fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
@@ -79,9 +126,16 @@ fn run(
     steps: Option<u64>,
     log: Option<PathBuf>,
     threads: Option<usize>,
+    policies: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyRunResult> {
     let sc = as_scenario(py, scenario)?;
     let inner = &sc.get().inner;
+    let deciders = policies_from_py(sc.get(), policies)?;
+    let table: Vec<(&str, &dyn Decider)> = deciders
+        .iter()
+        .map(|p| (p.variant.as_str(), p as &dyn Decider))
+        .collect();
+    let table = table.as_slice();
     if let Some(out) = &log {
         check_output(out).map_err(|m| log_error(py, m))?;
     }
@@ -94,6 +148,7 @@ fn run(
             log: out.is_some(),
             cancel: Some(cancel),
             progress: None,
+            policies: table,
         };
         let r = coop_core::run(inner, &opts).map_err(Failure::Run)?;
         if let Some(out) = out {
@@ -106,7 +161,19 @@ fn run(
             r,
             log.map(|p| p.display().to_string()),
         ))),
-        Err(Failure::Run(e)) => Err(run_error(py, &e)),
+        Err(Failure::Run(e)) => {
+            // A policy that raised: coop.RunError from its exception.
+            if let RunError::Policy { variant, .. } = &e {
+                let raised = deciders
+                    .iter()
+                    .find(|p| &p.variant == variant)
+                    .and_then(PyPolicy::take_raised);
+                if let Some(cause) = raised {
+                    return Err(policy_raised(py, e.to_string(), cause));
+                }
+            }
+            Err(run_error(py, &e))
+        }
         Err(Failure::Log(m)) => Err(log_error(py, m)),
     }
 }
@@ -134,6 +201,7 @@ fn _coop(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRunResult>()?;
     m.add_class::<PyVariant>()?;
     m.add_class::<PySimulation>()?;
+    m.add_class::<PyObservation>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;

@@ -2,21 +2,28 @@
 //! core's own `SearchSim` or `SwarmSim` (and, for swarms, the core's
 //! `Tracker` measuring each step as `coop run` does).
 
+use std::ops::Deref;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use coop_core::scenario::swarm::SwarmOptions;
+use coop_core::search::options::Strategy;
 use coop_core::search::SearchSim;
 use coop_core::swarm::metrics::Tracker;
 use coop_core::swarm::SwarmSim;
 use coop_core::{RunError, Scenario};
-use pyo3::exceptions::PyIndexError;
+use numpy::PyUntypedArray;
+use pyo3::exceptions::{PyIndexError, PyKeyboardInterrupt, PyTypeError, PyValueError};
+use pyo3::gc::PyVisit;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::PyTraverseError;
 use serde_json::json;
 
 use crate::conv;
-use crate::errors::{coop_error, run_error, scenario_problem};
+use crate::errors::{coop_error, run_error, run_failure, scenario_problem};
 use crate::interrupt::cancellable;
+use crate::policy::{actions_from_py, call_decide, check_policy, policy_raised, PyObservation};
 use crate::scenario::{as_scenario, PyScenario};
 
 /// A swarm variant and the core's tracker, observing every step as
@@ -54,18 +61,127 @@ impl Sim {
     }
 }
 
+/// Builds variant `variant` of `sc` at step 0. Search variants are driven
+/// (they plan `planner.lookahead` ahead whatever their strategy) when a
+/// policy drives them or their strategy is `external`; otherwise they are
+/// built as `coop run` builds them.
+fn build_sim(sc: &Scenario, variant: &str, seed: u64, with_policy: bool) -> Sim {
+    match sc {
+        Scenario::Search(o) => {
+            let external = o.variants[variant].strategy == Strategy::External;
+            Sim::Search(Box::new(if with_policy || external {
+                SearchSim::driven(o, variant, seed)
+            } else {
+                SearchSim::new(o, variant, seed)
+            }))
+        }
+        Scenario::Swarm(o) => Sim::Swarm(Box::new(SwarmRun::new(o, variant, seed))),
+    }
+}
+
+/// Whether `x`, given as step's first argument, is actions rather than a
+/// step count.
+fn looks_like_actions(x: &Bound<'_, PyAny>) -> bool {
+    x.is_instance_of::<PyList>()
+        || x.is_instance_of::<PyTuple>()
+        || x.cast::<PyUntypedArray>().is_ok()
+}
+
+/// `coop.Interrupted` from a KeyboardInterrupt, anything else as it is.
+fn interrupted(py: Python<'_>, e: PyErr) -> PyErr {
+    if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+        let stop = run_error(py, &RunError::Cancelled);
+        stop.set_cause(py, Some(e));
+        return stop;
+    }
+    e
+}
+
+/// A search simulation, locked for reading.
+struct SearchRef<'a>(MutexGuard<'a, Sim>);
+
+impl Deref for SearchRef<'_> {
+    type Target = SearchSim;
+    fn deref(&self) -> &SearchSim {
+        match &*self.0 {
+            Sim::Search(s) => s,
+            Sim::Swarm(_) => unreachable!("checked to be a search"),
+        }
+    }
+}
+
+/// A swarm simulation, locked for reading.
+struct SwarmRef<'a>(MutexGuard<'a, Sim>);
+
+impl Deref for SwarmRef<'_> {
+    type Target = SwarmRun;
+    fn deref(&self) -> &SwarmRun {
+        match &*self.0 {
+            Sim::Swarm(s) => s,
+            Sim::Search(_) => unreachable!("checked to be a swarm"),
+        }
+    }
+}
+
 /// One variant of a scenario, advanced step by step.
+///
+/// `Simulation(scenario, variant=None, seed=None, policy=None)`: variant
+/// `variant` (default: the first) under master seed `seed` (default: the
+/// scenario's), at step 0.
+///
+/// Without a policy, a search variant of any strategy steps exactly as
+/// `coop run` does. With `policy` (an object with `decide(observation) ->
+/// actions`, asked on every `step()` without actions), or for a variant
+/// whose strategy is `external`, it is driven: its vehicles plan
+/// `planner.lookahead` steps ahead whatever the strategy (for the planner
+/// that changes nothing; a policy of all -1 reproduces it bit for bit).
+///
+/// `observe()` and `step(actions)` work on every search variant. A
+/// simulation ends at the scenario's `steps` (`done`); `reset()` starts
+/// again.
 #[pyclass(name = "Simulation", module = "coop")]
 pub struct PySimulation {
-    sim: Sim,
+    /// Behind a lock only because a variant's strategies are `Send` but not
+    /// `Sync`; stepping takes `&mut self` and never locks.
+    sim: Mutex<Sim>,
+    /// What `reset` rebuilds from.
+    scenario: Py<PyScenario>,
     kind: &'static str,
     variant: String,
     seed: u64,
+    /// The scenario's step count: `done` once reached.
+    steps: u64,
+    /// `decide(observation) -> actions`, called on every step without actions.
+    policy: Option<Py<PyAny>>,
+    /// Counts steps and resets, to catch a policy that moves the
+    /// simulation it is deciding for.
+    moves: u64,
 }
 
 impl PySimulation {
-    fn search(&self, py: Python<'_>, what: &str) -> PyResult<&SearchSim> {
-        match &self.sim {
+    /// The simulation, for reading.
+    fn lock(&self) -> MutexGuard<'_, Sim> {
+        self.sim.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// The simulation, for stepping.
+    fn sim_mut(&mut self) -> &mut Sim {
+        self.sim.get_mut().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    fn search(&self, py: Python<'_>, what: &str) -> PyResult<SearchRef<'_>> {
+        let g = self.lock();
+        match &*g {
+            Sim::Search(_) => Ok(SearchRef(g)),
+            Sim::Swarm(_) => Err(coop_error(
+                py,
+                format!("{what} is for search simulations; this one is a swarm"),
+            )),
+        }
+    }
+
+    fn search_mut(&mut self, py: Python<'_>, what: &str) -> PyResult<&mut SearchSim> {
+        match self.sim_mut() {
             Sim::Search(s) => Ok(s),
             Sim::Swarm(_) => Err(coop_error(
                 py,
@@ -74,31 +190,128 @@ impl PySimulation {
         }
     }
 
-    fn swarm(&self, py: Python<'_>, what: &str) -> PyResult<&SwarmRun> {
-        match &self.sim {
-            Sim::Swarm(s) => Ok(s),
+    fn swarm(&self, py: Python<'_>, what: &str) -> PyResult<SwarmRef<'_>> {
+        let g = self.lock();
+        match &*g {
+            Sim::Swarm(_) => Ok(SwarmRef(g)),
             Sim::Search(_) => Err(coop_error(
                 py,
                 format!("{what} is for swarm simulations; this one is a search"),
             )),
         }
     }
+
+    fn index(&self) -> u64 {
+        match &*self.lock() {
+            Sim::Search(s) => s.step_index(),
+            Sim::Swarm(s) => s.sim.step_index(),
+        }
+    }
+
+    /// `coop.CoopError` unless `n` more steps fit in the scenario's.
+    fn check_remaining(&self, py: Python<'_>, n: u64) -> PyResult<()> {
+        let k = self.index();
+        if k >= self.steps {
+            return Err(coop_error(
+                py,
+                format!(
+                    "the scenario's {} steps are done; reset() to start again",
+                    self.steps
+                ),
+            ));
+        }
+        if n > self.steps - k {
+            return Err(coop_error(
+                py,
+                format!(
+                    "step({n}): only {} of the scenario's {} steps remain (step_index {k}); \
+                     nothing was stepped",
+                    self.steps - k,
+                    self.steps
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The deciding vehicles (every vehicle, in id order).
+    fn deciding(&self, py: Python<'_>, what: &str) -> PyResult<(u64, Vec<usize>)> {
+        let s = self.search(py, what)?;
+        Ok((s.step_index(), (0..s.vehicles.len()).collect()))
+    }
+
+    /// One step with `actions` (already converted) through the core's checks.
+    fn fly(&mut self, py: Python<'_>, actions: &[i64], prefix: &str) -> PyResult<()> {
+        let s = self.search_mut(py, "step(actions)")?;
+        py.detach(|| s.step_with(actions))
+            .map_err(|e| PyValueError::new_err(format!("{prefix}{e}")))?;
+        self.moves += 1;
+        Ok(())
+    }
+
+    /// One step with explicit actions.
+    fn step_actions(slf: &Bound<'_, Self>, actions: &Bound<'_, PyAny>) -> PyResult<()> {
+        let py = slf.py();
+        let (step, vehicles) = {
+            let me = slf.borrow();
+            me.check_remaining(py, 1)?;
+            me.deciding(py, "step(actions)")?
+        };
+        let actions = actions_from_py(actions, &vehicles)
+            .map_err(|b| PyValueError::new_err(b.at_step(step).to_string()))?;
+        slf.borrow_mut().fly(py, &actions, "")
+    }
+
+    /// One step decided by `policy`.
+    fn step_policy(slf: &Bound<'_, Self>, policy: &Bound<'_, PyAny>) -> PyResult<()> {
+        let py = slf.py();
+        py.check_signals().map_err(|e| interrupted(py, e))?;
+        let (obs, moves, variant) = {
+            let mut me = slf.borrow_mut();
+            me.check_remaining(py, 1)?;
+            let moves = me.moves;
+            let variant = me.variant.clone();
+            let s = me.search_mut(py, "a policy")?;
+            (py.detach(|| s.observe()), moves, variant)
+        };
+        let prefix = format!("variant `{variant}`: ");
+        let actions = call_decide(py, policy, &obs).map_err(|(err, msg)| {
+            let msg = format!("{prefix}step {}: {msg}", obs.step);
+            match err {
+                Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(py) => interrupted(py, e),
+                Some(e) => policy_raised(py, msg, e),
+                None => PyValueError::new_err(msg),
+            }
+        })?;
+        let mut me = slf.borrow_mut();
+        if me.moves != moves {
+            return Err(coop_error(
+                py,
+                "the policy stepped or reset the simulation inside decide(); \
+                 decide only answers the observation",
+            ));
+        }
+        me.fly(py, &actions, &prefix)
+    }
 }
 
 #[pymethods]
 impl PySimulation {
     /// Variant `variant` (default: the first) of `scenario` under master
-    /// seed `seed` (default: the scenario's), at step 0.
+    /// seed `seed` (default: the scenario's), at step 0. With `policy` (an
+    /// object with `decide(observation) -> actions`), every `step()`
+    /// without actions asks it for the moves.
     #[new]
-    #[pyo3(signature = (scenario, variant=None, seed=None))]
+    #[pyo3(signature = (scenario, variant=None, seed=None, policy=None))]
     fn new(
         py: Python<'_>,
         scenario: &Bound<'_, PyAny>,
         variant: Option<String>,
         seed: Option<u64>,
+        policy: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let sc = as_scenario(py, scenario)?;
-        let sc: &PyScenario = sc.get();
+        let bound = as_scenario(py, scenario)?;
+        let sc: &PyScenario = bound.get();
         let names = sc.inner.variant_names();
         let variant = match variant {
             Some(v) if names.contains(&v) => v,
@@ -119,17 +332,37 @@ impl PySimulation {
                 .cloned()
                 .ok_or_else(|| coop_error(py, "the scenario has no variants"))?,
         };
+        let policy = policy.filter(|p| !p.is_none());
+        if let Some(p) = &policy {
+            if let Scenario::Swarm(_) = sc.inner {
+                return Err(PyValueError::new_err(
+                    "policies drive search variants; this scenario is a swarm",
+                ));
+            }
+            check_policy(p, "policy")?;
+        }
         let seed = seed.unwrap_or_else(|| sc.inner.seed());
-        let sim = match &sc.inner {
-            Scenario::Search(o) => Sim::Search(Box::new(SearchSim::new(o, &variant, seed))),
-            Scenario::Swarm(o) => Sim::Swarm(Box::new(SwarmRun::new(o, &variant, seed))),
-        };
+        let sim = build_sim(&sc.inner, &variant, seed, policy.is_some());
         Ok(Self {
-            sim,
+            sim: Mutex::new(sim),
             kind: sc.inner.kind(),
             variant,
             seed,
+            steps: sc.inner.steps(),
+            policy: policy.map(Bound::unbind),
+            scenario: bound.unbind(),
+            moves: 0,
         })
+    }
+
+    fn __traverse__(&self, visit: PyVisit<'_>) -> Result<(), PyTraverseError> {
+        visit.call(&self.policy)?;
+        visit.call(&self.scenario)?;
+        Ok(())
+    }
+
+    fn __clear__(&mut self) {
+        self.policy = None;
     }
 
     /// `"search"` or `"swarm"`.
@@ -150,20 +383,99 @@ impl PySimulation {
         self.seed
     }
 
+    /// The policy given (None without one).
+    #[getter]
+    fn policy(&self, py: Python<'_>) -> Option<Py<PyAny>> {
+        self.policy.as_ref().map(|p| p.clone_ref(py))
+    }
+
     /// Steps completed so far (k for search, t for swarms).
     #[getter]
     fn step_index(&self) -> u64 {
-        match &self.sim {
-            Sim::Search(s) => s.step_index(),
-            Sim::Swarm(s) => s.sim.step_index(),
-        }
+        self.index()
     }
 
-    /// Advances `n` steps with the GIL released (Ctrl-C stops at a step
-    /// boundary and raises `coop.Interrupted`).
-    #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
-        let sim = &mut self.sim;
+    /// Whether the scenario's steps are all done (`step` then raises;
+    /// `reset()` starts again).
+    #[getter]
+    fn done(&self) -> bool {
+        self.index() >= self.steps
+    }
+
+    /// Advances the simulation.
+    ///
+    /// `step(n=1)` advances `n` steps, each vehicle moving by the variant's
+    /// own strategy (or, for a Simulation built with `policy=`, as
+    /// `policy.decide(self.observe())` says). Without a policy the steps run
+    /// with the GIL released; Ctrl-C stops at a step boundary and raises
+    /// `coop.Interrupted`.
+    ///
+    /// `step(actions)` (or `step(actions=...)`) advances one step with one
+    /// candidate index per entry of `observe().vehicles`, in that order; -1
+    /// leaves that vehicle to the variant's own strategy. Bad actions raise
+    /// `ValueError` naming the step and vehicle, and nothing changes.
+    ///
+    /// Stepping past the scenario's steps raises `coop.CoopError`.
+    #[pyo3(signature = (n=None, actions=None))]
+    fn step(
+        slf: &Bound<'_, Self>,
+        n: Option<&Bound<'_, PyAny>>,
+        actions: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let py = slf.py();
+        let n = n.filter(|x| !x.is_none());
+        let mut actions = actions.filter(|x| !x.is_none());
+        let mut count = None;
+        if let Some(x) = n {
+            if looks_like_actions(x) {
+                if actions.is_some() {
+                    return Err(PyTypeError::new_err(
+                        "step() got actions twice: as its first argument and as actions=",
+                    ));
+                }
+                actions = Some(x);
+            } else {
+                count = Some(x.extract::<u64>()?);
+            }
+        }
+        if let Some(a) = actions {
+            if let Some(c) = count.filter(|&c| c != 1) {
+                return Err(PyValueError::new_err(format!(
+                    "step(): actions are for one step; give actions or n, not both (got n={c})"
+                )));
+            }
+            return Self::step_actions(slf, a);
+        }
+        let n = count.unwrap_or(1);
+        if n == 0 {
+            return Ok(());
+        }
+        let policy = {
+            let me = slf.borrow();
+            me.check_remaining(py, n)?;
+            me.policy.as_ref().map(|p| p.clone_ref(py))
+        };
+        if let Some(p) = policy {
+            for _ in 0..n {
+                Self::step_policy(slf, p.bind(py))?;
+            }
+            return Ok(());
+        }
+        let mut me = slf.borrow_mut();
+        if let Sim::Search(s) = me.sim_mut() {
+            if s.is_external() {
+                return Err(run_failure(
+                    py,
+                    format!(
+                        "variant `{}` has strategy = \"external\": step it with actions \
+                         (sim.step(actions)) or build the Simulation with policy=obj",
+                        me.variant
+                    ),
+                ));
+            }
+        }
+        me.moves += 1;
+        let sim = me.sim_mut();
         let done = cancellable(py, move |cancel: &AtomicBool| {
             for _ in 0..n {
                 if cancel.load(Ordering::Relaxed) {
@@ -176,9 +488,29 @@ impl PySimulation {
         done.map_err(|e| run_error(py, &e))
     }
 
+    /// Search: what the vehicles deciding at this step see, as a
+    /// `coop.Observation` (their poses, candidates, feasibility, the
+    /// variant's terms and weights, the rivaling force).
+    fn observe(&mut self, py: Python<'_>) -> PyResult<PyObservation> {
+        let s = self.search_mut(py, "observe")?;
+        let o = py.detach(|| s.observe());
+        PyObservation::from_core(py, &o)
+    }
+
+    /// Starts again from step 0 under master seed `seed` (default: the
+    /// current `seed`), with the same variant and policy.
+    #[pyo3(signature = (seed=None))]
+    fn reset(&mut self, seed: Option<u64>) {
+        let seed = seed.unwrap_or(self.seed);
+        let sc: &PyScenario = self.scenario.get();
+        *self.sim_mut() = build_sim(&sc.inner, &self.variant, seed, self.policy.is_some());
+        self.seed = seed;
+        self.moves += 1;
+    }
+
     /// The metrics at the current step, as `coop run` reports them.
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        match &self.sim {
+        match &*self.lock() {
             Sim::Search(s) => {
                 let mut m = s.metrics();
                 let (sent, dropped) = s.message_counts();
@@ -195,7 +527,7 @@ impl PySimulation {
     /// Current positions: vehicles x 2 (search) or members x M (swarm).
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        match &self.sim {
+        match &*self.lock() {
             Sim::Search(s) => {
                 let data: Vec<f64> = s
                     .vehicles
@@ -323,11 +655,17 @@ impl PySimulation {
 
     fn __repr__(&self) -> String {
         format!(
-            "Simulation(kind={:?}, variant={:?}, seed={}, step_index={})",
+            "Simulation(kind={:?}, variant={:?}, seed={}, step_index={}, steps={}{})",
             self.kind,
             self.variant,
             self.seed,
-            self.step_index()
+            self.index(),
+            self.steps,
+            if self.policy.is_some() {
+                ", policy=..."
+            } else {
+                ""
+            }
         )
     }
 }

@@ -136,15 +136,18 @@ def test_errors_pickle():
 
 
 def test_ctrl_c_stops_a_simulation():
-    sim = coop.Simulation(coop.load(scenario_path("high_uncertainty_5")))
+    # As many steps as a scenario may have: a simulation never steps past
+    # its scenario's, and this one must still be going when Ctrl-C comes.
+    many = 100_000_000
+    sim = coop.Simulation(coop.load(scenario_path("high_uncertainty_5"), {"steps": many}))
     timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            sim.step(10**12)
+            sim.step(many)
     finally:
         timer.cancel()
-    assert 0 < sim.step_index < 10**12
+    assert 0 < sim.step_index < many
     k = sim.step_index
     sim.step()
     assert sim.step_index == k + 1

@@ -1,7 +1,7 @@
 """Type stubs of coop's Rust extension (re-exported by ``coop``)."""
 
 import os
-from typing import Any, Dict, Iterator, List, Literal, Mapping, Optional, Sequence, Tuple, Union, final
+from typing import Any, Dict, Iterator, List, Literal, Mapping, Optional, Protocol, Sequence, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -10,6 +10,7 @@ __all__ = [
     "CoopError",
     "Interrupted",
     "LogError",
+    "Observation",
     "Problem",
     "Result",
     "RunError",
@@ -29,6 +30,9 @@ __version__: str
 
 _FloatArray = npt.NDArray[np.float64]
 _IntArray = npt.NDArray[np.int64]
+_BoolArray = npt.NDArray[np.bool_]
+# One candidate index (0..m, or -1) per deciding vehicle.
+_Actions = Union[Sequence[int], npt.NDArray[np.integer[Any]]]
 _PathLike = Union[str, "os.PathLike[str]"]
 _Overrides = Optional[Mapping[str, Any]]
 
@@ -146,11 +150,66 @@ class Result:
     def load_scenario(self) -> Scenario: ...
 
 @final
+class Observation:
+    """What the k vehicles deciding at one step see (read-only arrays).
+
+    m candidates per vehicle, in turn order (0 the hardest right turn,
+    m - 1 the hardest left); T terms of the variant's J.
+    """
+
+    @property
+    def step(self) -> int: ...
+    @property
+    def vehicles(self) -> _IntArray:
+        """(k,) the deciding vehicles' ids."""
+    @property
+    def pose(self) -> _FloatArray:
+        """(k, 3) x, y, heading of the pose each chooses from."""
+    @property
+    def candidates(self) -> _FloatArray:
+        """(k, m, 3) each candidate's pose."""
+    @property
+    def turn(self) -> _FloatArray:
+        """(k, m) each candidate's turn, radians."""
+    @property
+    def feasible(self) -> _BoolArray:
+        """(k, m) whether the boundary rule allows the candidate."""
+    @property
+    def term_names(self) -> List[str]: ...
+    @property
+    def raw_terms(self) -> _FloatArray:
+        """(k, m, T) raw terms, NaN for infeasible candidates."""
+    @property
+    def terms(self) -> _FloatArray:
+        """(k, m, T) terms normalised as the planner does, NaN for infeasible candidates."""
+    @property
+    def weights(self) -> _FloatArray:
+        """(k, T) the variant's weights."""
+    @property
+    def force(self) -> _FloatArray:
+        """(k, 2) the rivaling force F_i."""
+
+class _Policy(Protocol):
+    """Anything with ``decide(observation) -> actions``."""
+
+    def decide(self, observation: Observation, /) -> _Actions: ...
+
+@final
 class Simulation:
-    """One variant of a scenario, advanced step by step."""
+    """One variant of a scenario, advanced step by step.
+
+    Without a policy, a search variant of any strategy steps exactly as
+    ``coop run`` does; with ``policy`` (asked on every ``step()`` without
+    actions), or for an ``external`` variant, it is driven: it plans
+    ``planner.lookahead`` steps ahead whatever its strategy.
+    """
 
     def __new__(
-        cls, scenario: _ScenarioLike, variant: Optional[str] = None, seed: Optional[int] = None
+        cls,
+        scenario: _ScenarioLike,
+        variant: Optional[str] = None,
+        seed: Optional[int] = None,
+        policy: Optional[_Policy] = None,
     ) -> Simulation: ...
     @property
     def kind(self) -> Literal["search", "swarm"]: ...
@@ -159,8 +218,17 @@ class Simulation:
     @property
     def seed(self) -> int: ...
     @property
+    def policy(self) -> Optional[_Policy]: ...
+    @property
     def step_index(self) -> int: ...
-    def step(self, n: int = 1) -> None: ...
+    @property
+    def done(self) -> bool: ...
+    @overload
+    def step(self, n: Optional[int] = None, actions: Optional[_Actions] = None) -> None: ...
+    @overload
+    def step(self, actions: _Actions, /) -> None: ...
+    def observe(self) -> Observation: ...
+    def reset(self, seed: Optional[int] = None) -> None: ...
     def metrics(self) -> Dict[str, Any]: ...
     @property
     def positions(self) -> _FloatArray: ...
@@ -193,6 +261,7 @@ def run(
     steps: Optional[int] = None,
     log: Optional[_PathLike] = None,
     threads: Optional[int] = None,
+    policies: Optional[Mapping[str, _Policy]] = None,
 ) -> Result: ...
 def read_log(path: _PathLike) -> Result: ...
 def sweep_rows(

@@ -98,7 +98,7 @@ mod tests {
             force,
         };
         let c1 = C1::with_gamma0(1.0);
-        let mut j = Vec::new();
+        let mut j = vec![0.0; 3];
         c1.normalise(&x(force), &raw, &mut j);
         assert!(j[0] > j[1] && j[1] > j[2], "{j:?}");
         assert_eq!(j[0], 1.0);
@@ -112,7 +112,7 @@ mod tests {
 
     #[test]
     fn normalisation_divides_by_the_maximum() {
-        let mut j = Vec::new();
+        let mut j = vec![0.0; 2];
         crate::search::terms::by_max(&[2.0, 4.0], &mut j);
         assert_eq!(j, vec![0.5, 1.0]);
         crate::search::terms::by_max(&[0.0, 0.0], &mut j);

@@ -66,6 +66,9 @@ pub struct Vehicle {
     footprint: Spans,
     rng: Stream,
     policy: Box<dyn Policy>,
+    /// Whether its decisions read the rivaling force (driven, or the
+    /// policy asks for it).
+    reads_force: bool,
     cands: Vec<Candidate>,
     near: Vec<u32>,
     others: Vec<KnownPath>,
@@ -231,8 +234,10 @@ impl<M: LearningMap> SearchSim<M> {
                 } else {
                     policy.lookahead()
                 };
+                let reads_force = driven || policy.needs_force();
                 Vehicle {
                     id: i,
+                    reads_force,
                     pose,
                     plan: initial_plan(&kin, pose, q).into(),
                     plan_sweeps: std::iter::repeat_with(|| None).take(q).collect(),
@@ -451,8 +456,8 @@ impl<M: LearningMap> SearchSim<M> {
                 for (j, c) in feasible.iter().enumerate() {
                     for k in 0..t {
                         let at = (i * m + c.index) * t + k;
-                        o.raw_terms[at] = eval.raw[k][j];
-                        o.terms[at] = eval.norm[k][j];
+                        o.raw_terms[at] = eval.raw[k * feasible.len() + j];
+                        o.terms[at] = eval.norm[k * feasible.len() + j];
                     }
                 }
             }
@@ -574,7 +579,7 @@ fn decide_and_sense<M: LearningMap>(
     let origin = v.origin();
     p.kin.candidates(origin, &mut v.cands);
     let own = action < 0;
-    let force = if p.driven || v.policy.needs_force() {
+    let force = if v.reads_force {
         slot.others(v.id, origin.pos, &mut v.near, &mut v.others);
         p.rivaling.total(origin.pos, origin.heading, &v.others)
     } else {
@@ -598,7 +603,7 @@ fn decide_and_sense<M: LearningMap>(
     } else {
         Move::Candidate(action as usize)
     };
-    if p.driven || v.policy.needs_force() {
+    if v.reads_force {
         v.force = force;
     }
     let chosen = match chosen {

@@ -37,25 +37,21 @@ impl Term for C1 {
         "C1"
     }
 
-    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], _: &mut TermScratch, out: &mut Vec<f64>) {
+    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], _: &mut TermScratch, out: &mut [f64]) {
         let bearing = (x.force.norm() != 0.0).then(|| heading_of(x.force));
-        out.clear();
-        out.extend(cands.iter().map(|c| c1_cos_from(bearing, c.pose.heading)));
+        for (c, o) in cands.iter().zip(out) {
+            *o = c1_cos_from(bearing, c.pose.heading);
+        }
     }
 
-    fn normalise(&self, x: &TermInput<'_>, raw: &[f64], out: &mut Vec<f64>) {
+    fn normalise(&self, x: &TermInput<'_>, raw: &[f64], out: &mut [f64]) {
         let force_norm = x.force.norm();
         let maxc = raw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        out.clear();
-        out.extend(raw.iter().map(|&c| {
+        for (o, &c) in out.iter_mut().zip(raw) {
             // exp(0) = 1 exactly: the best-aligned candidate, and every one
             // without a force, skip the call.
             let e = self.gamma0 * force_norm * (c - maxc);
-            if e == 0.0 {
-                1.0
-            } else {
-                e.exp()
-            }
-        }));
+            *o = if e == 0.0 { 1.0 } else { e.exp() };
+        }
     }
 }

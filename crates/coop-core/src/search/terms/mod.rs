@@ -72,19 +72,20 @@ pub trait Term: Send + Sync + fmt::Debug {
     /// The name scenarios weight it by.
     fn name(&self) -> &'static str;
     /// The raw value of each of `cands` (the feasible candidates), into
-    /// `out`.
-    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], s: &mut TermScratch, out: &mut Vec<f64>);
+    /// `out` (as long as `cands`).
+    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], s: &mut TermScratch, out: &mut [f64]);
     /// The normalised values, from the raw ones of every candidate, into
-    /// `out`.
-    fn normalise(&self, x: &TermInput<'_>, raw: &[f64], out: &mut Vec<f64>);
+    /// `out` (as long as `raw`).
+    fn normalise(&self, x: &TermInput<'_>, raw: &[f64], out: &mut [f64]);
 }
 
 /// J / max_j J (eqs. 4-5): a term whose maximum is zero (nothing left to
 /// gain) normalises to zero for every candidate.
-pub fn by_max(raw: &[f64], out: &mut Vec<f64>) {
+pub fn by_max(raw: &[f64], out: &mut [f64]) {
     let max = raw.iter().copied().fold(0.0, f64::max);
-    out.clear();
-    out.extend(raw.iter().map(|&r| if max > 0.0 { r / max } else { 0.0 }));
+    for (o, &r) in out.iter_mut().zip(raw) {
+        *o = if max > 0.0 { r / max } else { 0.0 };
+    }
 }
 
 /// The weighted terms a variant's J sums.
@@ -97,10 +98,10 @@ pub struct Objective {
 /// One evaluation of an [`Objective`] over the feasible candidates.
 #[derive(Clone, Debug, Default)]
 pub struct Evaluation {
-    /// Raw values, one row per term.
-    pub raw: Vec<Vec<f64>>,
-    /// Normalised values, one row per term.
-    pub norm: Vec<Vec<f64>>,
+    /// Raw values, one row of n (the candidates) per term.
+    pub raw: Vec<f64>,
+    /// Normalised values, one row of n per term.
+    pub norm: Vec<f64>,
     /// J per candidate.
     pub scores: Vec<f64>,
     /// Term buffers.
@@ -149,27 +150,36 @@ impl Objective {
     /// With `all` false a term of weight zero is not computed (its raw and
     /// normalised values are zero; its product would be zero either way).
     pub fn evaluate(&self, x: &TermInput<'_>, cands: &[Candidate], all: bool, e: &mut Evaluation) {
+        let n = cands.len();
         let t = self.terms.len();
-        e.raw.resize_with(t, Vec::new);
-        e.norm.resize_with(t, Vec::new);
+        e.raw.clear();
+        e.raw.resize(t * n, 0.0);
+        e.norm.clear();
+        e.norm.resize(t * n, 0.0);
+        e.scores.clear();
+        e.scores.resize(n, 0.0);
         e.scratch.swept = false;
-        for (i, (term, &w)) in self.terms.iter().zip(&self.weights).enumerate() {
+        let rows = e
+            .raw
+            .chunks_exact_mut(n.max(1))
+            .zip(e.norm.chunks_exact_mut(n.max(1)));
+        for ((term, &w), (raw, norm)) in self.terms.iter().zip(&self.weights).zip(rows) {
             if all || w != 0.0 {
-                term.raw(x, cands, &mut e.scratch, &mut e.raw[i]);
-                term.normalise(x, &e.raw[i], &mut e.norm[i]);
-            } else {
-                e.raw[i].clear();
-                e.raw[i].resize(cands.len(), 0.0);
-                e.norm[i].clone_from(&e.raw[i]);
+                term.raw(x, cands, &mut e.scratch, raw);
+                term.normalise(x, raw, norm);
+            }
+            // J accumulates term by term, so each candidate's sum runs over
+            // the terms in order from 0: sum of w_t x norm_t, left to right.
+            for (s, &v) in e.scores.iter_mut().zip(norm.iter()) {
+                *s += w * v;
             }
         }
-        e.scores.clear();
-        e.scores.extend((0..cands.len()).map(|j| {
-            self.weights
-                .iter()
-                .zip(&e.norm)
-                .fold(0.0, |acc, (&w, n)| acc + w * n[j])
-        }));
+    }
+
+    /// Row `t` (term `t`'s values over the n candidates) of `values`, a
+    /// [`Evaluation::raw`] or [`Evaluation::norm`] of `n` candidates.
+    pub fn row(values: &[f64], n: usize, t: usize) -> &[f64] {
+        &values[t * n..(t + 1) * n]
     }
 }
 
@@ -229,14 +239,14 @@ mod tests {
         let mut e = Evaluation::default();
         obj.evaluate(&x, &cands, true, &mut e);
         // S1 and S2 normalise by their maximum, the left turn's.
-        assert_eq!(e.norm[0][2], 1.0);
-        assert!(e.norm[0][0] < 1.0, "{:?}", e.norm[0]);
+        assert_eq!(e.norm[2], 1.0);
+        assert!(e.norm[0] < 1.0, "{:?}", &e.norm[..3]);
         // C1 prefers the right turn, along the force; turn costs |turn| / limit.
-        assert_eq!(e.norm[2][0], 1.0);
-        assert_eq!(e.norm[3], vec![-1.0, 0.0, -1.0]);
+        assert_eq!(e.norm[2 * 3], 1.0);
+        assert_eq!(e.norm[9..12], [-1.0, 0.0, -1.0]);
         for j in 0..3 {
-            let want = 0.25 * e.norm[0][j] + 0.25 * e.norm[1][j] + 0.5 * e.norm[2][j]
-                - 0.5 * e.raw[3][j] / kin.turn_limit;
+            let want = 0.25 * e.norm[j] + 0.25 * e.norm[3 + j] + 0.5 * e.norm[6 + j]
+                - 0.5 * e.raw[9 + j] / kin.turn_limit;
             assert!((e.scores[j] - want).abs() < 1e-12, "{j}: {:?}", e.scores);
         }
         // Skipping a zero-weight term gives the same J.
@@ -247,7 +257,7 @@ mod tests {
         let mut some = Evaluation::default();
         obj0.evaluate(&x, &cands, false, &mut some);
         assert_eq!(all.scores, some.scores);
-        assert!(all.raw[1].iter().any(|&r| r > 0.0));
-        assert!(some.raw[1].iter().all(|&r| r == 0.0));
+        assert!(all.raw[3..6].iter().any(|&r| r > 0.0));
+        assert!(some.raw[3..6].iter().all(|&r| r == 0.0));
     }
 }

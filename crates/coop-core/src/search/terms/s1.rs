@@ -28,19 +28,18 @@ impl Term for S1 {
         "S1"
     }
 
-    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], s: &mut TermScratch, out: &mut Vec<f64>) {
+    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], s: &mut TermScratch, out: &mut [f64]) {
         if s.sweeps.len() < cands.len() {
             s.sweeps.resize_with(cands.len(), Spans::default);
         }
-        out.clear();
-        for (c, sweep) in cands.iter().zip(&mut s.sweeps) {
-            out.push(j_s1(x.map, x.origin.pos, c.pose.pos, self.swath, sweep));
+        for ((c, sweep), o) in cands.iter().zip(&mut s.sweeps).zip(out) {
+            *o = j_s1(x.map, x.origin.pos, c.pose.pos, self.swath, sweep);
         }
         // Kept: the chosen move's rectangle is the footprint it will sense.
         s.swept = true;
     }
 
-    fn normalise(&self, _: &TermInput<'_>, raw: &[f64], out: &mut Vec<f64>) {
+    fn normalise(&self, _: &TermInput<'_>, raw: &[f64], out: &mut [f64]) {
         by_max(raw, out);
     }
 }

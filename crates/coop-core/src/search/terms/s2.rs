@@ -29,21 +29,20 @@ impl Term for S2 {
         "S2"
     }
 
-    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], s: &mut TermScratch, out: &mut Vec<f64>) {
-        out.clear();
-        for c in cands {
-            out.push(j_s2(
+    fn raw(&self, x: &TermInput<'_>, cands: &[Candidate], s: &mut TermScratch, out: &mut [f64]) {
+        for (c, o) in cands.iter().zip(out) {
+            *o = j_s2(
                 x.map,
                 c.pose.pos,
                 c.dir,
                 self.length,
                 self.tan_half,
                 &mut s.region,
-            ));
+            );
         }
     }
 
-    fn normalise(&self, _: &TermInput<'_>, raw: &[f64], out: &mut Vec<f64>) {
+    fn normalise(&self, _: &TermInput<'_>, raw: &[f64], out: &mut [f64]) {
         by_max(raw, out);
     }
 }

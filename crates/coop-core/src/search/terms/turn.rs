@@ -16,17 +16,16 @@ impl Term for Turn {
         "turn"
     }
 
-    fn raw(&self, _: &TermInput<'_>, cands: &[Candidate], _: &mut TermScratch, out: &mut Vec<f64>) {
-        out.clear();
-        out.extend(cands.iter().map(|c| c.turn.abs()));
+    fn raw(&self, _: &TermInput<'_>, cands: &[Candidate], _: &mut TermScratch, out: &mut [f64]) {
+        for (c, o) in cands.iter().zip(out) {
+            *o = c.turn.abs();
+        }
     }
 
-    fn normalise(&self, x: &TermInput<'_>, raw: &[f64], out: &mut Vec<f64>) {
+    fn normalise(&self, x: &TermInput<'_>, raw: &[f64], out: &mut [f64]) {
         let limit = x.kin.turn_limit;
-        out.clear();
-        out.extend(
-            raw.iter()
-                .map(|&t| if limit > 0.0 { -(t / limit) } else { 0.0 }),
-        );
+        for (o, &t) in out.iter_mut().zip(raw) {
+            *o = if limit > 0.0 { -(t / limit) } else { 0.0 };
+        }
     }
 }

@@ -388,3 +388,93 @@ fn logged_run(
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     log
 }
+
+#[test]
+fn an_unwritable_stderr_or_a_closed_stdout_is_no_panic_and_no_silent_success() {
+    // `2>/dev/full`: the error cannot be told, but the exit code says it.
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .expect("/dev/full");
+    let out = common::coop()
+        .args(["validate", "/nonexistent/scenario.toml"])
+        .stderr(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    // `>&-`: nothing can be printed, so the command fails.
+    let sc = common::scenario("low_uncertainty.toml");
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("exec \"$0\" validate \"$1\" >&-")
+        .arg(env!("CARGO_BIN_EXE_coop"))
+        .arg(&sc)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("standard output is closed"));
+    // `>/dev/null` is the user's choice and succeeds.
+    let out = common::coop()
+        .args(["validate", sc.to_str().unwrap()])
+        .stdout(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/null")
+                .unwrap(),
+        )
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+}
+
+#[test]
+fn the_log_may_not_replace_its_own_scenario() {
+    let dir = common::tempdir();
+    let path = dir.path().join("s.toml");
+    let text = std::fs::read_to_string(common::scenario("low_uncertainty.toml")).unwrap();
+    std::fs::write(&path, &text).unwrap();
+    // The same file under another spelling of its path.
+    let other = dir.path().join(".").join("s.toml");
+    let out = common::coop_run(&[
+        "run",
+        path.to_str().unwrap(),
+        "-o",
+        other.to_str().unwrap(),
+        "--steps",
+        "2",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is the scenario file itself"));
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
+}
+
+#[test]
+fn sweep_csv_quotes_variant_names() {
+    let dir = common::tempdir();
+    let path = dir.path().join("q.toml");
+    let text = format!(
+        "{}\n[variants.\"a,b\\\"c\"]\nstrategy = \"random\"\n",
+        common::SMALL_SEARCH
+    );
+    std::fs::write(&path, text).unwrap();
+    let out = common::coop_run(&[
+        "sweep",
+        path.to_str().unwrap(),
+        "--seeds",
+        "0..2",
+        "--steps",
+        "3",
+        "--csv",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let header = csv.lines().next().unwrap();
+    let columns = header.split(',').count();
+    let quoted: Vec<&str> = csv.lines().filter(|l| l.contains("\"a,b\"\"c\"")).collect();
+    assert_eq!(quoted.len(), 2, "{csv}");
+    for l in quoted {
+        // The name's comma is inside the quotes: one field more only in a naive split.
+        assert_eq!(l.split(',').count(), columns + 1, "{l}");
+        assert!(l.contains(",\"a,b\"\"c\","), "{l}");
+    }
+}

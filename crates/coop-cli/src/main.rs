@@ -11,6 +11,7 @@ mod output;
 mod run;
 mod sweep;
 
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -71,19 +72,29 @@ impl Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Run(a) => run::run(a),
-        Command::Validate(a) => run::validate(a),
-        Command::Sweep(a) => sweep::sweep(a),
-        Command::Inspect(a) => inspect::inspect(a),
+    let result = match output::check_stdout() {
+        Err(f) => Err(f),
+        Ok(()) => dispatch(cli),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
+            // An unwritable stderr (`2>/dev/full`) cannot be told; the exit
+            // code still says what happened.
+            let mut err = std::io::stderr().lock();
             for line in f.message.lines() {
-                eprintln!("error: {line}");
+                let _ = writeln!(err, "error: {line}");
             }
             ExitCode::from(f.code)
         }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Validate(a) => run::validate(a),
+        Command::Sweep(a) => sweep::sweep(a),
+        Command::Inspect(a) => inspect::inspect(a),
     }
 }

@@ -95,6 +95,12 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         return Err(Failure::input("--steps must be >= 1 (got 0)"));
     }
     if let Some(out) = &args.output {
+        if same_file(out, &args.scenario.scenario) {
+            return Err(Failure::input(format!(
+                "-o {} is the scenario file itself: the log would replace it; choose another output path",
+                out.display()
+            )));
+        }
         // Refuse a path the log cannot go to before the run, not after.
         drop(AtomicFile::create(out).map_err(Failure::input)?);
     }
@@ -195,4 +201,13 @@ fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     Some(bar)
+}
+
+/// Whether `a` and `b` name the same existing file (through links or
+/// different spellings of the path).
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }

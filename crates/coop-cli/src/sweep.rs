@@ -5,7 +5,7 @@ use coop_core::RunError;
 use serde_json::{json, Value};
 use stats::Stats;
 
-use crate::output::{align, cell};
+use crate::output::{self, align, cell};
 use crate::run::{interrupt_flag, load, ScenarioArgs};
 use crate::Failure;
 
@@ -128,13 +128,19 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     }
     let mut out = String::new();
     if args.csv {
-        out.push_str(&format!("seed,variant,{}\n", keys.join(",")));
+        let header: Vec<String> = keys.iter().map(|k| output::csv_field(k)).collect();
+        out.push_str(&format!("seed,variant,{}\n", header.join(",")));
         for r in &rows {
             let vals: Vec<String> = keys
                 .iter()
                 .map(|k| r.metrics.get(k).map(|v| v.to_string()).unwrap_or_default())
                 .collect();
-            out.push_str(&format!("{},{},{}\n", r.seed, r.variant, vals.join(",")));
+            out.push_str(&format!(
+                "{},{},{}\n",
+                r.seed,
+                output::csv_field(&r.variant),
+                vals.join(",")
+            ));
         }
     } else if args.json {
         let rows_json: Vec<Value> = rows

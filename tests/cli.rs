@@ -478,3 +478,32 @@ fn sweep_csv_quotes_variant_names() {
         assert!(l.contains(",\"a,b\"\"c\","), "{l}");
     }
 }
+
+#[test]
+fn bytes_after_a_logs_end_make_it_damaged() {
+    let dir = common::tempdir();
+    let log = dir.path().join("a.mcap");
+    let sc = common::scenario("swarm_async.toml");
+    let out = common::coop_run(&[
+        "run",
+        sc.to_str().unwrap(),
+        "--steps",
+        "3",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let bytes = std::fs::read(&log).unwrap();
+    assert!(coop_core::record::mcap::read_log(&bytes, true).is_ok());
+    for (name, tail) in [("joined", bytes.clone()), ("one byte", b"x".to_vec())] {
+        let bad = dir.path().join("bad.mcap");
+        std::fs::write(&bad, [bytes.clone(), tail.clone()].concat()).unwrap();
+        let out = common::coop_run(&["inspect", bad.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(&format!("{} bytes follow the end of the log", tail.len())),
+            "{name}: {err}"
+        );
+    }
+}

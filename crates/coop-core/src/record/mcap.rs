@@ -27,6 +27,9 @@ pub enum LogError {
     /// The file is MCAP but not a coop log.
     #[error("not a coop log: {0}")]
     NotCoop(String),
+    /// Bytes follow the log's end (two files joined, or a damaged copy).
+    #[error("{0} bytes follow the end of the log (two logs joined, or a damaged copy)")]
+    Trailing(usize),
 }
 
 /// Writes `result` (whose variants carry log messages) as MCAP to `w`.
@@ -225,6 +228,9 @@ pub fn read_log(bytes: &[u8], with_messages: bool) -> Result<LogContents, LogErr
             }
             _ => {}
         }
+    }
+    if !rest.is_empty() {
+        return Err(LogError::Trailing(rest.len()));
     }
     for c in &mut out.channels {
         if let Some((enc, _)) = out.schemas.get(&c.schema) {

@@ -131,17 +131,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     }
     let result = match result {
         Ok(r) => r,
-        Err(RunError::Cancelled) => return Err(Failure::interrupted()),
-        Err(RunError::External(v)) => {
-            return Err(Failure::input(format!(
-                "variants.{v}.strategy: \"external\" needs a policy supplied at run time, \
-                 which the coop CLI cannot do; run it from Python: \
-                 coop.run(scenario, policies={{\"{v}\": policy}})"
-            )))
-        }
-        Err(e @ (RunError::Steps(_) | RunError::Threads { .. } | RunError::Policy { .. })) => {
-            return Err(Failure::input(e.to_string()))
-        }
+        Err(e) => return Err(run_failure(e)),
     };
     if let Some(out) = &args.output {
         write_atomically(out, &cancel, |w| {
@@ -209,5 +199,21 @@ fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
     match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
+    }
+}
+
+/// What a failed core run means for the command line: Ctrl-C is exit 130,
+/// everything else is input the CLI cannot run (exit 2).
+pub fn run_failure(e: RunError) -> Failure {
+    match e {
+        RunError::Cancelled => Failure::interrupted(),
+        RunError::External(v) => Failure::input(format!(
+            "variants.{v}.strategy: \"external\" needs a policy supplied at run time, \
+             which the coop CLI cannot do; run it from Python: \
+             coop.run(scenario, policies={{\"{v}\": policy}})"
+        )),
+        e @ (RunError::Steps(_) | RunError::Threads { .. } | RunError::Policy { .. }) => {
+            Failure::input(e.to_string())
+        }
     }
 }

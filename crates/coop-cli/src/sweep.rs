@@ -1,12 +1,11 @@
 //! `coop sweep`: every variant over many seeds, summarised.
 
 use clap::Args;
-use coop_core::RunError;
 use serde_json::{json, Value};
 use stats::Stats;
 
 use crate::output::{self, align, cell};
-use crate::run::{interrupt_flag, load, ScenarioArgs};
+use crate::run::{interrupt_flag, load, run_failure, ScenarioArgs};
 use crate::Failure;
 
 /// `coop sweep`.
@@ -90,17 +89,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     let cancel = interrupt_flag();
     let rows = match coop_core::sweep(&scenario, &seeds, args.steps, args.threads, Some(&cancel)) {
         Ok(r) => r,
-        Err(RunError::Cancelled) => return Err(Failure::interrupted()),
-        Err(RunError::External(v)) => {
-            return Err(Failure::input(format!(
-                "variants.{v}.strategy: \"external\" needs a policy supplied at run time, \
-                 which the coop CLI cannot do; run it from Python: \
-                 coop.run(scenario, policies={{\"{v}\": policy}})"
-            )))
-        }
-        Err(e @ (RunError::Steps(_) | RunError::Threads { .. } | RunError::Policy { .. })) => {
-            return Err(Failure::input(e.to_string()))
-        }
+        Err(e) => return Err(run_failure(e)),
     };
     let mut keys: Vec<String> = Vec::new();
     for r in &rows {

@@ -69,12 +69,6 @@ impl Comms {
         }
     }
 
-    /// Whether every message reaches every other vehicle at the same step
-    /// (no loss, range limit or delay jitter).
-    pub fn is_ideal(&self) -> bool {
-        self.loss == 0.0 && self.range.is_none() && self.jitter == 0
-    }
-
     /// Whether step `k` (just completed) ends with an exchange.
     pub fn exchange_after(&self, completed_steps: u64) -> bool {
         completed_steps % self.period == 0

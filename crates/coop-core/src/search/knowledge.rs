@@ -374,10 +374,7 @@ impl<M: LearningMap> TeamKnowledge<M> {
     pub fn others(&self, id: usize, at: Vec2, near: &mut Vec<u32>, out: &mut Vec<KnownPath>) {
         out.clear();
         match self {
-            TeamKnowledge::Shared(s) => {
-                s.index.near(at, id, near);
-                out.extend(near.iter().filter_map(|&j| s.known[j as usize]));
-            }
+            TeamKnowledge::Shared(s) => near_known(&s.known, &s.index, id, at, near, out),
             TeamKnowledge::Dense(d) => out.extend(d.own[id].known.iter().filter_map(|k| *k)),
         }
     }
@@ -389,6 +386,20 @@ impl<M: LearningMap> TeamKnowledge<M> {
             TeamKnowledge::Dense(d) => (d.comms.sent, d.comms.dropped),
         }
     }
+}
+
+/// The known plan points near `at` (all of them for a small team), in
+/// the index's order, into `out`.
+fn near_known(
+    known: &[Option<KnownPath>],
+    index: &PathIndex,
+    id: usize,
+    at: Vec2,
+    near: &mut Vec<u32>,
+    out: &mut Vec<KnownPath>,
+) {
+    index.near(at, id, near);
+    out.extend(near.iter().filter_map(|&j| known[j as usize]));
 }
 
 /// One vehicle's part of the team's knowledge during a decision.
@@ -429,10 +440,7 @@ impl<M: LearningMap> Slot<'_, M> {
     pub fn others(&self, id: usize, at: Vec2, near: &mut Vec<u32>, out: &mut Vec<KnownPath>) {
         out.clear();
         match self {
-            Slot::Shared { known, index, .. } => {
-                index.near(at, id, near);
-                out.extend(near.iter().filter_map(|&j| known[j as usize]));
-            }
+            Slot::Shared { known, index, .. } => near_known(known, index, id, at, near, out),
             Slot::Dense(o) => out.extend(o.known.iter().filter_map(|k| *k)),
         }
     }

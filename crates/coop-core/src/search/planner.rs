@@ -40,11 +40,6 @@ impl Planner {
             chosen_sweep: None,
         }
     }
-
-    /// The terms it weighs.
-    pub fn objective(&self) -> &Objective {
-        &self.objective
-    }
 }
 
 impl Policy for Planner {

@@ -137,14 +137,6 @@ impl Objective {
         &self.weights
     }
 
-    /// Whether `name` is summed with a weight above zero.
-    pub fn weighs(&self, name: &str) -> bool {
-        self.terms
-            .iter()
-            .zip(&self.weights)
-            .any(|(t, &w)| t.name() == name && w > 0.0)
-    }
-
     /// Evaluates every term over `cands` (the feasible candidates) and J =
     /// sum of weight x normalised term, in order from 0, into `e.scores`.
     /// With `all` false a term of weight zero is not computed (its raw and
@@ -174,12 +166,6 @@ impl Objective {
                 *s += w * v;
             }
         }
-    }
-
-    /// Row `t` (term `t`'s values over the n candidates) of `values`, a
-    /// [`Evaluation::raw`] or [`Evaluation::norm`] of `n` candidates.
-    pub fn row(values: &[f64], n: usize, t: usize) -> &[f64] {
-        &values[t * n..(t + 1) * n]
     }
 }
 

@@ -270,6 +270,16 @@ fn weights_by_term_name() {
             "{ C1 = 0.5, S2 = 0.25, S1 = 0.25 }"
         ))
     );
+    // The weights do steer: other weights, and a turn penalty, fly elsewhere.
+    let base = run(&set("planner.weights", "[0.25, 0.25, 0.5]"));
+    assert_ne!(base, run(&set("planner.weights", "{ S1 = 1.0 }")));
+    assert_ne!(
+        base,
+        run(&set(
+            "planner.weights",
+            "{ S1 = 0.25, S2 = 0.25, C1 = 0.5, turn = 0.3 }"
+        ))
+    );
     // Naming `turn` is the turn penalty.
     assert_eq!(
         run(&set(

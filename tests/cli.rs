@@ -507,3 +507,64 @@ fn bytes_after_a_logs_end_make_it_damaged() {
         );
     }
 }
+
+#[test]
+fn seeds_live_in_one_domain_that_every_log_can_store() {
+    let s = common::scenario("swarm_async.toml");
+    let s = s.to_str().unwrap();
+    let dir = common::tempdir();
+    // 2^63 cannot be written back as a TOML integer: refused before it runs.
+    let log = dir.path().join("x.mcap");
+    let o = common::coop_run(&[
+        "run",
+        s,
+        "--steps",
+        "3",
+        "--seed",
+        "9223372036854775808",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("9223372036854775807"), "{err}");
+    assert!(!log.exists());
+    let o = common::coop_run(&[
+        "sweep",
+        s,
+        "--steps",
+        "3",
+        "--seeds",
+        "9223372036854775806..9223372036854775809",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // The largest seed runs, and the log's scenario repeats the run.
+    let max = "9223372036854775807";
+    let o = common::coop_run(&[
+        "run",
+        s,
+        "--steps",
+        "3",
+        "--seed",
+        max,
+        "-o",
+        log.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let first: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = common::coop_run(&["inspect", log.to_str().unwrap(), "--scenario"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let again = dir.path().join("again.toml");
+    std::fs::write(&again, &o.stdout).unwrap();
+    let o = common::coop_run(&["run", again.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let second: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(second["seed"].as_u64(), Some(i64::MAX as u64));
+    assert_eq!(first["variants"], second["variants"]);
+}

@@ -30,8 +30,8 @@ pub struct RunArgs {
     /// Write an MCAP log (Foxglove-ready) to this path.
     #[arg(short, long, value_name = "LOG.mcap")]
     pub output: Option<PathBuf>,
-    /// Master seed (default: the scenario's `seed`).
-    #[arg(long)]
+    /// Master seed, 0 to 2^63-1 (default: the scenario's `seed`).
+    #[arg(long, value_parser = parse_seed)]
     pub seed: Option<u64>,
     /// Number of steps (default: the scenario's `steps`).
     #[arg(long)]
@@ -202,6 +202,17 @@ fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
     }
 }
 
+/// `--seed`: an integer in 0..=MAX_SEED, the range a scenario can store.
+pub fn parse_seed(s: &str) -> Result<u64, String> {
+    let v: u64 = s.trim().parse().map_err(|_| {
+        format!(
+            "`{s}` is not a seed: seeds are integers in 0..={}",
+            coop_core::MAX_SEED
+        )
+    })?;
+    coop_core::check_seed(v).map_err(|e| e.to_string())
+}
+
 /// What a failed core run means for the command line: Ctrl-C is exit 130,
 /// everything else is input the CLI cannot run (exit 2).
 pub fn run_failure(e: RunError) -> Failure {
@@ -212,8 +223,9 @@ pub fn run_failure(e: RunError) -> Failure {
              which the coop CLI cannot do; run it from Python: \
              coop.run(scenario, policies={{\"{v}\": policy}})"
         )),
-        e @ (RunError::Steps(_) | RunError::Threads { .. } | RunError::Policy { .. }) => {
-            Failure::input(e.to_string())
-        }
+        e @ (RunError::Steps(_)
+        | RunError::Seed(_)
+        | RunError::Threads { .. }
+        | RunError::Policy { .. }) => Failure::input(e.to_string()),
     }
 }

@@ -33,19 +33,29 @@ pub struct SweepArgs {
 /// Parses `A..B` or `a,b,c`.
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
     let bad = || format!("--seeds must be A..B or a,b,c (got `{s}`)");
+    let max = coop_core::MAX_SEED;
+    let range = |x: u64| {
+        if x > max {
+            Err(format!("--seeds: seeds must be in 0..={max} (got {x}): a scenario stores its seed as a TOML integer"))
+        } else {
+            Ok(x)
+        }
+    };
     if let Some((a, b)) = s.split_once("..") {
         let a: u64 = a.trim().parse().map_err(|_| bad())?;
         let b: u64 = b.trim().parse().map_err(|_| bad())?;
         if b <= a {
             return Err(format!("--seeds range {a}..{b} is empty"));
         }
+        range(a)?;
+        range(b - 1)?;
         if b - a > 10_000_000 {
             return Err(format!("--seeds range {a}..{b} is too large"));
         }
         return Ok((a..b).collect());
     }
     s.split(',')
-        .map(|x| x.trim().parse().map_err(|_| bad()))
+        .map(|x| x.trim().parse().map_err(|_| bad()).and_then(range))
         .collect()
 }
 

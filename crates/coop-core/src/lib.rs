@@ -26,5 +26,7 @@ pub mod scenario;
 pub mod search;
 pub mod swarm;
 
-pub use run::{run, sweep, Control, ProgressFn, RunError, RunOptions, SweepRow};
+pub use run::{
+    check_seed, run, sweep, Control, ProgressFn, RunError, RunOptions, SweepRow, MAX_SEED,
+};
 pub use scenario::{Scenario, ScenarioError};

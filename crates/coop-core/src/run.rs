@@ -47,6 +47,9 @@ pub enum RunError {
         /// The reason.
         message: String,
     },
+    /// The master seed is above [`MAX_SEED`].
+    #[error("seed must be in 0..={max} (got {0}): a scenario stores its seed as a TOML integer", max = MAX_SEED)]
+    Seed(u64),
     /// The step count is zero or above the limit.
     #[error("steps must be in 1..={max} (got {0})", max = crate::scenario::search::MAX_STEPS)]
     Steps(u64),
@@ -98,6 +101,19 @@ impl<'a> Control<'a> {
     }
 }
 
+/// The largest master seed: every seed a run accepts can be written back
+/// into its scenario as a TOML integer (a signed 64-bit value), so a log's
+/// stored scenario always loads again.
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// `seed` if it is a valid master seed.
+pub fn check_seed(seed: u64) -> Result<u64, RunError> {
+    if seed > MAX_SEED {
+        return Err(RunError::Seed(seed));
+    }
+    Ok(seed)
+}
+
 /// The most worker threads a run may ask for.
 pub const MAX_THREADS: usize = 1024;
 
@@ -136,7 +152,7 @@ fn run_one(
 
 /// Runs every variant of `scenario`.
 pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
-    let seed = opts.seed.unwrap_or_else(|| scenario.seed());
+    let seed = check_seed(opts.seed.unwrap_or_else(|| scenario.seed()))?;
     let steps = opts.steps.unwrap_or_else(|| scenario.steps());
     if steps == 0 || steps > crate::scenario::search::MAX_STEPS {
         return Err(RunError::Steps(steps));
@@ -188,6 +204,9 @@ pub fn sweep(
     let steps = steps.unwrap_or_else(|| scenario.steps());
     if steps == 0 || steps > crate::scenario::search::MAX_STEPS {
         return Err(RunError::Steps(steps));
+    }
+    if let Some(&s) = seeds.iter().find(|&&s| s > MAX_SEED) {
+        return Err(RunError::Seed(s));
     }
     let names = scenario.variant_names();
     let jobs: Vec<(u64, &String)> = seeds

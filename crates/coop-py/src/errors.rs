@@ -237,14 +237,15 @@ pub fn run_failure(py: Python<'_>, message: impl Into<String>) -> PyErr {
     PyErr::from_type(classes(py).run.bind(py).clone(), message.into())
 }
 
-/// `coop.RunError` or `coop.Interrupted` for `e`; a `ValueError` for
-/// actions that cannot be flown ([`RunError::Policy`]: where the policy
-/// raised instead, the caller chains that exception to a `coop.RunError`).
+/// `coop.RunError` or `coop.Interrupted` for `e`; a `ValueError` for a seed
+/// out of range and for actions that cannot be flown ([`RunError::Policy`]:
+/// where the policy raised instead, the caller chains that exception to a
+/// `coop.RunError`).
 pub fn run_error(py: Python<'_>, e: &RunError) -> PyErr {
     let c = classes(py);
     let ty = match e {
         RunError::Cancelled => &c.interrupted,
-        RunError::Policy { .. } => return PyValueError::new_err(e.to_string()),
+        RunError::Policy { .. } | RunError::Seed(_) => return PyValueError::new_err(e.to_string()),
         RunError::Threads { .. } | RunError::Steps(_) | RunError::External(_) => &c.run,
     };
     PyErr::from_type(ty.bind(py).clone(), e.to_string())

@@ -341,7 +341,8 @@ impl PySimulation {
             }
             check_policy(p, "policy")?;
         }
-        let seed = seed.unwrap_or_else(|| sc.inner.seed());
+        let seed = coop_core::check_seed(seed.unwrap_or_else(|| sc.inner.seed()))
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let sim = build_sim(&sc.inner, &variant, seed, policy.is_some());
         Ok(Self {
             sim: Mutex::new(sim),
@@ -500,12 +501,14 @@ impl PySimulation {
     /// Starts again from step 0 under master seed `seed` (default: the
     /// current `seed`), with the same variant and policy.
     #[pyo3(signature = (seed=None))]
-    fn reset(&mut self, seed: Option<u64>) {
-        let seed = seed.unwrap_or(self.seed);
+    fn reset(&mut self, seed: Option<u64>) -> PyResult<()> {
+        let seed = coop_core::check_seed(seed.unwrap_or(self.seed))
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let sc: &PyScenario = self.scenario.get();
         *self.sim_mut() = build_sim(&sc.inner, &self.variant, seed, self.policy.is_some());
         self.seed = seed;
         self.moves += 1;
+        Ok(())
     }
 
     /// The metrics at the current step, as `coop run` reports them.

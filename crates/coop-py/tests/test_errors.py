@@ -151,3 +151,30 @@ def test_ctrl_c_stops_a_simulation():
     k = sim.step_index
     sim.step()
     assert sim.step_index == k + 1
+
+
+def test_one_seed_domain(tmp_path):
+    """Seeds are 0..2**63-1 everywhere: what a scenario can store, so every
+    log coop writes loads again."""
+    sc = coop.load(scenario_path("swarm_async"))
+    for bad in (2**63, 2**64 - 1):
+        with pytest.raises(ValueError, match="9223372036854775807"):
+            coop.run(sc, seed=bad, steps=3)
+        with pytest.raises(ValueError, match="9223372036854775807"):
+            coop.Simulation(sc, seed=bad)
+        with pytest.raises(ValueError, match="2\\*\\*63"):
+            coop.sweep(sc, [bad], steps=3)
+        with pytest.raises(coop.ScenarioError):
+            sc.with_overrides({"seed": bad})
+    sim = coop.Simulation(sc, seed=1)
+    with pytest.raises(ValueError):
+        sim.reset(seed=2**63)
+    assert sim.seed == 1
+    top = 2**63 - 1
+    log = tmp_path / "x.mcap"
+    r = coop.run(sc, seed=top, steps=3, log=log)
+    back = coop.read_log(log)
+    assert back.seed == top
+    again = coop.run(back.load_scenario(), steps=3)
+    assert again.seed == top
+    assert again.summary() == r.summary()

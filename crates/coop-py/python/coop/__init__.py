@@ -154,8 +154,10 @@ def _seeds(seeds: Iterable[int]) -> List[int]:
         if isinstance(s, bool):
             raise TypeError(f"seeds must be integers (got {s!r})")
         v = operator.index(s)
-        if v < 0 or v >= 2**64:
-            raise ValueError(f"seeds must be in [0, 2**64) (got {v})")
+        if v < 0 or v >= 2**63:
+            raise ValueError(
+                f"seeds must be in [0, 2**63) (got {v}): a scenario stores its seed as a TOML integer"
+            )
         out.append(v)
     return out
 

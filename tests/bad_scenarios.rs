@@ -333,3 +333,51 @@ fn the_cli_refuses_bad_files_with_exit_code_2() {
     assert_refused(&["inspect", missing.to_str().unwrap()], "cannot read");
     assert_refused(&["inspect", g], "");
 }
+
+#[test]
+fn overrides_say_they_came_from_set_and_suggest_the_key_meant() {
+    let s = common::scenario("low_uncertainty.toml");
+    let s = s.to_str().unwrap();
+    assert_refused(
+        &["validate", s, "--set", "plannr.lookahead=2"],
+        "--set plannr.lookahead: unknown field `plannr`",
+    );
+    assert_refused(
+        &["validate", s, "--set", "plannr.lookahead=2"],
+        "did you mean `planner`?",
+    );
+    assert_refused(
+        &["run", s, "--set", "planner.lookahed=2"],
+        "did you mean `planner.lookahead`?",
+    );
+    assert_refused(
+        &[
+            "validate",
+            s,
+            "--set",
+            "variants.cooperative.strategy=planer",
+        ],
+        "did you mean `planner`?",
+    );
+    // 10 000 segments: refused at once, naming the override, no abort.
+    let deep = format!("{}=1", vec!["a"; 10_000].join("."));
+    assert_refused(
+        &["validate", s, "--set", &deep],
+        "a key path has at most 16 parts",
+    );
+    // Numbers index into arrays.
+    let o = common::coop_run(&[
+        "run",
+        s,
+        "--steps",
+        "2",
+        "--json",
+        "--set",
+        "vehicles.start.0=[30.0, 30.0, 45.0]",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_refused(
+        &["validate", s, "--set", "vehicles.start.5=[1, 2, 0]"],
+        "has 5 entries",
+    );
+}

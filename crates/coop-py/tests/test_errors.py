@@ -178,3 +178,15 @@ def test_one_seed_domain(tmp_path):
     again = coop.run(back.load_scenario(), steps=3)
     assert again.seed == top
     assert again.summary() == r.summary()
+
+
+def test_override_keys_index_arrays_and_deep_keys_are_refused():
+    path = scenario_path("low_uncertainty")
+    s = coop.load(path, {"vehicles.start.0": [30.0, 30.0, 45.0]})
+    assert s.get("vehicles.start.0") == [30.0, 30.0, 45.0]
+    with pytest.raises(coop.ScenarioError, match="at most 16 parts"):
+        coop.load(path, {".".join(["a"] * 10_000): 1})
+    with pytest.raises(coop.ScenarioError, match="did you mean `planner`") as e:
+        coop.load(path, {"plannr.lookahead": 2})
+    assert e.value.problems[0].path == "plannr.lookahead"
+    assert e.value.problems[0].from_override

@@ -50,36 +50,182 @@ fn parse_value(raw: &str) -> Result<toml_edit::Value, String> {
     }
 }
 
-fn set_path(doc: &mut DocumentMut, path: &str, raw: &str) -> Result<(), String> {
-    let segs: Vec<&str> = path.split('.').collect();
-    if segs.iter().any(|s| s.trim().is_empty()) {
-        return Err("is not a valid key path".into());
-    }
-    let mut item = doc.as_item_mut();
-    for (i, seg) in segs.iter().enumerate() {
-        let last = i + 1 == segs.len();
-        if item.is_none() {
-            *item = Item::Table(toml_edit::Table::new());
-            if let Some(t) = item.as_table_mut() {
-                t.set_implicit(true);
-            }
+/// The deepest key path an override may name. The deepest keys of the
+/// format (`variants.NAME.planner.weights.S1`, `map.polygons[0].vertices[2]`)
+/// are far shallower; the limit keeps a pathological `--set a.a.a...` from
+/// building a document of that depth.
+pub const MAX_KEY_DEPTH: usize = 16;
+
+/// One segment of an override's key path: `vehicles.start.0`,
+/// `vehicles.start[0]`.
+#[derive(Clone, Copy)]
+enum PathSeg<'a> {
+    /// A key; a number indexes when it meets an array.
+    Key(&'a str),
+    /// `[n]`.
+    Index(usize),
+}
+
+fn parse_key_path(path: &str) -> Result<Vec<PathSeg<'_>>, String> {
+    let bad = || {
+        "is not a valid key path (keys joined by `.`, array indices as `.0` or `[0]`)".to_owned()
+    };
+    let mut segs = Vec::new();
+    for part in path.split('.') {
+        let (key, mut rest) = part.split_at(part.find('[').unwrap_or(part.len()));
+        if key.trim().is_empty() && (rest.is_empty() || segs.is_empty()) {
+            return Err(bad());
         }
-        let Some(table) = item.as_table_like_mut() else {
-            let parent = segs[..i].join(".");
-            return Err(format!("`{parent}` is not a table"));
+        if !key.is_empty() {
+            segs.push(PathSeg::Key(key.trim()));
+        }
+        while let Some(r) = rest.strip_prefix('[') {
+            let (n, after) = r.split_once(']').ok_or_else(bad)?;
+            segs.push(PathSeg::Index(n.trim().parse().map_err(|_| bad())?));
+            rest = after;
+        }
+        if !rest.is_empty() {
+            return Err(bad());
+        }
+        if segs.len() > MAX_KEY_DEPTH {
+            return Err(format!(
+                "is not a scenario key: a key path has at most {MAX_KEY_DEPTH} parts"
+            ));
+        }
+    }
+    Ok(segs)
+}
+
+fn implicit_table() -> Item {
+    let mut t = toml_edit::Table::new();
+    t.set_implicit(true);
+    Item::Table(t)
+}
+
+/// Sets `path` to the TOML value `raw`, creating missing tables and
+/// indexing into arrays; returns the path in the form errors name it
+/// (`vehicles.start[0]`).
+fn set_path(doc: &mut DocumentMut, path: &str, raw: &str) -> Result<String, String> {
+    let segs = parse_key_path(path)?;
+    let value = parse_value(raw)?;
+    let mut named = String::new();
+    set_in_item(doc.as_item_mut(), &segs, value, &mut named)?;
+    Ok(named)
+}
+
+fn out_of_range(named: &str, n: usize, len: usize) -> String {
+    format!("`{named}` has {len} entries: there is no index {n}")
+}
+
+fn push_key(named: &mut String, k: &str) {
+    if !named.is_empty() {
+        named.push('.');
+    }
+    named.push_str(k);
+}
+
+fn set_in_item(
+    item: &mut Item,
+    segs: &[PathSeg<'_>],
+    value: toml_edit::Value,
+    named: &mut String,
+) -> Result<(), String> {
+    let (seg, rest) = segs.split_first().expect("a key path is never empty");
+    if item.is_none() {
+        *item = implicit_table();
+    }
+    if let Item::Value(v) = item {
+        return set_in_value(v, segs, value, named);
+    }
+    let index = match *seg {
+        PathSeg::Index(n) => Some(n),
+        PathSeg::Key(k) if item.is_array_of_tables() => k.parse().ok(),
+        PathSeg::Key(_) => None,
+    };
+    if let Some(n) = index {
+        let Some(tables) = item.as_array_of_tables_mut() else {
+            return Err(format!("`{named}` is not an array"));
         };
-        if last {
-            table.insert(seg, Item::Value(parse_value(raw)?));
+        let len = tables.len();
+        let Some(t) = tables.get_mut(n) else {
+            return Err(out_of_range(named, n, len));
+        };
+        named.push_str(&format!("[{n}]"));
+        if rest.is_empty() {
+            return Err(format!("`{named}` is a table: set one of its keys"));
+        }
+        let PathSeg::Key(k) = rest[0] else {
+            return Err(format!("`{named}` is a table, not an array"));
+        };
+        push_key(named, k);
+        if rest.len() == 1 {
+            t.insert(k, Item::Value(value));
             return Ok(());
         }
-        if table.get(seg).is_none() {
-            let mut t = toml_edit::Table::new();
-            t.set_implicit(true);
-            table.insert(seg, Item::Table(t));
-        }
-        item = table.get_mut(seg).expect("inserted above");
+        let next = t.entry(k).or_insert_with(implicit_table);
+        return set_in_item(next, &rest[1..], value, named);
     }
-    Ok(())
+    let PathSeg::Key(k) = *seg else {
+        unreachable!("indices are handled above")
+    };
+    let parent = named.clone();
+    let Some(table) = item.as_table_like_mut() else {
+        return Err(format!("`{parent}` is not a table"));
+    };
+    push_key(named, k);
+    if rest.is_empty() {
+        table.insert(k, Item::Value(value));
+        return Ok(());
+    }
+    if table.get(k).is_none() {
+        table.insert(k, implicit_table());
+    }
+    let next = table.get_mut(k).expect("inserted above");
+    set_in_item(next, rest, value, named)
+}
+
+fn set_in_value(
+    v: &mut toml_edit::Value,
+    segs: &[PathSeg<'_>],
+    value: toml_edit::Value,
+    named: &mut String,
+) -> Result<(), String> {
+    let (seg, rest) = segs.split_first().expect("a key path is never empty");
+    let next = match (v, *seg) {
+        (toml_edit::Value::Array(a), PathSeg::Index(n)) => {
+            let len = a.len();
+            let slot = a.get_mut(n).ok_or_else(|| out_of_range(named, n, len))?;
+            named.push_str(&format!("[{n}]"));
+            slot
+        }
+        (toml_edit::Value::Array(a), PathSeg::Key(k)) => {
+            let Ok(n) = k.parse::<usize>() else {
+                return Err(format!("`{named}` is an array: index it with a number"));
+            };
+            let len = a.len();
+            let slot = a.get_mut(n).ok_or_else(|| out_of_range(named, n, len))?;
+            named.push_str(&format!("[{n}]"));
+            slot
+        }
+        (toml_edit::Value::InlineTable(t), PathSeg::Key(k)) => {
+            push_key(named, k);
+            if rest.is_empty() {
+                t.insert(k, value);
+                return Ok(());
+            }
+            t.entry(k)
+                .or_insert_with(|| toml_edit::Value::InlineTable(Default::default()))
+        }
+        (_, PathSeg::Index(_)) => return Err(format!("`{named}` is not an array")),
+        (_, PathSeg::Key(_)) => return Err(format!("`{named}` is not a table")),
+    };
+    if rest.is_empty() {
+        let decor = next.decor().clone();
+        *next = value;
+        *next.decor_mut() = decor;
+        return Ok(());
+    }
+    set_in_value(next, rest, value, named)
 }
 
 impl Source {
@@ -102,7 +248,7 @@ impl Source {
         let mut doc: DocumentMut = original.clone().into_mut();
         let mut overridden = Vec::new();
         for (path, raw) in overrides {
-            set_path(&mut doc, path, raw).map_err(|m| ScenarioError {
+            let named = set_path(&mut doc, path, raw).map_err(|m| ScenarioError {
                 problems: vec![Problem {
                     path: path.clone(),
                     line: None,
@@ -110,7 +256,7 @@ impl Source {
                     message: m,
                 }],
             })?;
-            overridden.push(path.clone());
+            overridden.push(named);
         }
         Ok(Self {
             original,
@@ -167,11 +313,24 @@ impl Source {
         span.map(|s| line_at(self.original.raw(), s.start))
     }
 
-    /// Whether `path` (or a parent of it) was set by an override.
-    pub fn is_overridden(&self, path: &str) -> bool {
-        self.overridden.iter().any(|o| {
-            path == o || path.starts_with(&format!("{o}.")) || path.starts_with(&format!("{o}["))
-        })
+    /// The override behind a problem at `path`: one that set `path` or a
+    /// parent of it, or, where `path` is not in the scenario text, one that
+    /// named a key below it (`--set plannr.lookahead=2` is behind an
+    /// unknown `plannr`).
+    pub fn override_behind(&self, path: &str) -> Option<&str> {
+        let under = |o: &str, p: &str| {
+            o == p || o.starts_with(&format!("{p}.")) || o.starts_with(&format!("{p}["))
+        };
+        if let Some(o) = self.overridden.iter().find(|o| under(path, o)) {
+            return Some(o);
+        }
+        if path.is_empty() || self.line_of(path).is_some() {
+            return None;
+        }
+        self.overridden
+            .iter()
+            .find(|o| under(o, path))
+            .map(String::as_str)
     }
 
     /// Deserialises the merged text into `T`, naming the failing key.
@@ -204,7 +363,15 @@ impl Source {
                 }
             }
         }
-        let from_override = self.is_overridden(&path);
+        let message = match super::error::did_you_mean(&message, &path) {
+            Some(hint) => format!("{message}; did you mean `{hint}`?"),
+            None => message,
+        };
+        let behind = self.override_behind(&path).map(str::to_owned);
+        let from_override = behind.is_some();
+        if let Some(o) = behind.filter(|o| o.len() > path.len()) {
+            path = o;
+        }
         let line = if from_override {
             None
         } else {
@@ -231,8 +398,11 @@ impl Source {
     pub fn locate(&self, mut err: ScenarioError) -> ScenarioError {
         for p in &mut err.problems {
             if p.line.is_none() && !p.from_override {
-                if self.is_overridden(&p.path) {
+                if let Some(o) = self.override_behind(&p.path) {
                     p.from_override = true;
+                    if o.len() > p.path.len() {
+                        p.path = o.to_owned();
+                    }
                 } else {
                     p.line = self.line_of(&p.path);
                 }
@@ -335,5 +505,70 @@ mod tests {
         assert_eq!(src.deserialize::<Outer>().unwrap().vehicles.speed, 2.5);
         let o = vec![("vehicles.speed.x".to_owned(), "1".to_owned())];
         assert!(Source::new("[vehicles]\nspeed = 1.0\n", &o).is_err());
+    }
+
+    fn set(text: &str, key: &str, value: &str) -> Result<String, ScenarioError> {
+        let o = vec![(key.to_owned(), value.to_owned())];
+        Source::new(text, &o).map(|s| s.merged)
+    }
+
+    #[test]
+    fn overrides_index_into_arrays_both_ways() {
+        let text = "[vehicles]\nstart = [[1, 2], [3, 4]] # two\n\n[[map.polygons]]\nc = 1\n";
+        let both = ["vehicles.start.1", "vehicles.start[1]"];
+        for key in both {
+            let m = set(text, key, "[5, 6]").unwrap();
+            assert!(m.contains("start = [[1, 2], [5, 6]] # two"), "{key}: {m}");
+        }
+        let m = set(text, "vehicles.start[0][1]", "9").unwrap();
+        assert!(m.contains("start = [[1, 9], [3, 4]]"), "{m}");
+        let m = set(text, "map.polygons.0.c", "7").unwrap();
+        assert!(m.contains("c = 7"), "{m}");
+        for (key, says) in [
+            (
+                "vehicles.start.2",
+                "`vehicles.start` has 2 entries: there is no index 2",
+            ),
+            ("vehicles.start.0.x", "`vehicles.start[0]` is an array"),
+            (
+                "map.polygons[3].c",
+                "`map.polygons` has 1 entries: there is no index 3",
+            ),
+            ("vehicles[0]", "`vehicles` is not an array"),
+            ("vehicles.start[x]", "is not a valid key path"),
+            ("vehicles..start", "is not a valid key path"),
+        ] {
+            let e = set(text, key, "1").unwrap_err();
+            assert!(e.problems[0].from_override);
+            assert_eq!(e.problems[0].path, key);
+            assert!(e.to_string().contains(says), "{key}: {e}");
+        }
+    }
+
+    #[test]
+    fn deep_override_keys_are_refused_in_linear_time() {
+        let key = vec!["a"; 100_000].join(".");
+        let e = set("kind = \"swarm\"\n", &key, "1").unwrap_err();
+        assert!(e.to_string().contains("at most 16 parts"), "{e}");
+        let key = vec!["a"; MAX_KEY_DEPTH].join(".");
+        assert!(set("kind = \"swarm\"\n", &key, "1").is_ok());
+    }
+
+    #[test]
+    fn an_unknown_table_named_only_by_an_override_is_blamed_on_it() {
+        let o = vec![("vehicels.speed".to_owned(), "2".to_owned())];
+        let src = Source::new("[vehicles]\nspeed = 1.0\n", &o).unwrap();
+        let e = src.deserialize::<Outer>().unwrap_err();
+        let p = &e.problems[0];
+        assert!(p.from_override);
+        assert_eq!(p.path, "vehicels.speed");
+        assert!(p.message.ends_with("did you mean `vehicles`?"), "{e}");
+        // The same typo in the text is on its line.
+        let src = Source::new("[vehicles]\nspeed = 1.0\n[vehicels]\nspeed = 2\n", &[]).unwrap();
+        let e = src.deserialize::<Outer>().unwrap_err();
+        assert_eq!(
+            (e.problems[0].line, e.problems[0].from_override),
+            (Some(3), false)
+        );
     }
 }

@@ -19,7 +19,7 @@ pub struct Problem {
 impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.from_override {
-            write!(f, "override {}: {}", self.path, self.message)
+            write!(f, "--set {}: {}", self.path, self.message)
         } else {
             match (self.line, self.path.is_empty()) {
                 (Some(l), false) => write!(f, "line {l}: {}: {}", self.path, self.message),
@@ -62,6 +62,73 @@ impl fmt::Display for ScenarioError {
         }
         Ok(())
     }
+}
+
+/// Edit distance between two short words, by characters: insertions,
+/// deletions, substitutions and swaps of neighbours (`widht` is one edit
+/// from `width`).
+fn distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
+    let b: Vec<char> = b.chars().collect();
+    let w = b.len() + 1;
+    let mut d = vec![0usize; (a.len() + 1) * w];
+    for i in 0..=a.len() {
+        for j in 0..=b.len() {
+            d[i * w + j] = if i == 0 || j == 0 {
+                i + j
+            } else {
+                let sub = d[(i - 1) * w + j - 1] + usize::from(a[i - 1] != b[j - 1]);
+                let mut best = sub.min(d[(i - 1) * w + j] + 1).min(d[i * w + j - 1] + 1);
+                if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                    best = best.min(d[(i - 2) * w + j - 2] + 1);
+                }
+                best
+            };
+        }
+    }
+    d[a.len() * w + b.len()]
+}
+
+/// The candidate closest to `word`, if it is close enough to be a typo of
+/// it: at most a third of its characters changed (at least one).
+pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = (word.chars().count() / 3).max(1);
+    candidates
+        .into_iter()
+        .map(|c| (distance(&word.to_lowercase(), &c.to_lowercase()), c))
+        .filter(|&(d, _)| d <= limit)
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, c)| c)
+}
+
+/// A suggestion for serde's `unknown field `x`, expected one of `a`, `b``
+/// (or `unknown variant ...`) at `path`: the full key path for a field,
+/// the value for a variant.
+pub fn did_you_mean(message: &str, path: &str) -> Option<String> {
+    let (field, rest) = if let Some(r) = message.strip_prefix("unknown field `") {
+        (true, r)
+    } else {
+        (false, message.strip_prefix("unknown variant `")?)
+    };
+    let (word, rest) = rest.split_once('`')?;
+    let expected = rest
+        .split_once("expected one of ")
+        .or_else(|| rest.split_once("expected "))?
+        .1;
+    let candidates: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let best = closest(word, candidates)?;
+    if !field {
+        return Some(best.to_owned());
+    }
+    let parent = path
+        .strip_suffix(word)
+        .map(|p| p.trim_end_matches('.'))
+        .unwrap_or(path);
+    Some(if parent.is_empty() {
+        best.to_owned()
+    } else {
+        format!("{parent}.{best}")
+    })
 }
 
 /// Collects validation problems by key path.
@@ -151,5 +218,38 @@ impl Checker {
                 problems: self.problems,
             })
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distances_count_swaps_as_one_edit() {
+        assert_eq!(distance("width", "width"), 0);
+        assert_eq!(distance("widht", "width"), 1);
+        assert_eq!(distance("sped", "speed"), 1);
+        assert_eq!(distance("", "abc"), 3);
+        assert_eq!(distance("kitten", "sitting"), 3);
+    }
+
+    #[test]
+    fn suggestions_name_the_full_key_and_only_near_misses() {
+        let m = "unknown field `lookahed`, expected one of `lookahead`, `weights`";
+        assert_eq!(
+            did_you_mean(m, "planner.lookahed").as_deref(),
+            Some("planner.lookahead")
+        );
+        let m = "unknown field `zzz`, expected one of `lookahead`, `weights`";
+        assert_eq!(did_you_mean(m, "planner.zzz"), None);
+        let m = "unknown variant `Planer`, expected one of `planner`, `random`";
+        assert_eq!(
+            did_you_mean(m, "variants.a.strategy").as_deref(),
+            Some("planner")
+        );
+        let m = "unknown field `speeed`, expected `speed`";
+        assert_eq!(did_you_mean(m, "speeed").as_deref(), Some("speed"));
+        assert_eq!(did_you_mean("must be > 0 (got -1)", "x"), None);
     }
 }

@@ -50,7 +50,13 @@ impl Scenario {
             Some(other) => {
                 let mut e = ScenarioError::one(
                     "kind",
-                    format!("unknown kind `{other}`, expected one of `search`, `swarm`"),
+                    format!(
+                        "unknown kind `{other}`, expected one of {}{}",
+                        KINDS.map(|k| format!("`{k}`")).join(", "),
+                        error::closest(other, KINDS)
+                            .map(|k| format!("; did you mean `{k}`?"))
+                            .unwrap_or_default()
+                    ),
                 );
                 e = src.locate(e);
                 return Err(e);

@@ -568,3 +568,26 @@ fn seeds_live_in_one_domain_that_every_log_can_store() {
     assert_eq!(second["seed"].as_u64(), Some(i64::MAX as u64));
     assert_eq!(first["variants"], second["variants"]);
 }
+
+#[test]
+fn an_output_name_too_long_is_refused_before_the_run() {
+    let s = common::scenario("low_uncertainty.toml");
+    let dir = common::tempdir();
+    let out = dir.path().join(format!("{}.mcap", "r".repeat(300)));
+    let o = common::coop_run(&[
+        "run",
+        s.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("longer than the file system allows"), "{err}");
+    assert!(o.stdout.is_empty(), "nothing ran");
+}

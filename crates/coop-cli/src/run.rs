@@ -1,12 +1,12 @@
 //! `coop run` and `coop validate`.
 
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::{BufWriter, IsTerminal};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use clap::Args;
-use coop_core::record::file::AtomicFile;
+use coop_core::record::file::{self, AtomicFile, Tracked, WriteError};
 use coop_core::{RunError, RunOptions, Scenario};
 
 use crate::output;
@@ -159,25 +159,16 @@ pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
     ))
 }
 
-/// Writes through a temporary file beside `out` ([`AtomicFile`]), renamed
-/// into place only when `write` succeeded and no interrupt arrived.
+/// Writes `out` all or nothing ([`coop_core::record::file::write_atomically`]).
 pub fn write_atomically(
     out: &Path,
     cancel: &AtomicBool,
-    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> Result<(), String>,
+    write: impl FnOnce(&mut BufWriter<Tracked<'_>>) -> Result<(), String>,
 ) -> Result<(), Failure> {
-    let mut file = AtomicFile::create(out).map_err(Failure::runtime)?;
-    {
-        let mut w = BufWriter::new(file.file());
-        write(&mut w)
-            .map_err(|e| Failure::runtime(format!("cannot write {}: {e}", out.display())))?;
-        w.flush()
-            .map_err(|e| Failure::runtime(format!("cannot write {}: {e}", out.display())))?;
-    }
-    if cancel.load(Ordering::SeqCst) {
-        return Err(Failure::interrupted());
-    }
-    file.commit().map_err(Failure::runtime)
+    file::write_atomically(out, Some(cancel), write).map_err(|e| match e {
+        WriteError::Cancelled => Failure::interrupted(),
+        WriteError::Failed(m) => Failure::runtime(m),
+    })
 }
 
 fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {

@@ -13,8 +13,10 @@
 //! and writes its own, with results combined in a fixed order. The same
 //! scenario and seed therefore give the same bytes on 1 or N threads.
 //!
-//! The crate is pure: no printing, no files, no global state. Seed, thread
-//! count, cancellation and progress come in through [`RunOptions`].
+//! The engine is pure: no printing, no clocks, no global state, and no file
+//! access outside [`record::file`] (the all-or-nothing output file that the
+//! CLI and the Python module share). Seed, thread count, cancellation and
+//! progress come in through [`RunOptions`].
 
 pub(crate) mod fixed;
 pub mod geom;

@@ -13,11 +13,10 @@ mod scenario;
 mod simulation;
 mod sweep;
 
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
-use coop_core::record::file::AtomicFile;
+use coop_core::record::file::{self, AtomicFile, WriteError};
 use coop_core::record::RunResult;
 use coop_core::search::Decider;
 use coop_core::{RunError, RunOptions, Scenario};
@@ -55,21 +54,15 @@ fn check_output(out: &Path) -> Result<(), String> {
     AtomicFile::create(out).map(drop)
 }
 
-/// Writes the log through a temporary file beside `out`, renamed into place
-/// only when complete and not cancelled (as `coop run -o` does).
+/// Writes the log all or nothing, as `coop run -o` does.
 fn write_atomically(out: &Path, r: &RunResult, cancel: &AtomicBool) -> Result<(), Failure> {
-    let fail =
-        |e: &dyn std::fmt::Display| Failure::Log(format!("cannot write {}: {e}", out.display()));
-    let mut file = AtomicFile::create(out).map_err(Failure::Log)?;
-    {
-        let mut w = BufWriter::new(file.file());
-        coop_core::record::mcap::write_log(&mut w, r).map_err(|e| fail(&e))?;
-        w.flush().map_err(|e| fail(&e))?;
-    }
-    if cancel.load(Ordering::SeqCst) {
-        return Err(Failure::Run(RunError::Cancelled));
-    }
-    file.commit().map_err(Failure::Log)
+    file::write_atomically(out, Some(cancel), |w| {
+        coop_core::record::mcap::write_log(w, r).map_err(|e| e.to_string())
+    })
+    .map_err(|e| match e {
+        WriteError::Cancelled => Failure::Run(RunError::Cancelled),
+        WriteError::Failed(m) => Failure::Log(m),
+    })
 }
 
 /// `policies=`: a dict of variant names to objects with `decide`, each

@@ -175,14 +175,14 @@ fn run(
 #[pyfunction]
 fn read_log(py: Python<'_>, path: PathBuf) -> PyResult<PyRunResult> {
     let shown = path.display().to_string();
-    let data = py
-        .detach(|| {
-            let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {shown}: {e}"))?;
-            let c = coop_core::record::mcap::read_log(&bytes, true)
-                .map_err(|e| format!("{shown}: {e}"))?;
-            log::result_from_log(c, shown.clone()).map_err(|e| format!("{shown}: {e}"))
-        })
-        .map_err(|m| log_error(py, m))?;
+    // Off the GIL and interruptible: Ctrl-C stops the read within a record.
+    let data = cancellable(py, |cancel| {
+        let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {shown}: {e}"))?;
+        let (c, decoded) = coop_core::record::decode::read_arrays(&bytes, Some(cancel))
+            .map_err(|e| format!("{shown}: {e}"))?;
+        log::result_from_log(c, decoded, shown.clone()).map_err(|e| format!("{shown}: {e}"))
+    })?
+    .map_err(|m| log_error(py, m))?;
     Ok(PyRunResult::new(data))
 }
 

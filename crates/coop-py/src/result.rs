@@ -3,6 +3,7 @@
 
 use std::sync::Arc;
 
+use coop_core::record::decode::Grids;
 use coop_core::record::mcap::ChannelInfo;
 use coop_core::record::{Column, RunResult, VariantResult};
 use coop_core::search::SearchSim;
@@ -22,6 +23,9 @@ pub struct RunData {
     pub run: RunResult,
     /// The summary stored in a log, returned as it is.
     pub stored_summary: Option<Value>,
+    /// A log's map grids by variant, as bytes until `maps` is asked for
+    /// (empty for a run).
+    pub maps: Vec<Option<Grids>>,
     /// A log's channels (empty for a run).
     pub channels: Vec<ChannelInfo>,
     /// The log it was read from or written to.
@@ -38,6 +42,7 @@ impl RunData {
         Self {
             run,
             stored_summary: None,
+            maps: Vec::new(),
             channels: Vec::new(),
             log_path,
         }
@@ -308,12 +313,32 @@ impl PyVariant {
         &self.data.run.variants[self.index]
     }
 
+    /// A log's map grids, if it has them.
+    fn grids(&self) -> Option<&Grids> {
+        self.data.maps.get(self.index)?.as_ref()
+    }
+
     fn array<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        if let (Some(g), "maps") = (self.grids(), key) {
+            return conv::array_to_py(py, &g.to_array()).map(Some);
+        }
         self.v()
             .arrays
             .get(key)
             .map(|a| conv::array_to_py(py, a))
             .transpose()
+    }
+
+    /// The names of the arrays, in order (a log's `maps` after `final_map`).
+    fn array_names(&self) -> Vec<&str> {
+        let mut names = Vec::new();
+        for k in self.v().arrays.keys() {
+            if k == "map_steps" && self.grids().is_some() {
+                names.push("maps");
+            }
+            names.push(k.as_str());
+        }
+        names
     }
 }
 
@@ -345,8 +370,8 @@ impl PyVariant {
     #[getter]
     fn arrays<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (k, a) in &self.v().arrays {
-            d.set_item(k, conv::array_to_py(py, a)?)?;
+        for k in self.array_names() {
+            d.set_item(k, self.array(py, k)?)?;
         }
         Ok(d)
     }
@@ -412,7 +437,7 @@ impl PyVariant {
             "Variant(name={:?}, series={:?}, arrays={:?})",
             v.name,
             v.series.keys().collect::<Vec<_>>(),
-            v.arrays.keys().collect::<Vec<_>>()
+            self.array_names()
         )
     }
 }

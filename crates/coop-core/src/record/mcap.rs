@@ -9,6 +9,7 @@
 
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::{foxglove, RunResult, Topic};
 
@@ -27,6 +28,9 @@ pub enum LogError {
     /// The file is MCAP but not a coop log.
     #[error("not a coop log: {0}")]
     NotCoop(String),
+    /// The cancel flag was set while reading.
+    #[error("reading the log was interrupted")]
+    Interrupted,
     /// Bytes follow the log's end (two files joined, or a damaged copy).
     #[error("{0} bytes follow the end of the log (two logs joined, or a damaged copy)")]
     Trailing(usize),
@@ -161,6 +165,41 @@ impl LogContents {
 
 /// Reads a log's channels, metadata and (with `with_messages`) messages.
 pub fn read_log(bytes: &[u8], with_messages: bool) -> Result<LogContents, LogError> {
+    let mut messages = Vec::new();
+    let mut out = read_log_with(bytes, None, |m| {
+        if with_messages {
+            messages.push(LoggedMessage {
+                channel: m.channel,
+                log_time: m.log_time,
+                data: m.data.to_vec(),
+            });
+        }
+        Ok(())
+    })?;
+    out.messages = messages;
+    Ok(out)
+}
+
+/// A message as [`read_log_with`] hands it over.
+pub struct MessageRef<'a> {
+    /// Index into [`LogContents::channels`].
+    pub channel: usize,
+    /// Its channel's topic.
+    pub topic: &'a str,
+    /// log_time, ns.
+    pub log_time: u64,
+    /// The message bytes.
+    pub data: &'a [u8],
+}
+
+/// Reads a log's channels and metadata, handing each message to
+/// `on_message` as it is read instead of keeping it;
+/// `cancel` stops the read with [`LogError::Interrupted`].
+pub fn read_log_with(
+    bytes: &[u8],
+    cancel: Option<&AtomicBool>,
+    mut on_message: impl FnMut(MessageRef<'_>) -> Result<(), LogError>,
+) -> Result<LogContents, LogError> {
     use ::mcap::records::Record;
     use ::mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
     let mut out = LogContents::default();
@@ -179,6 +218,9 @@ pub fn read_log(bytes: &[u8], with_messages: bool) -> Result<LogContents, LogErr
     );
     let mut rest = bytes;
     while let Some(event) = reader.next_event() {
+        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Err(LogError::Interrupted);
+        }
         let (opcode, data) = match event? {
             LinearReadEvent::ReadRequest(need) => {
                 let n = need.min(rest.len());
@@ -215,13 +257,12 @@ pub fn read_log(bytes: &[u8], with_messages: bool) -> Result<LogContents, LogErr
                     )));
                 };
                 out.channels[idx].count += 1;
-                if with_messages {
-                    out.messages.push(LoggedMessage {
-                        channel: idx,
-                        log_time: header.log_time,
-                        data: data.into_owned(),
-                    });
-                }
+                on_message(MessageRef {
+                    channel: idx,
+                    topic: &out.channels[idx].topic,
+                    log_time: header.log_time,
+                    data: &data,
+                })?;
             }
             Record::Metadata(m) => {
                 out.metadata.insert(m.name, m.metadata);

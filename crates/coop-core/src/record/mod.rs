@@ -2,6 +2,7 @@
 //! final values (the `--json` summary), arrays for numpy, and log messages
 //! that [`mcap`] writes as a Foxglove-ready MCAP file.
 
+pub mod decode;
 pub mod file;
 pub mod foxglove;
 pub mod json;

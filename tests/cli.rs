@@ -591,3 +591,32 @@ fn an_output_name_too_long_is_refused_before_the_run() {
     assert!(err.contains("longer than the file system allows"), "{err}");
     assert!(o.stdout.is_empty(), "nothing ran");
 }
+
+#[test]
+fn completions_and_the_man_page_come_from_the_cli_itself() {
+    for (shell, marker) in [
+        ("bash", "_coop()"),
+        ("zsh", "#compdef coop"),
+        ("fish", "complete -c coop"),
+    ] {
+        let o = common::coop_run(&["completions", shell]);
+        assert!(o.status.success(), "{shell}");
+        let text = String::from_utf8(o.stdout).unwrap();
+        assert!(text.contains(marker), "{shell}: {text}");
+        for sub in ["run", "validate", "sweep", "inspect", "seeds"] {
+            assert!(text.contains(sub), "{shell} completes {sub}");
+        }
+    }
+    let o = common::coop_run(&["completions", "tcsh"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = common::coop_run(&["man"]);
+    assert!(o.status.success());
+    let man = String::from_utf8(o.stdout).unwrap();
+    assert!(man.contains(".TH coop 1"), "{man}");
+    assert!(man.contains("sweep"), "{man}");
+    // --threads says what 0 means, once.
+    let o = common::coop_run(&["run", "--help"]);
+    let help = String::from_utf8(o.stdout).unwrap();
+    assert!(help.contains("0, the default, is one per core"), "{help}");
+    assert!(!help.contains("[default: 0]"), "{help}");
+}

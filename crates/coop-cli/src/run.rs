@@ -36,8 +36,8 @@ pub struct RunArgs {
     /// Number of steps (default: the scenario's `steps`).
     #[arg(long)]
     pub steps: Option<u64>,
-    /// Worker threads (default: one per core); results do not depend on it.
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads; 0, the default, is one per core. Results do not depend on it.
+    #[arg(long, default_value_t = 0, hide_default_value = true)]
     pub threads: usize,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]

@@ -19,8 +19,8 @@ pub struct SweepArgs {
     /// Number of steps (default: the scenario's `steps`).
     #[arg(long)]
     pub steps: Option<u64>,
-    /// Worker threads (default: one per core); results do not depend on it.
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads; 0, the default, is one per core. Results do not depend on it.
+    #[arg(long, default_value_t = 0, hide_default_value = true)]
     pub threads: usize,
     /// Print every row as CSV instead of the summary.
     #[arg(long, conflicts_with = "json")]

@@ -186,6 +186,14 @@ fn read_log(py: Python<'_>, path: PathBuf) -> PyResult<PyRunResult> {
     Ok(PyRunResult::new(data))
 }
 
+/// `coop._coop.cli(argv)`: the coop command line, the same clap CLI as
+/// the `coop` binary, on `argv` (program name first), with the GIL
+/// released; returns the exit code.
+#[pyfunction]
+fn cli(py: Python<'_>, argv: Vec<std::ffi::OsString>) -> u8 {
+    py.detach(|| coop_cli::main(argv))
+}
+
 #[pymodule]
 fn _coop(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -198,6 +206,7 @@ fn _coop(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(cli, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_rows, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::_scenario_from_parts, m)?)?;
     Ok(())

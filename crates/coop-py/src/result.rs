@@ -95,7 +95,7 @@ impl PyRunResult {
 
 fn pandas(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
     py.import("pandas")
-        .map_err(|_| PyImportError::new_err("to_pandas() needs pandas: pip install 'coop[pandas]'"))
+        .map_err(|_| PyImportError::new_err("to_pandas() needs pandas: pip install pandas (or the wheel's extra, 'coop-sim[pandas]')"))
 }
 
 /// One variant's series as DataFrame columns: scalar series as they are,

@@ -124,11 +124,11 @@ class SweepTable:
         return [dict(r) for r in self._rows]
 
     def to_pandas(self) -> Any:
-        """The rows as a pandas DataFrame (needs ``coop[pandas]``)."""
+        """The rows as a pandas DataFrame (needs ``coop-sim[pandas]``)."""
         try:
             pd: Any = importlib.import_module("pandas")
         except ImportError as e:  # pragma: no cover - depends on the install
-            raise ImportError("to_pandas() needs pandas: pip install 'coop[pandas]'") from e
+            raise ImportError("to_pandas() needs pandas: pip install pandas (or the wheel's extra, 'coop-sim[pandas]')") from e
         return pd.DataFrame(self._rows, columns=self.columns)
 
 

@@ -1,0 +1,138 @@
+//! `coop`: run, validate, sweep and inspect coop scenarios.
+//!
+//! The command line as a library: the `coop` binary (`main.rs`) and the
+//! Python wheel's `coop` command (`python -m coop`) both call [`main`], so
+//! there is one CLI.
+//!
+//! Exit codes: 0 success; 2 bad input (a scenario that does not load, a
+//! missing file, bad arguments); 1 a failure while running or writing;
+//! 130 interrupted (Ctrl-C). A failed or interrupted run never leaves a
+//! partial file at the output path: logs are written to a temporary file
+//! beside it and renamed into place only when complete.
+
+mod inspect;
+mod output;
+mod run;
+mod sweep;
+
+use std::ffi::OsString;
+use std::io::Write;
+
+use clap::{CommandFactory, Parser, Subcommand};
+
+/// Cooperative search and asynchronous swarm simulation.
+#[derive(Parser)]
+#[command(name = "coop", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run every variant of a scenario and print a comparison table.
+    Run(run::RunArgs),
+    /// Check a scenario without running it.
+    Validate(run::ValidateArgs),
+    /// Run every variant over many seeds and summarise the final metrics.
+    Sweep(sweep::SweepArgs),
+    /// Tell what a coop MCAP log holds.
+    Inspect(inspect::InspectArgs),
+    /// Print a shell completion script for bash, zsh, fish, elvish or powershell.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff: `coop man > coop.1 && man ./coop.1`).
+    Man,
+}
+
+/// An error with its exit code.
+pub struct Failure {
+    /// Process exit code.
+    pub code: u8,
+    /// One or more lines to print after `error: `.
+    pub message: String,
+}
+
+impl Failure {
+    /// Bad input: exit code 2.
+    pub fn input(message: impl Into<String>) -> Self {
+        Self {
+            code: 2,
+            message: message.into(),
+        }
+    }
+
+    /// A failure while running: exit code 1.
+    pub fn runtime(message: impl Into<String>) -> Self {
+        Self {
+            code: 1,
+            message: message.into(),
+        }
+    }
+
+    /// Interrupted: exit code 130.
+    pub fn interrupted() -> Self {
+        Self {
+            code: 130,
+            message: "interrupted; no output was written".into(),
+        }
+    }
+}
+
+/// Runs the CLI on `args` (the first is the program name) and returns the
+/// exit code: 0 success, 1 a failure while running or writing, 2 bad input
+/// or arguments, 130 interrupted.
+pub fn main<I, T>(args: I) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version print on stdout and succeed; the rest is
+            // bad arguments, exit code 2.
+            let _ = e.print();
+            return u8::try_from(e.exit_code()).unwrap_or(2);
+        }
+    };
+    let result = match output::check_stdout() {
+        Err(f) => Err(f),
+        Ok(()) => dispatch(cli),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(f) => {
+            // An unwritable stderr (`2>/dev/full`) cannot be told; the exit
+            // code still says what happened.
+            let mut err = std::io::stderr().lock();
+            for line in f.message.lines() {
+                let _ = writeln!(err, "error: {line}");
+            }
+            f.code
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Validate(a) => run::validate(a),
+        Command::Sweep(a) => sweep::sweep(a),
+        Command::Inspect(a) => inspect::inspect(a),
+        Command::Completions { shell } => {
+            let mut out = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "coop", &mut out);
+            output::emit(&String::from_utf8_lossy(&out))
+        }
+        Command::Man => {
+            let mut out = Vec::new();
+            clap_mangen::Man::new(Cli::command())
+                .render(&mut out)
+                .map_err(|e| Failure::runtime(format!("cannot render the manual: {e}")))?;
+            output::emit(&String::from_utf8_lossy(&out))
+        }
+    }
+}

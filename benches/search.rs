@@ -180,7 +180,17 @@ fn sweep_throughput(c: &mut Criterion) {
     group.throughput(Throughput::Elements(24));
     for threads in [1usize, 2] {
         group.bench_function(format!("low_uncertainty_24_runs_{threads}_threads"), |b| {
-            b.iter(|| coop_core::sweep(&s, &seeds, None, threads, None).unwrap())
+            b.iter(|| {
+                coop_core::sweep(
+                    &s,
+                    &seeds,
+                    &coop_core::SweepOptions {
+                        threads,
+                        ..Default::default()
+                    },
+                )
+                .unwrap()
+            })
         });
     }
     group.finish();

@@ -2,7 +2,7 @@
 //! per problem that names the key path (and the line where the key stands),
 //! never a panic or a backtrace.
 
-mod common;
+use crate::common;
 
 use coop_core::Scenario;
 

@@ -2,27 +2,16 @@
 //! public API, and the model's invariants as property tests: certainty stays
 //! in [0, 1], vehicles stay in the region, turns stay within the limit.
 
-mod common;
+use crate::common;
 
 use coop_core::geom::{unit, Vec2};
-use coop_core::map::{Grid, GridGeometry, LearningMap, SearchMap};
+use coop_core::map::{Grid, GridGeometry};
 use coop_core::search::cost::c1_cos;
 use coop_core::search::rivaling::{KnownPath, RivalingForce};
 use coop_core::search::terms::{Term, TermInput, C1};
 use coop_core::search::vehicle::{Kinematics, Pose};
 use coop_core::{RunOptions, Scenario};
 use proptest::prelude::*;
-
-#[test]
-fn learning_update_gives_the_chapters_sequence() {
-    let mut m = Grid::new(GridGeometry::new(1.0, 1.0, 1.0), vec![0.0], 0.5, 0.0);
-    let mut seq = vec![m.certainty(0)];
-    for _ in 0..4 {
-        m.visit(0);
-        seq.push(m.certainty(0));
-    }
-    assert_eq!(seq, [0.0, 0.5, 0.75, 0.875, 0.9375]);
-}
 
 fn chapter_force() -> RivalingForce {
     // k1 = 50, alpha = 1 (the chapter), mu_bar = 40, phi_bar = 60, chi_bar = 30,

@@ -2,7 +2,7 @@
 //! validate, inspect, sweep, no partial file after an interrupt, and quiet
 //! output into a closed pipe.
 
-mod common;
+use crate::common;
 
 use std::time::Duration;
 
@@ -219,6 +219,9 @@ fn interrupt_with(signal: &str) {
             s.to_str().unwrap(),
             "--steps",
             "100000000",
+            // Interrupted long before the memory it would need.
+            "--max-memory",
+            "none",
             "-o",
             out.to_str().unwrap(),
         ])
@@ -619,4 +622,118 @@ fn completions_and_the_man_page_come_from_the_cli_itself() {
     let help = String::from_utf8(o.stdout).unwrap();
     assert!(help.contains("0, the default, is one per core"), "{help}");
     assert!(!help.contains("[default: 0]"), "{help}");
+}
+
+#[test]
+fn sweep_grids_cross_every_value_with_every_seed() {
+    let s = common::scenario("high_uncertainty_2.toml");
+    let s = s.to_str().unwrap();
+    let base = ["sweep", s, "--seeds", "0..2", "--steps", "8"];
+    let grid = [
+        "--grid",
+        "planner.ahead_length=10,20,30",
+        "--grid",
+        "vehicles.swath=6,8",
+    ];
+    let o = common::coop_run(&[&base[..], &grid[..], &["--json"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3 * 2 * 2 * 3);
+    assert_eq!(
+        v["grid"]["planner.ahead_length"],
+        serde_json::json!([10, 20, 30])
+    );
+    // Each grid point's rows are the sweep run with that point as --set.
+    let one = common::coop_run(
+        &[
+            &base[..],
+            &[
+                "--set",
+                "planner.ahead_length=20",
+                "--set",
+                "vehicles.swath=8",
+                "--json",
+            ],
+        ]
+        .concat(),
+    );
+    let one: Value = serde_json::from_slice(&one.stdout).unwrap();
+    let point: Vec<&Value> = rows
+        .iter()
+        .filter(|r| r["planner.ahead_length"] == 20 && r["vehicles.swath"] == 8)
+        .collect();
+    let want = one["rows"].as_array().unwrap();
+    assert_eq!(point.len(), want.len());
+    for (a, b) in point.iter().zip(want) {
+        assert_eq!(a["uncertainty_pct"], b["uncertainty_pct"]);
+        assert_eq!((&a["seed"], &a["variant"]), (&b["seed"], &b["variant"]));
+    }
+    let o = common::coop_run(&[&base[..], &grid[..], &["--csv"]].concat());
+    let csv = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        csv.starts_with("seed,variant,planner.ahead_length,vehicles.swath,uncertainty_pct"),
+        "{csv}"
+    );
+    assert_eq!(csv.lines().count(), 1 + 36);
+    // The table: one row per point and variant; constant counts as themselves.
+    let o = common::coop_run(&[&base[..], &grid[..]].concat());
+    let table = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(table.lines().count(), 2 + 18, "{table}");
+    assert!(!table.contains("± 0.00 [8.000, 8.000]"), "{table}");
+    let o = common::coop_run(&[&base[..], &["--grid", "planner.ahead_length="]].concat());
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn runs_that_cannot_fit_in_memory_are_refused_up_front() {
+    let search = common::scenario("high_uncertainty_5.toml");
+    let swarm = common::scenario("swarm_async.toml");
+    for (s, key) in [
+        (&search, "--steps=100000000"),
+        (&swarm, "--steps=100000000"),
+    ] {
+        let started = std::time::Instant::now();
+        let o = common::coop_run(&[
+            "run",
+            s.to_str().unwrap(),
+            key,
+            "--max-memory",
+            "4G",
+            "--json",
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("would hold about") && err.contains("more than the 4.0 GB allowed"),
+            "{err}"
+        );
+        assert!(o.stdout.is_empty());
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "refused before running"
+        );
+    }
+    // A small limit refuses a logged run that fits without the log.
+    let s = search.to_str().unwrap();
+    let o = common::coop_run(&[
+        "run",
+        s,
+        "--steps",
+        "2000",
+        "--max-memory",
+        "60M",
+        "-o",
+        "/dev/null/x.mcap",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = common::coop_run(&["run", s, "--steps", "5", "--max-memory", "none", "--json"]);
+    assert!(o.status.success());
+    let o = common::coop_run(&["run", s, "--steps", "5", "--max-memory", "lots"]);
+    assert_eq!(o.status.code(), Some(2));
 }

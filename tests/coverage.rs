@@ -2,8 +2,6 @@
 //! pattern covers the region in one pass, leaving unsensed only what its
 //! turn zones can miss, and the lawnmower flies the same lanes in order.
 
-mod common;
-
 use coop_core::search::SearchSim;
 use coop_core::Scenario;
 

@@ -3,7 +3,7 @@
 //! thread and several threads give identical bytes; another seed gives
 //! different results.
 
-mod common;
+use crate::common;
 
 use std::io::Cursor;
 
@@ -124,11 +124,36 @@ fn cli_threads_agree(name: &str) {
 #[test]
 fn sweep_rows_do_not_depend_on_threads() {
     let s = Scenario::load(common::SMALL_SEARCH, &[]).unwrap();
-    let seeds: Vec<u64> = (0..6).collect();
-    let a = coop_core::sweep(&s, &seeds, Some(30), 1, None).unwrap();
-    let b = coop_core::sweep(&s, &seeds, Some(30), 2, None).unwrap();
+    // 11 seeds: blocks of 4 seeds a thread, so 3 blocks on 1 thread and 2
+    // on 2 threads; the rows are the same, in the same order.
+    let opts = |threads| coop_core::SweepOptions {
+        steps: Some(30),
+        threads,
+        ..Default::default()
+    };
+    let seeds: Vec<u64> = (0..11).collect();
+    let a = coop_core::sweep(&s, &seeds, &opts(1)).unwrap();
+    let b = coop_core::sweep(&s, &seeds, &opts(2)).unwrap();
     assert_eq!(a, b);
-    assert_eq!(a.len(), 18);
+    assert_eq!(a.len(), 33);
+    let order: Vec<(u64, &str)> = a.iter().map(|r| (r.seed, r.variant.as_str())).collect();
+    assert_eq!(
+        order[..4],
+        [
+            (0, "cooperative"),
+            (0, "standard"),
+            (0, "random"),
+            (1, "cooperative")
+        ]
+    );
+    // Streaming hands over the same rows, and stops when asked.
+    let mut streamed = Vec::new();
+    coop_core::sweep_each(&s, &seeds, &opts(2), |r| {
+        streamed.push(r);
+        streamed.len() < 20
+    })
+    .unwrap();
+    assert_eq!(streamed[..], a[..20]);
     // A sweep row is the same run as `run` with that seed.
     let r = coop_core::run(
         &s,

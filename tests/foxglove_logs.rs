@@ -4,7 +4,7 @@
 //! crates/coop-core/schemas). Channels use schema encoding `jsonschema` and
 //! message encoding `json`; log times are simulated nanoseconds.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

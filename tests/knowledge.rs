@@ -3,7 +3,7 @@
 //! visits gives bit-for-bit the maps, decisions and metrics of one dense map
 //! per vehicle. Any other channel keeps dense maps.
 
-mod common;
+use crate::common;
 
 use coop_core::search::{Knowledge, SearchSim};
 use coop_core::Scenario;

@@ -1,7 +1,7 @@
 //! The open engine: strategies as policies, cost terms by name, and
 //! variants driven from outside through observations and actions.
 
-mod common;
+use crate::common;
 
 use coop_core::search::cost::j_s1;
 use coop_core::search::{SearchOptions, SearchSim};

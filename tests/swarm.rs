@@ -18,7 +18,7 @@
 //! - every impossible scenario value is refused, naming its key, never a panic,
 //!   and `coop run` exits with code 2.
 
-mod common;
+use crate::common;
 
 use coop_core::record::{Column, Topic, VariantResult};
 use coop_core::{run, RunOptions, Scenario};

@@ -1,5 +1,4 @@
 //! Helpers shared by the integration tests.
-#![allow(dead_code)] // each test crate uses its own subset
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -27,42 +26,12 @@ pub fn coop_run(args: &[&str]) -> Output {
     coop().args(args).output().expect("coop runs")
 }
 
-/// A fresh temporary directory.
-pub fn tempdir() -> tempfile_lite::TempDir {
-    tempfile_lite::TempDir::new()
-}
-
-/// A minimal temporary directory (the tests avoid extra dependencies).
-pub mod tempfile_lite {
-    use std::path::{Path, PathBuf};
-    use std::sync::atomic::{AtomicU64, Ordering};
-
-    static N: AtomicU64 = AtomicU64::new(0);
-
-    /// Removed on drop.
-    pub struct TempDir(PathBuf);
-
-    impl TempDir {
-        pub fn new() -> Self {
-            let p = std::env::temp_dir().join(format!(
-                "coop-test-{}-{}",
-                std::process::id(),
-                N.fetch_add(1, Ordering::SeqCst)
-            ));
-            std::fs::create_dir_all(&p).expect("temp dir");
-            Self(p)
-        }
-
-        pub fn path(&self) -> &Path {
-            &self.0
-        }
-    }
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
+/// A fresh temporary directory, removed on drop.
+pub fn tempdir() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("coop-test-")
+        .tempdir()
+        .expect("temp dir")
 }
 
 /// A small but complete search scenario, valid as it is.

@@ -12,6 +12,7 @@
 
 mod inspect;
 mod output;
+mod progress;
 mod run;
 mod sweep;
 
@@ -45,6 +46,55 @@ enum Command {
     },
     /// Print the manual page (roff: `coop man > coop.1 && man ./coop.1`).
     Man,
+}
+
+/// The memory this process may still use, in bytes: the kernel's
+/// `MemAvailable`, or the cgroup's limit less its usage where that is
+/// lower (a container). `None` where neither can be read (not Linux).
+pub fn available_memory() -> Option<u64> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok();
+    let available = meminfo.as_deref().and_then(|m| {
+        m.lines()
+            .find_map(|l| l.strip_prefix("MemAvailable:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+            .map(|kb| kb * 1024)
+    });
+    let read = |p: &str| std::fs::read_to_string(p).ok()?.trim().parse::<u64>().ok();
+    let cgroup = match (
+        read("/sys/fs/cgroup/memory.max"),
+        read("/sys/fs/cgroup/memory.current"),
+    ) {
+        (Some(max), Some(cur)) => Some(max.saturating_sub(cur)),
+        _ => None,
+    };
+    match (available, cgroup) {
+        (Some(a), Some(c)) => Some(a.min(c)),
+        (a, c) => a.or(c),
+    }
+}
+
+/// Parses a memory size: `8G`, `512M`, `1.5GB`, `300000000`; `none` (no
+/// limit) is `u64::MAX`.
+pub fn parse_memory(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    if t.eq_ignore_ascii_case("none") {
+        return Ok(u64::MAX);
+    }
+    let upper = t.to_ascii_uppercase();
+    let body = upper.trim_end_matches('B').trim_end_matches('I');
+    let (num, scale) = match body.chars().last() {
+        Some('K') => (&body[..body.len() - 1], 1e3),
+        Some('M') => (&body[..body.len() - 1], 1e6),
+        Some('G') => (&body[..body.len() - 1], 1e9),
+        Some('T') => (&body[..body.len() - 1], 1e12),
+        _ => (body, 1.0),
+    };
+    match num.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok((v * scale) as u64),
+        _ => Err(format!(
+            "`{s}` is not a memory size: give bytes or a size such as 512M or 8G, or `none`"
+        )),
+    }
 }
 
 /// An error with its exit code.

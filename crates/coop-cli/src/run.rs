@@ -1,6 +1,6 @@
 //! `coop run` and `coop validate`.
 
-use std::io::{BufWriter, IsTerminal};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -10,6 +10,7 @@ use coop_core::record::file::{self, AtomicFile, Tracked, WriteError};
 use coop_core::{RunError, RunOptions, Scenario};
 
 use crate::output;
+use crate::progress::Bar;
 use crate::Failure;
 
 /// Arguments shared by the commands that load a scenario.
@@ -42,6 +43,10 @@ pub struct RunArgs {
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Refuse a run estimated to need more memory than this (e.g. 8G, or
+    /// `none`); the default is the memory the machine has available.
+    #[arg(long, value_name = "SIZE", value_parser = crate::parse_memory)]
+    pub max_memory: Option<u64>,
 }
 
 /// `coop validate`.
@@ -53,6 +58,12 @@ pub struct ValidateArgs {
 
 /// Reads and validates a scenario, naming the file in every problem.
 pub fn load(args: &ScenarioArgs) -> Result<Scenario, Failure> {
+    load_with(args, &[])
+}
+
+/// [`load`] with `extra` overrides applied after `--set`'s (a sweep's
+/// `--grid` point).
+pub fn load_with(args: &ScenarioArgs, extra: &[(String, String)]) -> Result<Scenario, Failure> {
     let path = &args.scenario;
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure::input(format!("cannot read scenario {}: {e}", path.display())))?;
@@ -63,6 +74,7 @@ pub fn load(args: &ScenarioArgs) -> Result<Scenario, Failure> {
                 .map_err(|e| Failure::input(format!("--set {s}: {}", e.problems[0].message)))?,
         );
     }
+    overrides.extend_from_slice(extra);
     let mut scenario = Scenario::load(&text, &overrides).map_err(|e| {
         let lines: Vec<String> = e
             .problems
@@ -107,13 +119,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let cancel = interrupt_flag();
     let steps = args.steps.unwrap_or_else(|| scenario.steps());
     let total = steps * scenario.variant_names().len() as u64;
-    let bar = progress_bar(total);
+    let bar = Bar::new(total, "steps");
     let bar_ref = bar.as_ref();
     let progress = move |done: u64, _total: u64| {
         if let Some(b) = bar_ref {
-            if done % 64 == 0 || done == total {
-                b.set_position(done);
-            }
+            b.set(done);
         }
     };
     let opts = RunOptions {
@@ -124,10 +134,15 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         cancel: Some(&cancel),
         progress: Some(&progress),
         policies: &[],
+        max_memory: match args.max_memory {
+            Some(u64::MAX) => None,
+            Some(limit) => Some(limit),
+            None => crate::available_memory(),
+        },
     };
     let result = coop_core::run(&scenario, &opts);
     if let Some(b) = &bar {
-        b.finish_and_clear();
+        b.finish();
     }
     let result = match result {
         Ok(r) => r,
@@ -171,19 +186,6 @@ pub fn write_atomically(
     })
 }
 
-fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {
-    // Only worth a bar when a person is watching a long run.
-    if !std::io::stderr().is_terminal() || total < 20_000 {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new(total);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    Some(bar)
-}
-
 /// Whether `a` and `b` name the same existing file (through links or
 /// different spellings of the path).
 fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
@@ -216,6 +218,7 @@ pub fn run_failure(e: RunError) -> Failure {
         )),
         e @ (RunError::Steps(_)
         | RunError::Seed(_)
+        | RunError::Memory { .. }
         | RunError::Threads { .. }
         | RunError::Policy { .. }) => Failure::input(e.to_string()),
     }

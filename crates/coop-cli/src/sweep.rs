@@ -1,11 +1,17 @@
-//! `coop sweep`: every variant over many seeds, summarised.
+//! `coop sweep`: every variant over many seeds, and over a grid of
+//! parameter values, summarised. Rows stream out as blocks of runs finish
+//! (`--csv`, `--json`), and the summary keeps running sums, so memory does
+//! not grow with the number of seeds.
+
+use std::io::{BufWriter, ErrorKind, Write};
 
 use clap::Args;
+use coop_core::{Scenario, SweepOptions, SweepRow};
 use serde_json::{json, Value};
-use stats::Stats;
 
 use crate::output::{self, align, cell};
-use crate::run::{interrupt_flag, load, run_failure, ScenarioArgs};
+use crate::progress::Bar;
+use crate::run::{interrupt_flag, load_with, run_failure, ScenarioArgs};
 use crate::Failure;
 
 /// `coop sweep`.
@@ -16,6 +22,10 @@ pub struct SweepArgs {
     /// Seeds: a range `A..B` (B excluded) or a list `1,5,9`.
     #[arg(long, default_value = "0..20")]
     pub seeds: String,
+    /// Sweep a key over values, e.g. --grid planner.ahead_length=10,20,30
+    /// (repeatable: every combination runs, with every seed).
+    #[arg(long = "grid", value_name = "KEY=V1,V2,...")]
+    pub grid: Vec<String>,
     /// Number of steps (default: the scenario's `steps`).
     #[arg(long)]
     pub steps: Option<u64>,
@@ -25,7 +35,7 @@ pub struct SweepArgs {
     /// Print every row as CSV instead of the summary.
     #[arg(long, conflicts_with = "json")]
     pub csv: bool,
-    /// Print rows and summary as one JSON object.
+    /// Print every row as one JSON object.
     #[arg(long)]
     pub json: bool,
 }
@@ -59,134 +69,431 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
         .collect()
 }
 
-mod stats {
-    /// Mean, sample standard deviation, min and max.
-    #[derive(Default)]
-    pub struct Stats {
-        pub values: Vec<f64>,
+/// The most grid points a sweep may have.
+const MAX_GRID_POINTS: usize = 100_000;
+
+/// Splits `v1,v2,...` at the commas outside brackets, braces and quotes,
+/// so that `[1, 2],[3, 4]` is two TOML arrays.
+fn split_values(s: &str) -> Vec<&str> {
+    let (mut depth, mut quote, mut start) = (0i32, None, 0);
+    let mut out = Vec::new();
+    for (i, c) in s.char_indices() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => depth -= 1,
+            (None, ',') if depth == 0 => {
+                out.push(s[start..i].trim());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(s[start..].trim());
+    out
+}
+
+/// The `--grid` axes: key and values, in the order given.
+fn parse_grid(args: &[String]) -> Result<Vec<(String, Vec<String>)>, Failure> {
+    let mut axes: Vec<(String, Vec<String>)> = Vec::new();
+    let mut points = 1usize;
+    for a in args {
+        let (key, values) = coop_core::scenario::parse_override(a)
+            .map_err(|_| Failure::input(format!("--grid {a}: must look like KEY=V1,V2,...")))?;
+        if axes.iter().any(|(k, _)| *k == key) {
+            return Err(Failure::input(format!("--grid {key}: given twice")));
+        }
+        let values: Vec<String> = split_values(&values)
+            .into_iter()
+            .map(str::to_owned)
+            .collect();
+        if values.iter().any(String::is_empty) {
+            return Err(Failure::input(format!("--grid {a}: a value is empty")));
+        }
+        points = points.saturating_mul(values.len());
+        if points > MAX_GRID_POINTS {
+            return Err(Failure::input(format!(
+                "--grid: more than {MAX_GRID_POINTS} combinations; sweep fewer values"
+            )));
+        }
+        axes.push((key, values));
+    }
+    Ok(axes)
+}
+
+/// A `--grid` value as JSON: its TOML value (`10` is a number), or the
+/// bare word as a string, as `--set` reads it.
+fn value_json(raw: &str) -> Value {
+    toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|t| t.get("v").cloned())
+        .and_then(|v| serde_json::to_value(v).ok())
+        .unwrap_or_else(|| json!(raw))
+}
+
+/// Every combination of the axes' values, the last axis fastest.
+fn grid_points(axes: &[(String, Vec<String>)]) -> Vec<Vec<(String, String)>> {
+    let mut points = vec![Vec::new()];
+    for (key, values) in axes {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                values.iter().map(move |v| {
+                    let mut q: Vec<(String, String)> = p.clone();
+                    q.push((key.clone(), v.clone()));
+                    q
+                })
+            })
+            .collect();
+    }
+    points
+}
+
+/// Running mean, sample standard deviation, min and max of one column.
+#[derive(Clone, Default)]
+struct Stats {
+    n: u64,
+    sum: f64,
+    /// Welford's running mean and sum of squared deviations, for the sd.
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+    integers: bool,
+}
+
+impl Stats {
+    fn push(&mut self, x: f64, integer: bool) {
+        if self.n == 0 {
+            (self.min, self.max, self.integers) = (x, x, true);
+        }
+        self.n += 1;
+        self.sum += x;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+        self.integers &= integer;
     }
 
-    impl Stats {
-        pub fn mean(&self) -> f64 {
-            self.values.iter().sum::<f64>() / self.values.len() as f64
+    fn cell(&self) -> String {
+        if self.n == 0 {
+            return "-".into();
         }
-        pub fn sd(&self) -> f64 {
-            let n = self.values.len();
-            if n < 2 {
-                return 0.0;
+        if self.min == self.max {
+            // A constant column (a count, a fixed setting) is its value.
+            return if self.integers {
+                format!("{}", self.min)
+            } else {
+                cell(&json!(self.min))
+            };
+        }
+        let sd = if self.n < 2 {
+            0.0
+        } else {
+            (self.m2 / (self.n - 1) as f64).sqrt()
+        };
+        format!(
+            "{:.2} ± {:.2} [{}, {}]",
+            self.sum / self.n as f64,
+            sd,
+            cell(&json!(self.min)),
+            cell(&json!(self.max))
+        )
+    }
+}
+
+/// Where rows go as they come.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Sink {
+    Csv,
+    Json,
+    Table,
+}
+
+/// Standard output, buffered; a reader that went away ends the output
+/// quietly (as in `emit`), any other error is a failure.
+struct Out<W: Write> {
+    w: W,
+    gone: bool,
+    error: Option<std::io::Error>,
+}
+
+impl<W: Write> Out<W> {
+    fn put(&mut self, text: &str) -> bool {
+        if self.gone || self.error.is_some() {
+            return false;
+        }
+        match self.w.write_all(text.as_bytes()) {
+            Ok(()) => true,
+            Err(e) if e.kind() == ErrorKind::BrokenPipe => {
+                self.gone = true;
+                false
             }
-            let m = self.mean();
-            (self.values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+            Err(e) => {
+                self.error = Some(e);
+                false
+            }
         }
-        pub fn min(&self) -> f64 {
-            self.values.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    fn finish(mut self) -> Result<(), Failure> {
+        if !self.gone && self.error.is_none() {
+            if let Err(e) = self.w.flush() {
+                if e.kind() != ErrorKind::BrokenPipe {
+                    self.error = Some(e);
+                }
+            }
         }
-        pub fn max(&self) -> f64 {
-            self.values
-                .iter()
-                .copied()
-                .fold(f64::NEG_INFINITY, f64::max)
+        match self.error {
+            Some(e) => Err(Failure::runtime(format!("cannot write to stdout: {e}"))),
+            None => Ok(()),
         }
     }
 }
 
 pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
-    let scenario = load(&args.scenario)?;
+    let axes = parse_grid(&args.grid)?;
+    let points = grid_points(&axes);
+    let scenarios = points
+        .iter()
+        .map(|p| load_with(&args.scenario, p))
+        .collect::<Result<Vec<Scenario>, Failure>>()?;
+    let scenario = &scenarios[0];
     let seeds = parse_seeds(&args.seeds).map_err(Failure::input)?;
     if args.steps == Some(0) {
         return Err(Failure::input("--steps must be >= 1 (got 0)"));
     }
     let cancel = interrupt_flag();
-    let rows = match coop_core::sweep(&scenario, &seeds, args.steps, args.threads, Some(&cancel)) {
-        Ok(r) => r,
-        Err(e) => return Err(run_failure(e)),
-    };
-    let mut keys: Vec<String> = Vec::new();
-    for r in &rows {
-        for k in r.metrics.keys() {
-            if !keys.contains(k) {
-                keys.push(k.clone());
-            }
-        }
-    }
     let variants = scenario.variant_names();
-    let mut stats: Vec<Vec<Stats>> = variants
+    let steps_each: Vec<u64> = scenarios
         .iter()
-        .map(|_| keys.iter().map(|_| Stats::default()).collect())
+        .map(|s| args.steps.unwrap_or_else(|| s.steps()))
         .collect();
-    for r in &rows {
-        let vi = variants
-            .iter()
-            .position(|v| *v == r.variant)
-            .expect("row of a known variant");
-        for (ki, k) in keys.iter().enumerate() {
-            if let Some(x) = r.metrics.get(k).and_then(Value::as_f64) {
-                stats[vi][ki].values.push(x);
+    let per_seed: u64 = steps_each.iter().sum::<u64>() * variants.len() as u64;
+    let bar = Bar::new(per_seed.saturating_mul(seeds.len() as u64), "steps");
+    let grid_keys: Vec<&str> = axes.iter().map(|(k, _)| k.as_str()).collect();
+    let mut out = Out {
+        w: BufWriter::new(std::io::stdout().lock()),
+        gone: false,
+        error: None,
+    };
+    let sink = if args.csv {
+        Sink::Csv
+    } else if args.json {
+        Sink::Json
+    } else {
+        Sink::Table
+    };
+    if sink == Sink::Json {
+        let mut head = format!(
+            "{{\"scenario\":{},\"seeds\":{}",
+            json!(scenario.name()),
+            json!(seeds)
+        );
+        if !axes.is_empty() {
+            let grid: serde_json::Map<String, Value> = axes
+                .iter()
+                .map(|(k, vs)| (k.clone(), vs.iter().map(|v| value_json(v)).collect()))
+                .collect();
+            head.push_str(&format!(",\"grid\":{}", Value::Object(grid)));
+        }
+        head.push_str(",\"rows\":[");
+        out.put(&head);
+    }
+    // Metric columns: those of the first seed's rows (they do not depend
+    // on the seed), in order of first appearance; the CSV header waits
+    // for them.
+    let mut keys: Option<Vec<String>> = None;
+    let mut waiting: Vec<SweepRow> = Vec::new();
+    let mut stats: Vec<Vec<Vec<Stats>>> = vec![vec![Vec::new(); variants.len()]; points.len()];
+    let mut rows_out = 0u64;
+    let bar_ref = bar.as_ref();
+    let mut done_before = 0u64;
+    for (pi, (point, sc)) in points.iter().zip(&scenarios).enumerate() {
+        let base = done_before;
+        let progress = move |done: u64, _total: u64| {
+            if let Some(b) = bar_ref {
+                b.set(base + done);
             }
+        };
+        let opts = SweepOptions {
+            steps: args.steps,
+            threads: args.threads,
+            cancel: Some(&cancel),
+            progress: Some(&progress),
+        };
+        let stats = &mut stats[pi];
+        let mut emit = |r: &SweepRow, keys: &[String], out: &mut Out<_>| -> bool {
+            let vi = variants.iter().position(|v| *v == r.variant).unwrap_or(0);
+            let st = &mut stats[vi];
+            st.resize(keys.len(), Stats::default());
+            for (ki, k) in keys.iter().enumerate() {
+                if let Some(x) = r.metrics.get(k).and_then(|v| v.as_f64().map(|x| (x, v))) {
+                    st[ki].push(x.0, x.1.is_u64() || x.1.is_i64());
+                }
+            }
+            match sink {
+                Sink::Table => true,
+                Sink::Csv => {
+                    let mut line = format!("{},{}", r.seed, output::csv_field(&r.variant));
+                    for (_, v) in point {
+                        line.push(',');
+                        line.push_str(&output::csv_field(v));
+                    }
+                    for k in keys {
+                        line.push(',');
+                        if let Some(v) = r.metrics.get(k) {
+                            line.push_str(&v.to_string());
+                        }
+                    }
+                    line.push('\n');
+                    out.put(&line)
+                }
+                Sink::Json => {
+                    let mut o = serde_json::Map::new();
+                    o.insert("seed".into(), json!(r.seed));
+                    o.insert("variant".into(), json!(r.variant));
+                    for (k, v) in point {
+                        o.insert(k.clone(), value_json(v));
+                    }
+                    for (k, v) in &r.metrics {
+                        o.insert(k.clone(), v.clone());
+                    }
+                    let sep = if rows_out == 0 { "" } else { "," };
+                    rows_out += 1;
+                    out.put(&format!("{sep}{}", Value::Object(o)))
+                }
+            }
+        };
+        let result = coop_core::sweep_each(sc, &seeds, &opts, |r| {
+            if let Some(k) = &keys {
+                return emit(&r, k, &mut out);
+            }
+            waiting.push(r);
+            if waiting.len() < variants.len() {
+                return true;
+            }
+            let mut k: Vec<String> = Vec::new();
+            for row in &waiting {
+                for name in row.metrics.keys() {
+                    if !k.contains(name) {
+                        k.push(name.clone());
+                    }
+                }
+            }
+            if sink == Sink::Csv {
+                let mut header = String::from("seed,variant");
+                for name in grid_keys
+                    .iter()
+                    .copied()
+                    .chain(k.iter().map(String::as_str))
+                {
+                    header.push(',');
+                    header.push_str(&output::csv_field(name));
+                }
+                header.push('\n');
+                out.put(&header);
+            }
+            let go = waiting.iter().all(|row| emit(row, &k, &mut out));
+            keys = Some(k);
+            go
+        });
+        if let Err(e) = result {
+            if let Some(b) = &bar {
+                b.finish();
+            }
+            return Err(run_failure(e));
+        }
+        done_before += steps_each[pi] * variants.len() as u64 * seeds.len() as u64;
+        if out.gone || out.error.is_some() {
+            break;
         }
     }
-    let mut out = String::new();
-    if args.csv {
-        let header: Vec<String> = keys.iter().map(|k| output::csv_field(k)).collect();
-        out.push_str(&format!("seed,variant,{}\n", header.join(",")));
-        for r in &rows {
-            let vals: Vec<String> = keys
-                .iter()
-                .map(|k| r.metrics.get(k).map(|v| v.to_string()).unwrap_or_default())
-                .collect();
-            out.push_str(&format!(
-                "{},{},{}\n",
-                r.seed,
-                output::csv_field(&r.variant),
-                vals.join(",")
-            ));
+    let keys = keys.unwrap_or_default();
+    if let Some(b) = &bar {
+        b.finish();
+    }
+    match sink {
+        Sink::Json => {
+            out.put("]}\n");
         }
-    } else if args.json {
-        let rows_json: Vec<Value> = rows
-            .iter()
-            .map(|r| {
-                let mut o = serde_json::Map::new();
-                o.insert("seed".into(), json!(r.seed));
-                o.insert("variant".into(), json!(r.variant));
-                for (k, v) in &r.metrics {
-                    o.insert(k.clone(), v.clone());
+        Sink::Csv => {}
+        Sink::Table => {
+            let mut text = format!(
+                "{} ({}), {} seeds ({}), mean ± sd [min, max]\n",
+                scenario.name(),
+                scenario.kind(),
+                seeds.len(),
+                args.seeds
+            );
+            let mut table = vec![std::iter::once("variant".to_owned())
+                .chain(grid_keys.iter().map(|k| (*k).to_owned()))
+                .chain(keys.iter().cloned())
+                .collect::<Vec<_>>()];
+            for (pi, point) in points.iter().enumerate() {
+                for (vi, v) in variants.iter().enumerate() {
+                    let mut row = vec![v.clone()];
+                    row.extend(point.iter().map(|(_, value)| value.clone()));
+                    let st = &stats[pi][vi];
+                    for ki in 0..keys.len() {
+                        row.push(st.get(ki).map_or_else(|| "-".into(), Stats::cell));
+                    }
+                    table.push(row);
                 }
-                Value::Object(o)
+            }
+            text.push_str(&align(&table));
+            out.put(&text);
+        }
+    }
+    out.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_values_split_outside_brackets_and_quotes() {
+        assert_eq!(split_values("10, 20,30"), ["10", "20", "30"]);
+        assert_eq!(split_values("[1, 2],[3, 4]"), ["[1, 2]", "[3, 4]"]);
+        assert_eq!(split_values("\"a,b\",c"), ["\"a,b\"", "c"]);
+    }
+
+    #[test]
+    fn grid_points_run_the_last_axis_fastest() {
+        let axes = vec![
+            ("a".to_owned(), vec!["1".to_owned(), "2".to_owned()]),
+            ("b".to_owned(), vec!["x".to_owned(), "y".to_owned()]),
+        ];
+        let p = grid_points(&axes);
+        let flat: Vec<String> = p
+            .iter()
+            .map(|q| {
+                q.iter()
+                    .map(|(_, v)| v.as_str())
+                    .collect::<Vec<_>>()
+                    .join("")
             })
             .collect();
-        out = format!(
-            "{}\n",
-            json!({"scenario": scenario.name(), "seeds": seeds, "rows": rows_json})
-        );
-    } else {
-        out.push_str(&format!(
-            "{} ({}), {} seeds ({}), mean ± sd [min, max]\n",
-            scenario.name(),
-            scenario.kind(),
-            seeds.len(),
-            args.seeds
-        ));
-        let mut table = vec![std::iter::once("variant".to_owned())
-            .chain(keys.iter().cloned())
-            .collect::<Vec<_>>()];
-        for (vi, v) in variants.iter().enumerate() {
-            let mut row = vec![v.clone()];
-            for s in &stats[vi] {
-                row.push(if s.values.is_empty() {
-                    "-".into()
-                } else {
-                    format!(
-                        "{:.2} ± {:.2} [{}, {}]",
-                        s.mean(),
-                        s.sd(),
-                        cell(&json!(s.min())),
-                        cell(&json!(s.max()))
-                    )
-                });
-            }
-            table.push(row);
-        }
-        out.push_str(&align(&table));
+        assert_eq!(flat, ["1x", "1y", "2x", "2y"]);
+        assert_eq!(grid_points(&[]), vec![Vec::<(String, String)>::new()]);
     }
-    crate::output::emit(&out)
+
+    #[test]
+    fn constant_columns_print_their_value() {
+        let mut s = Stats::default();
+        for _ in 0..3 {
+            s.push(8000.0, true);
+        }
+        assert_eq!(s.cell(), "8000");
+        let mut s = Stats::default();
+        for x in [1.0, 2.0, 3.0, 4.0] {
+            s.push(x, false);
+        }
+        assert_eq!(s.cell(), "2.50 ± 1.29 [1.000, 4.000]");
+    }
 }

@@ -12,7 +12,7 @@
 //! is not.
 
 use coop_core::rng::Stream;
-use coop_core::{sweep, Scenario, SweepRow};
+use coop_core::{sweep, Scenario, SweepOptions, SweepRow};
 
 fn stats(v: &mut [f64]) -> (f64, f64, f64, f64) {
     v.sort_by(f64::total_cmp);
@@ -149,11 +149,29 @@ fn scan(cases: u64) {
              [variants.a]\nbeta = {beta}\neta = {eta}\ngain = {gain}\nbound = {b}\n"
         );
         let sc = Scenario::load(&text, &[]).expect("scan scenarios are valid");
-        let first = sweep(&sc, &[case], Some(1), 1, None).expect("runs");
+        let first = sweep(
+            &sc,
+            &[case],
+            &SweepOptions {
+                steps: Some(1),
+                threads: 1,
+                ..Default::default()
+            },
+        )
+        .expect("runs");
         let bound = num(&first[0], "theorem1_bound").expect("g_f, partial, stationary");
         let allowance = bound + (b * (n - 2)) as f64;
         let steps = allowance.ceil() as u64 + 2 * b + 2;
-        let r = &sweep(&sc, &[case], Some(steps), 1, None).expect("runs")[0];
+        let r = &sweep(
+            &sc,
+            &[case],
+            &SweepOptions {
+                steps: Some(steps),
+                threads: 1,
+                ..Default::default()
+            },
+        )
+        .expect("runs")[0];
         let conv = num(r, "convergence_step").unwrap_or(f64::INFINITY);
         if conv > bound {
             over += 1;
@@ -212,7 +230,7 @@ fn main() {
         title = format!("{title} {a}");
     }
     println!("{title}, seeds 0..{seeds}, {} steps", sc.steps());
-    let rows = sweep(&sc, &seed_list, None, 0, None).expect("sweep");
+    let rows = sweep(&sc, &seed_list, &SweepOptions::default()).expect("sweep");
     report("seeded walk (initial.generator = \"walk\")", &rows);
 
     if o.initial.origin.is_some() || o.formation.is_some() {
@@ -229,7 +247,7 @@ fn main() {
         over.push(("initial.generator".to_owned(), "\"given\"".to_owned()));
         over.push(("initial.positions".to_owned(), pos));
         let sc = Scenario::load(&text, &over).expect("uniform positions load");
-        uniform_rows.extend(sweep(&sc, &[seed], None, 0, None).expect("sweep"));
+        uniform_rows.extend(sweep(&sc, &[seed], &SweepOptions::default()).expect("sweep"));
     }
     report(
         &format!("uniform in a square of side {side:.2}, pairs > d only"),

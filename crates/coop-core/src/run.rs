@@ -31,6 +31,10 @@ pub struct RunOptions<'a> {
     /// Policies that drive search variants, by variant name: each replaces
     /// that variant's own strategy for the run.
     pub policies: &'a [(&'a str, &'a dyn crate::search::Decider)],
+    /// Refuse, before anything runs, a run whose [`memory_estimate`] is
+    /// above this many bytes (none: no limit). The CLI and the Python
+    /// module set it to the memory the machine has available.
+    pub max_memory: Option<u64>,
 }
 
 /// Why a run stopped.
@@ -53,6 +57,26 @@ pub enum RunError {
     /// The step count is zero or above the limit.
     #[error("steps must be in 1..={max} (got {0})", max = crate::scenario::search::MAX_STEPS)]
     Steps(u64),
+    /// The run would need more memory than allowed.
+    #[error(
+        "this run would hold about {} in memory (`steps` = {steps} x {variants} variants: \
+         the per-step series and positions{}), more than the {} allowed \
+         (the memory available; --max-memory / max_memory= sets the limit): \
+         lower `steps`, run fewer variants, or split the run",
+        human_bytes(*estimate), if *log { " and the log's messages" } else { "" }, human_bytes(*limit)
+    )]
+    Memory {
+        /// Estimated bytes.
+        estimate: u64,
+        /// The limit, bytes.
+        limit: u64,
+        /// Steps asked for.
+        steps: u64,
+        /// Variants run.
+        variants: usize,
+        /// Whether log messages were asked for.
+        log: bool,
+    },
     /// A policy failed or gave actions that cannot be flown.
     #[error("variant `{variant}`: {message}")]
     Policy {
@@ -150,6 +174,50 @@ fn run_one(
     }
 }
 
+/// Bytes in words: `1.3 GB`, `512 MB`.
+pub fn human_bytes(b: u64) -> String {
+    let b = b as f64;
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else if b >= 1e6 {
+        format!("{:.0} MB", b / 1e6)
+    } else {
+        format!("{:.0} kB", b / 1e3)
+    }
+}
+
+/// Roughly the memory a run of `steps` steps holds at its end, in bytes:
+/// what grows with the step count (each variant's metric series and
+/// positions, and with `log` its log messages, held until the log is
+/// written), from per-step costs measured on the shipped scenarios (see
+/// docs/performance.md, "Memory"). A guide for refusing runs that cannot
+/// fit, not an account: it may be off by a factor of two either way.
+pub fn memory_estimate(scenario: &Scenario, steps: u64, log: bool) -> u64 {
+    let per_variant_step: f64 = match scenario {
+        Scenario::Search(o) => {
+            let n = f64::from(o.vehicles.count);
+            let mut b = 100.0 + 150.0 * n;
+            if log {
+                let cells = (o.region.width / o.region.cell_size).ceil()
+                    * (o.region.height / o.region.cell_size).ceil();
+                b += 300.0 + 3600.0 * n + 1.4 * cells / o.record.map_every.max(1) as f64;
+            }
+            b
+        }
+        Scenario::Swarm(o) => {
+            let n = f64::from(o.swarm.members);
+            let m = f64::from(o.swarm.dimensions);
+            let mut b = 100.0 + (16.0 + 110.0 * m) * n;
+            if log {
+                b += 300.0 + 1500.0 * n;
+            }
+            b
+        }
+    };
+    let total = per_variant_step * (steps as f64 + 1.0) * scenario.variant_names().len() as f64;
+    total.min(u64::MAX as f64) as u64
+}
+
 /// Runs every variant of `scenario`.
 pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
     let seed = check_seed(opts.seed.unwrap_or_else(|| scenario.seed()))?;
@@ -158,6 +226,18 @@ pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunE
         return Err(RunError::Steps(steps));
     }
     let names = scenario.variant_names();
+    if let Some(limit) = opts.max_memory {
+        let estimate = memory_estimate(scenario, steps, opts.log);
+        if estimate > limit {
+            return Err(RunError::Memory {
+                estimate,
+                limit,
+                steps,
+                variants: names.len(),
+                log: opts.log,
+            });
+        }
+    }
     let ctl = Control {
         log: opts.log,
         cancel: opts.cancel,
@@ -192,16 +272,51 @@ pub struct SweepRow {
     pub metrics: IndexMap<String, Value>,
 }
 
-/// Runs every variant of `scenario` for each seed, `threads` at a time.
-/// Rows come in (seed order, variant order) whatever the thread count.
+/// How to run a sweep.
+#[derive(Clone, Copy, Default)]
+pub struct SweepOptions<'a> {
+    /// Step count (default: the scenario's).
+    pub steps: Option<u64>,
+    /// Worker threads (0: one per core). Rows do not depend on it.
+    pub threads: usize,
+    /// Set to stop the sweep early with [`RunError::Cancelled`].
+    pub cancel: Option<&'a AtomicBool>,
+    /// Called as steps complete: (steps done, steps in total) over every
+    /// seed and variant.
+    pub progress: Option<&'a ProgressFn<'a>>,
+}
+
+/// Runs every variant of `scenario` for each seed and collects the rows,
+/// in (seed order, variant order) whatever the thread count.
 pub fn sweep(
     scenario: &Scenario,
     seeds: &[u64],
-    steps: Option<u64>,
-    threads: usize,
-    cancel: Option<&AtomicBool>,
+    opts: &SweepOptions<'_>,
 ) -> Result<Vec<SweepRow>, RunError> {
-    let steps = steps.unwrap_or_else(|| scenario.steps());
+    let mut rows = Vec::new();
+    sweep_each(scenario, seeds, opts, |r| {
+        rows.push(r);
+        true
+    })?;
+    Ok(rows)
+}
+
+/// Seeds run at once per worker thread: rows are handed over block by
+/// block, so a sweep of millions of seeds holds a few blocks of rows, and
+/// a block's slowest run idles the other threads only briefly.
+const SEEDS_PER_THREAD: usize = 4;
+
+/// Runs every variant of `scenario` for each seed, handing each row to
+/// `on_row` in (seed order, variant order) whatever the thread count, as
+/// blocks of runs finish; only a block of rows is held at a time. `on_row`
+/// returns false to stop the sweep (which then returns `Ok`).
+pub fn sweep_each(
+    scenario: &Scenario,
+    seeds: &[u64],
+    opts: &SweepOptions<'_>,
+    mut on_row: impl FnMut(SweepRow) -> bool,
+) -> Result<(), RunError> {
+    let steps = opts.steps.unwrap_or_else(|| scenario.steps());
     if steps == 0 || steps > crate::scenario::search::MAX_STEPS {
         return Err(RunError::Steps(steps));
     }
@@ -209,27 +324,92 @@ pub fn sweep(
         return Err(RunError::Seed(s));
     }
     let names = scenario.variant_names();
-    let jobs: Vec<(u64, &String)> = seeds
-        .iter()
-        .flat_map(|&s| names.iter().map(move |n| (s, n)))
-        .collect();
+    let pool = pool(opts.threads)?;
     let ctl = Control {
         log: false,
-        cancel,
-        progress: None,
+        cancel: opts.cancel,
+        progress: opts.progress,
         done: AtomicU64::new(0),
-        total: 0,
+        total: steps
+            .saturating_mul(names.len() as u64)
+            .saturating_mul(seeds.len() as u64),
     };
-    pool(threads)?.install(|| {
-        jobs.par_iter()
-            .map(|&(seed, name)| {
-                let r = run_one(scenario, name, seed, steps, &ctl, &[])?;
-                Ok(SweepRow {
-                    seed,
-                    variant: name.clone(),
-                    metrics: r.final_metrics,
+    let block = pool.current_num_threads().max(1) * SEEDS_PER_THREAD;
+    for chunk in seeds.chunks(block) {
+        let jobs: Vec<(u64, &String)> = chunk
+            .iter()
+            .flat_map(|&s| names.iter().map(move |n| (s, n)))
+            .collect();
+        let rows = pool.install(|| {
+            jobs.par_iter()
+                .map(|&(seed, name)| {
+                    let r = run_one(scenario, name, seed, steps, &ctl, &[])?;
+                    Ok(SweepRow {
+                        seed,
+                        variant: name.clone(),
+                        metrics: r.final_metrics,
+                    })
                 })
-            })
-            .collect()
-    })
+                .collect::<Result<Vec<_>, RunError>>()
+        })?;
+        for r in rows {
+            if !on_row(r) {
+                return Ok(());
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SWARM: &str =
+        "kind = \"swarm\"\nsteps = 10\n[swarm]\nmembers = 4\n[variants.a]\n[variants.b]\n";
+
+    #[test]
+    fn the_memory_estimate_grows_with_steps_variants_and_the_log() {
+        let s = Scenario::load(SWARM, &[]).unwrap();
+        let a = memory_estimate(&s, 1_000, false);
+        let b = memory_estimate(&s, 2_001, false);
+        assert_eq!(b, 2 * a, "linear in steps + 1");
+        assert!(memory_estimate(&s, 1_000, true) > a);
+        let one = Scenario::load(&SWARM.replace("[variants.b]\n", ""), &[]).unwrap();
+        assert_eq!(memory_estimate(&one, 1_000, false) * 2, a);
+    }
+
+    #[test]
+    fn a_run_that_cannot_fit_is_refused_before_it_starts() {
+        let s = Scenario::load(SWARM, &[]).unwrap();
+        let opts = RunOptions {
+            steps: Some(crate::scenario::search::MAX_STEPS),
+            max_memory: Some(1 << 30),
+            ..Default::default()
+        };
+        match run(&s, &opts) {
+            Err(RunError::Memory {
+                estimate,
+                limit,
+                steps,
+                variants,
+                log,
+            }) => {
+                assert_eq!(
+                    (limit, steps, variants, log),
+                    (1 << 30, opts.steps.unwrap(), 2, false)
+                );
+                assert_eq!(estimate, memory_estimate(&s, steps, false));
+                let msg = run(&s, &opts).unwrap_err().to_string();
+                assert!(msg.contains("lower `steps`"), "{msg}");
+            }
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+        // Within the limit it runs.
+        let small = RunOptions {
+            max_memory: Some(1 << 30),
+            ..Default::default()
+        };
+        assert!(run(&s, &small).is_ok());
+    }
 }

@@ -246,7 +246,10 @@ pub fn run_error(py: Python<'_>, e: &RunError) -> PyErr {
     let ty = match e {
         RunError::Cancelled => &c.interrupted,
         RunError::Policy { .. } | RunError::Seed(_) => return PyValueError::new_err(e.to_string()),
-        RunError::Threads { .. } | RunError::Steps(_) | RunError::External(_) => &c.run,
+        RunError::Threads { .. }
+        | RunError::Steps(_)
+        | RunError::External(_)
+        | RunError::Memory { .. } => &c.run,
     };
     PyErr::from_type(ty.bind(py).clone(), e.to_string())
 }

@@ -109,9 +109,12 @@ fn policies_from_py(
 /// `seed` and `steps` default to the scenario's; `log` writes an MCAP log
 /// there; `threads` (default: one per core) never changes the results.
 /// `policies` maps variant names to objects with `decide(observation) ->
-/// actions`, each driving its variant in place of its own strategy.
+/// actions`, each driving its variant in place of its own strategy. A run
+/// estimated to need more than `max_memory` bytes (default: the memory
+/// available) raises `coop.RunError` before it starts.
 #[pyfunction]
-#[pyo3(signature = (scenario, seed=None, steps=None, log=None, threads=None, policies=None))]
+#[pyo3(signature = (scenario, seed=None, steps=None, log=None, threads=None, policies=None, max_memory=None))]
+#[allow(clippy::too_many_arguments)] // the keyword arguments of coop.run
 fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
@@ -120,6 +123,7 @@ fn run(
     log: Option<PathBuf>,
     threads: Option<usize>,
     policies: Option<&Bound<'_, PyAny>>,
+    max_memory: Option<u64>,
 ) -> PyResult<PyRunResult> {
     let sc = as_scenario(py, scenario)?;
     let inner = &sc.get().inner;
@@ -142,6 +146,7 @@ fn run(
             cancel: Some(cancel),
             progress: None,
             policies: table,
+            max_memory: max_memory.or_else(coop_cli::available_memory),
         };
         let r = coop_core::run(inner, &opts).map_err(Failure::Run)?;
         if let Some(out) = out {

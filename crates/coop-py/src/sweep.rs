@@ -9,9 +9,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::conv;
-use crate::errors::run_error;
+use crate::errors::{run_error, run_failure};
 use crate::interrupt::cancellable;
 use crate::scenario::{as_scenario, overrides_from_py, PyScenario};
+
+/// About what one row costs as a Python dict of a dozen entries.
+const ROW_BYTES: u64 = 1500;
 
 /// `overrides=`: None, one dict, or a list of dicts.
 fn override_sets<'py>(
@@ -80,11 +83,36 @@ pub fn sweep_rows<'py>(
         let raw = overrides_from_py(py, set.as_ref().map(|d| d.as_any()), base.origin())?;
         scenarios.push(base.with_raw_overrides(py, raw)?.inner);
     }
+    // The rows come back as dicts, all at once: refuse a sweep whose rows
+    // cannot fit before any of it runs.
+    let rows = (seeds.len() as u64)
+        .saturating_mul(scenarios.len() as u64)
+        .saturating_mul(base.inner.variant_names().len() as u64);
+    let need = rows.saturating_mul(ROW_BYTES);
+    if let Some(have) = coop_cli::available_memory().filter(|&have| need > have) {
+        return Err(run_failure(
+            py,
+            format!(
+                "a sweep of {rows} rows would hold about {} as Python dicts, more than the {} \
+                 available: sweep fewer seeds at a time, or use coop.distributed.sweep",
+                coop_core::human_bytes(need),
+                coop_core::human_bytes(have)
+            ),
+        ));
+    }
     let threads = threads.unwrap_or(0);
     let results = cancellable(py, |cancel| {
         scenarios
             .iter()
-            .map(|s| coop_core::sweep(s, &seeds, steps, threads, Some(cancel)))
+            .map(|s| {
+                let opts = coop_core::SweepOptions {
+                    steps,
+                    threads,
+                    cancel: Some(cancel),
+                    progress: None,
+                };
+                coop_core::sweep(s, &seeds, &opts)
+            })
             .collect::<Result<Vec<_>, RunError>>()
     })?
     .map_err(|e| run_error(py, &e))?;

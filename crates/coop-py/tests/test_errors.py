@@ -190,3 +190,10 @@ def test_override_keys_index_arrays_and_deep_keys_are_refused():
         coop.load(path, {"plannr.lookahead": 2})
     assert e.value.problems[0].path == "plannr.lookahead"
     assert e.value.problems[0].from_override
+
+
+def test_runs_that_cannot_fit_are_refused_before_they_start():
+    sc = coop.load(scenario_path("swarm_async"))
+    with pytest.raises(coop.RunError, match="would hold about"):
+        coop.run(sc, steps=100_000_000, max_memory=4 * 10**9)
+    assert coop.run(sc, steps=5, max_memory=4 * 10**9).steps == 5

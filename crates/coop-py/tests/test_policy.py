@@ -492,6 +492,7 @@ def test_ctrl_c_stops_a_policy_run():
     timer = interrupt_soon()
     try:
         with pytest.raises(coop.Interrupted):
-            coop.run(short(100_000_000), policies={"cooperative": Own()})
+            # Interrupted long before the memory it would need.
+            coop.run(short(100_000_000), policies={"cooperative": Own()}, max_memory=10**15)
     finally:
         timer.cancel()

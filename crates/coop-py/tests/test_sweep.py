@@ -4,6 +4,7 @@ order, the same on any thread count, and the same as single runs."""
 from __future__ import annotations
 
 import pytest
+import json
 
 import coop
 
@@ -81,3 +82,23 @@ def test_swarm_sweep():
         assert r["collisions"] == 0
         assert r["within_bound"] is True
     assert table == coop.sweep(s, range(6), steps=120, threads=1)
+
+
+def test_grid_is_the_clis_grid(run_cli):
+    path = scenario_path("high_uncertainty_2")
+    t = coop.sweep(path, range(2), steps=10, grid={"planner.ahead_length": [10, 20], "vehicles.swath": [6, 8]})
+    rows = t.rows()
+    assert len(rows) == 2 * 2 * 2 * 3
+    points = [(r["planner.ahead_length"], r["vehicles.swath"]) for r in rows[::6]]
+    assert points == [(10, 6), (10, 8), (20, 6), (20, 8)], "the last key fastest"
+    cli = run_cli(
+        "sweep", path, "--seeds", "0..2", "--steps", "10", "--json",
+        "--grid", "planner.ahead_length=10,20", "--grid", "vehicles.swath=6,8",
+    )
+    want = json.loads(cli.stdout)["rows"]
+    assert [r["uncertainty_pct"] for r in rows] == [r["uncertainty_pct"] for r in want]
+    # Crossed with fixed overrides.
+    t = coop.sweep(path, [0], steps=5, overrides={"vehicles.speed": 3.0}, grid={"vehicles.swath": [6, 8]})
+    assert [r["vehicles.speed"] for r in t.rows()][::3] == [3.0, 3.0]
+    with pytest.raises(TypeError):
+        coop.sweep(path, [0], steps=5, grid={"vehicles.swath": 6})

@@ -162,21 +162,49 @@ def _seeds(seeds: Iterable[int]) -> List[int]:
     return out
 
 
+def _grid_sets(overrides: Overrides, grid: Optional[Mapping[str, Sequence[Any]]]) -> Overrides:
+    """``overrides`` crossed with every combination of ``grid``'s values
+    (the last key fastest), as ``coop sweep --grid`` does."""
+    if not grid:
+        return overrides
+    if isinstance(grid, Mapping) is False:
+        raise TypeError("grid must be a dict of key paths to lists of values")
+    points: List[Dict[str, Any]] = [{}]
+    for key, values in grid.items():
+        if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+            raise TypeError(f"grid[{key!r}] must be a list of values (got {values!r})")
+        values = list(values)
+        if not values:
+            raise ValueError(f"grid[{key!r}] has no values")
+        points = [dict(p, **{key: v}) for p in points for v in values]
+    if overrides is None:
+        bases: List[Mapping[str, Any]] = [{}]
+    elif isinstance(overrides, Mapping):
+        bases = [overrides]
+    else:
+        bases = list(overrides)
+    return [dict(b, **p) for b in bases for p in points]
+
+
 def sweep(
     scenario: Union[Scenario, str, "os.PathLike[str]"],
     seeds: Iterable[int],
     overrides: Overrides = None,
     threads: Optional[int] = None,
     steps: Optional[int] = None,
+    grid: Optional[Mapping[str, Sequence[Any]]] = None,
 ) -> SweepTable:
     """Runs every variant of ``scenario`` for each seed, in parallel in Rust.
 
     ``overrides`` is one dict of ``--set`` key paths to values, applied to
     every run, or a list of such dicts: a grid, each override set run with
-    each seed. Rows come in (override set, seed, variant) order and do not
-    depend on ``threads`` (default: one per core). ``steps`` defaults to
-    the scenario's. The GIL is released while the runs go.
+    each seed. ``grid`` is the shorthand of ``coop sweep --grid``: a dict of
+    key paths to lists of values, every combination run (the last key
+    fastest), crossed with ``overrides``. Rows come in (override set, seed,
+    variant) order, carry their set's keys, and do not depend on
+    ``threads`` (default: one per core). ``steps`` defaults to the
+    scenario's. The GIL is released while the runs go.
     """
-    rows = _coop.sweep_rows(scenario, _seeds(seeds), overrides, threads, steps)
+    rows = _coop.sweep_rows(scenario, _seeds(seeds), _grid_sets(overrides, grid), threads, steps)
     return SweepTable(rows)
 

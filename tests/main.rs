@@ -1,0 +1,16 @@
+//! Every integration test of the workspace, in one test binary (one link
+//! instead of nine): the CLI end to end, logs, determinism and the
+//! chapter's checks on the engine. `cargo test --test integration cli::`
+//! runs one module.
+
+mod common;
+
+mod bad_scenarios;
+mod chapter;
+mod cli;
+mod coverage;
+mod determinism;
+mod foxglove_logs;
+mod knowledge;
+mod policies;
+mod swarm;

@@ -342,12 +342,6 @@ impl Grid {
             p.mark(row, a as usize, b as usize);
         }
     }
-
-    /// Mean uncertainty 1 - S over the region, in [0, 1].
-    pub fn mean_uncertainty(&self) -> f64 {
-        let s: f64 = self.theta.iter().map(|t| 1.0 - t).sum();
-        s / self.theta.len() as f64
-    }
 }
 
 impl SearchMap for Grid {

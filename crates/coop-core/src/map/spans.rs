@@ -54,6 +54,7 @@ impl Spans {
     }
 
     /// Starts a region at `row0` (after [`Spans::clear`]).
+    #[cfg(test)] // regions are built by the row passes; tests build them by hand
     pub fn start(&mut self, row0: usize) {
         self.clear();
         self.row0 = row0;
@@ -61,7 +62,7 @@ impl Spans {
 
     /// Appends the next row's columns `[a, b)`. Empty rows before the first
     /// non-empty one are not stored (the region starts one row later).
-    #[inline]
+    #[cfg(test)]
     pub fn push(&mut self, a: u32, b: u32) {
         if a < b {
             self.col_lo = self.col_lo.min(a);
@@ -96,6 +97,7 @@ impl Spans {
     }
 
     /// Drops empty rows at the end, so `rows()` is tight.
+    #[cfg(test)]
     pub fn trim(&mut self) {
         while self.cols.last().is_some_and(|&(a, b)| a >= b) {
             self.cols.pop();

@@ -88,9 +88,8 @@ impl SearchOptions {
 }
 
 fn check_steps(o: &SearchOptions, c: &mut Checker) {
-    if o.steps == 0 {
-        c.fail("steps", "must be >= 1 (got 0)");
-    } else if o.steps > MAX_STEPS {
+    c.at_least_one("steps", o.steps);
+    if o.steps > MAX_STEPS {
         c.fail("steps", format!("must be <= {MAX_STEPS} (got {})", o.steps));
     }
 }
@@ -218,9 +217,7 @@ fn check_map(o: &SearchOptions, c: &mut Checker) {
 fn check_vehicles(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
     let v = &o.vehicles;
     let r = &o.region;
-    if v.count == 0 {
-        c.fail("vehicles.count", "must be >= 1 (got 0)");
-    }
+    c.at_least_one("vehicles.count", u64::from(v.count));
     c.positive("vehicles.speed", v.speed);
     c.positive("vehicles.dt", v.dt);
     if c.finite("vehicles.turn_limit_deg", v.turn_limit_deg)
@@ -231,9 +228,8 @@ fn check_vehicles(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
             format!("must be in [0, 180) (got {})", v.turn_limit_deg),
         );
     }
-    if v.headings == 0 {
-        c.fail("vehicles.headings", "must be >= 1 (got 0)");
-    } else if v.headings > 64 {
+    c.at_least_one("vehicles.headings", u64::from(v.headings));
+    if v.headings > 64 {
         c.fail(
             "vehicles.headings",
             format!("must be <= 64 (got {})", v.headings),
@@ -357,9 +353,7 @@ fn check_comms(o: &SearchOptions, c: &mut Checker) {
 }
 
 fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {
-    if o.record.map_every == 0 {
-        c.fail("record.map_every", "must be >= 1 (got 0)");
-    }
+    c.at_least_one("record.map_every", o.record.map_every);
     c.variant_names(o.variants.keys());
     for (name, var) in &o.variants {
         if let Some(w) = &var.weights {

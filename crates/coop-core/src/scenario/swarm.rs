@@ -90,9 +90,8 @@ fn only_for(c: &mut Checker, path: &str, given: bool, applies: bool, when: &str)
 impl SwarmOptions {
     /// Checks every value; each problem names its key path.
     pub fn check(&self, c: &mut Checker) {
-        if self.steps == 0 {
-            c.fail("steps", "must be >= 1 (got 0)");
-        } else if self.steps > super::search::MAX_STEPS {
+        c.at_least_one("steps", self.steps);
+        if self.steps > super::search::MAX_STEPS {
             c.fail(
                 "steps",
                 format!(
@@ -125,9 +124,7 @@ impl SwarmOptions {
         if let (Some(topo), true, true, true) = (&topo, body_ok, leader_ok, initial_ok) {
             self.check_layout(c, topo, m);
         }
-        if self.record.every == 0 {
-            c.fail("record.every", "must be >= 1 (got 0)");
-        }
+        c.at_least_one("record.every", self.record.every);
         c.variant_names(self.variants.keys());
         for (name, v) in &self.variants {
             check_variant(c, &format!("variants.{name}"), v);

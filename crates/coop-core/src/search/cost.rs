@@ -57,7 +57,8 @@ pub fn c1_cos_from(bearing: Option<f64>, heading: f64) -> f64 {
     }
 }
 
-/// J_C1 (eq. 6), unnormalised.
+/// J_C1 (eq. 6), unnormalised: the reference the C1 term is tested against.
+#[cfg(test)]
 pub fn j_c1(force: Vec2, heading: f64, gamma0: f64) -> f64 {
     (gamma0 * force.norm() * c1_cos(force, heading)).exp()
 }

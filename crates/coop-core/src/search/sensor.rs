@@ -477,7 +477,9 @@ pub fn triangle_spans_axis(
 }
 
 /// Calls `f` with every cell whose centre lies in the sweep rectangle of
-/// width `swath` from `p0` to `p1`, in row-major order.
+/// width `swath` from `p0` to `p1`, in row-major order (the tests' view of
+/// the footprints).
+#[cfg(test)]
 pub fn for_each_sweep_cell(g: &GridGeometry, p0: Vec2, p1: Vec2, swath: f64, f: impl FnMut(usize)) {
     let mut s = Spans::default();
     sweep_spans(g, p0, p1, swath, &mut s);
@@ -487,6 +489,7 @@ pub fn for_each_sweep_cell(g: &GridGeometry, p0: Vec2, p1: Vec2, swath: f64, f: 
 /// Calls `f` with every cell whose centre lies in the triangle with apex
 /// `apex`, axis along `heading`, length `length` and half-angle
 /// `half_angle`, in row-major order.
+#[cfg(test)]
 pub fn for_each_triangle_cell(
     g: &GridGeometry,
     apex: Vec2,

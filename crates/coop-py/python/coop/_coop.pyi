@@ -20,6 +20,7 @@ __all__ = [
     "Variant",
     "__version__",
     "_scenario_from_parts",
+    "cli",
     "load",
     "read_log",
     "run",

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 from pathlib import Path
 from typing import List
@@ -82,3 +83,13 @@ def _at_repo_root():
     os.chdir(REPO)
     yield
     os.chdir(old)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _ctrl_c_is_keyboard_interrupt():
+    """The Ctrl-C tests send SIGINT to this process. A shell that starts the
+    suite in the background (`cmd &` without job control) ignores SIGINT,
+    and Python then installs no handler: restore the usual one."""
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield

@@ -275,82 +275,67 @@ fn bad_overrides_are_named_as_overrides() {
     assert!(Scenario::load(common::SMALL_SEARCH, &o).is_ok());
 }
 
-fn assert_refused(args: &[&str], expect_in_message: &str) {
-    let o = common::coop_run(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "args {args:?}: {err}");
-    assert!(
-        !err.contains("panicked") && !err.contains("backtrace"),
-        "{err}"
-    );
-    assert!(
-        err.contains(expect_in_message),
-        "`{expect_in_message}` not in: {err}"
-    );
-    assert!(o.stdout.is_empty(), "nothing runs for bad input");
-}
-
 #[test]
 fn the_cli_refuses_bad_files_with_exit_code_2() {
     let dir = common::tempdir();
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, with("count = 3", "count = 3\nspeeed = 2")).unwrap();
     let b = bad.to_str().unwrap();
-    assert_refused(&["run", b], "vehicles.speeed");
-    assert_refused(&["validate", b], "line ");
+    common::assert_refused(&["run", b], "vehicles.speeed");
+    common::assert_refused(&["validate", b], "line ");
     let o = common::coop_run(&["run", b]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(err.lines().count(), 1, "one message: {err}");
 
     let missing = dir.path().join("missing.toml");
-    assert_refused(&["run", missing.to_str().unwrap()], "cannot read scenario");
+    common::assert_refused(&["run", missing.to_str().unwrap()], "cannot read scenario");
     let empty = dir.path().join("empty.toml");
     std::fs::write(&empty, "  \n").unwrap();
-    assert_refused(&["run", empty.to_str().unwrap()], "empty");
-    assert_refused(
+    common::assert_refused(&["run", empty.to_str().unwrap()], "empty");
+    common::assert_refused(
         &["run", dir.path().to_str().unwrap()],
         "cannot read scenario",
     );
     let binary = dir.path().join("binary.toml");
     std::fs::write(&binary, [0xff, 0xfe, 0x00, 0x01]).unwrap();
-    assert_refused(&["run", binary.to_str().unwrap()], "cannot read scenario");
+    common::assert_refused(&["run", binary.to_str().unwrap()], "cannot read scenario");
 
     let good = common::scenario("low_uncertainty.toml");
     let g = good.to_str().unwrap();
-    assert_refused(&["run", g, "--set", "vehicles.speed=0"], "vehicles.speed");
-    assert_refused(&["run", g, "--set", "nonsense"], "--set");
-    assert_refused(&["run", g, "--steps", "0"], "steps");
-    assert_refused(&["run", g, "--steps", "1000000000"], "steps");
-    assert_refused(&["run", g, "--threads", "100000"], "threads");
-    assert_refused(
+    common::assert_refused(&["run", g, "--set", "vehicles.speed=0"], "vehicles.speed");
+    common::assert_refused(&["run", g, "--set", "nonsense"], "--set");
+    common::assert_refused(&["run", g, "--steps", "0"], "steps");
+    common::assert_refused(&["run", g, "--steps", "1000000000"], "steps");
+    common::assert_refused(&["run", g, "--threads", "100000"], "threads");
+    common::assert_refused(
         &["sweep", g, "--steps", "1000000000", "--seeds", "0..2"],
         "steps",
     );
-    assert_refused(
+    common::assert_refused(
         &["run", g, "-o", "/nonexistent-dir/x.mcap"],
         "does not exist",
     );
-    assert_refused(&["inspect", missing.to_str().unwrap()], "cannot read");
-    assert_refused(&["inspect", g], "");
+    common::assert_refused(&["inspect", missing.to_str().unwrap()], "cannot read");
+    common::assert_refused(&["inspect", g], "");
 }
 
 #[test]
 fn overrides_say_they_came_from_set_and_suggest_the_key_meant() {
     let s = common::scenario("low_uncertainty.toml");
     let s = s.to_str().unwrap();
-    assert_refused(
+    common::assert_refused(
         &["validate", s, "--set", "plannr.lookahead=2"],
         "--set plannr.lookahead: unknown field `plannr`",
     );
-    assert_refused(
+    common::assert_refused(
         &["validate", s, "--set", "plannr.lookahead=2"],
         "did you mean `planner`?",
     );
-    assert_refused(
+    common::assert_refused(
         &["run", s, "--set", "planner.lookahed=2"],
         "did you mean `planner.lookahead`?",
     );
-    assert_refused(
+    common::assert_refused(
         &[
             "validate",
             s,
@@ -361,7 +346,7 @@ fn overrides_say_they_came_from_set_and_suggest_the_key_meant() {
     );
     // 10 000 segments: refused at once, naming the override, no abort.
     let deep = format!("{}=1", vec!["a"; 10_000].join("."));
-    assert_refused(
+    common::assert_refused(
         &["validate", s, "--set", &deep],
         "a key path has at most 16 parts",
     );
@@ -376,7 +361,7 @@ fn overrides_say_they_came_from_set_and_suggest_the_key_meant() {
         "vehicles.start.0=[30.0, 30.0, 45.0]",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_refused(
+    common::assert_refused(
         &["validate", s, "--set", "vehicles.start.5=[1, 2, 0]"],
         "has 5 entries",
     );

@@ -577,22 +577,16 @@ fn an_output_name_too_long_is_refused_before_the_run() {
     let s = common::scenario("low_uncertainty.toml");
     let dir = common::tempdir();
     let out = dir.path().join(format!("{}.mcap", "r".repeat(300)));
-    let o = common::coop_run(&[
-        "run",
-        s.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+    common::assert_refused(
+        &[
+            "run",
+            s.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--json",
+        ],
+        "longer than the file system allows",
     );
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("longer than the file system allows"), "{err}");
-    assert!(o.stdout.is_empty(), "nothing ran");
 }
 
 #[test]
@@ -693,31 +687,19 @@ fn runs_that_cannot_fit_in_memory_are_refused_up_front() {
         (&search, "--steps=100000000"),
         (&swarm, "--steps=100000000"),
     ] {
-        let started = std::time::Instant::now();
-        let o = common::coop_run(&[
-            "run",
-            s.to_str().unwrap(),
-            key,
-            "--max-memory",
-            "4G",
-            "--json",
-        ]);
-        assert_eq!(
-            o.status.code(),
-            Some(2),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            err.contains("would hold about") && err.contains("more than the 4.0 GB allowed"),
-            "{err}"
-        );
-        assert!(o.stdout.is_empty());
-        assert!(
-            started.elapsed() < Duration::from_secs(20),
-            "refused before running"
-        );
+        for says in ["would hold about", "more than the 4.0 GB allowed"] {
+            common::assert_refused(
+                &[
+                    "run",
+                    s.to_str().unwrap(),
+                    key,
+                    "--max-memory",
+                    "4G",
+                    "--json",
+                ],
+                says,
+            );
+        }
     }
     // A small limit refuses a logged run that fits without the log.
     let s = search.to_str().unwrap();

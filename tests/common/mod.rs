@@ -26,6 +26,23 @@ pub fn coop_run(args: &[&str]) -> Output {
     coop().args(args).output().expect("coop runs")
 }
 
+/// Runs `coop` with `args` and checks that it refuses them as bad input:
+/// exit code 2, no panic, `expect_in_message` on stderr, nothing on stdout.
+pub fn assert_refused(args: &[&str], expect_in_message: &str) {
+    let o = coop_run(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "args {args:?}: {err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace"),
+        "{err}"
+    );
+    assert!(
+        err.contains(expect_in_message),
+        "`{expect_in_message}` not in: {err}"
+    );
+    assert!(o.stdout.is_empty(), "nothing runs for bad input");
+}
+
 /// A fresh temporary directory, removed on drop.
 pub fn tempdir() -> tempfile::TempDir {
     tempfile::Builder::new()

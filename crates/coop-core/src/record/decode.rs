@@ -455,9 +455,12 @@ strategy = "random"
 "#;
 
     fn logged(text: &str) -> (crate::record::RunResult, Vec<u8>) {
-        let s = Scenario::load(text, &[]).unwrap();
+        logged_scenario(&Scenario::load(text, &[]).unwrap())
+    }
+
+    fn logged_scenario(s: &Scenario) -> (crate::record::RunResult, Vec<u8>) {
         let r = run(
-            &s,
+            s,
             &RunOptions {
                 log: true,
                 ..Default::default()
@@ -536,18 +539,9 @@ strategy = "random"
             let path = format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"));
             let text = std::fs::read_to_string(path).unwrap();
             let s = Scenario::load(&text, &[("steps".into(), "30".into())]).unwrap();
-            let r = run(
-                &s,
-                &RunOptions {
-                    log: true,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            let mut bytes = std::io::Cursor::new(Vec::new());
-            write_log(&mut bytes, &r).unwrap();
+            let (r, bytes) = logged_scenario(&s);
             let mut scanned = 0;
-            read_log_with(bytes.get_ref(), None, |m| {
+            read_log_with(&bytes, None, |m| {
                 if m.topic.ends_with("/agents") {
                     let fast = scan_agents(m.data).expect("coop's own scenes take the fast path");
                     assert!(!fast.is_empty());

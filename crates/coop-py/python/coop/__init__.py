@@ -167,7 +167,7 @@ def _grid_sets(overrides: Overrides, grid: Optional[Mapping[str, Sequence[Any]]]
     (the last key fastest), as ``coop sweep --grid`` does."""
     if not grid:
         return overrides
-    if isinstance(grid, Mapping) is False:
+    if not isinstance(grid, Mapping):
         raise TypeError("grid must be a dict of key paths to lists of values")
     points: List[Dict[str, Any]] = [{}]
     for key, values in grid.items():

@@ -2,14 +2,19 @@
 //! its log on a `foxglove.*` schema validates against Foxglove's published
 //! JSON Schema (../shared/foxglove-jsonschema, vendored unchanged in
 //! crates/coop-core/schemas). Channels use schema encoding `jsonschema` and
-//! message encoding `json`; log times are simulated nanoseconds.
+//! message encoding `json`; log times are simulated nanoseconds from a fixed
+//! start; each variant draws in its own frame, placed by `/tf`; and the
+//! shipped Foxglove layouts are what `coop layout` prints and name only
+//! topics and fields the logs have.
 
 use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use coop_core::record::mcap::read_log;
+use coop_core::record::foxglove::LOG_START_NS;
+use coop_core::record::mcap::{read_log, LogContents};
+use serde_json::Value;
 
 fn schema_dir() -> PathBuf {
     let shared = common::root().join("../shared/foxglove-jsonschema");
@@ -26,7 +31,7 @@ fn vendored_schemas_are_foxgloves_unchanged() {
     if !shared.is_dir() {
         return; // outside the workspace layout; nothing to compare against
     }
-    for f in ["SceneUpdate.json", "Grid.json"] {
+    for f in ["SceneUpdate.json", "Grid.json", "FrameTransforms.json"] {
         let a = std::fs::read(shared.join(f)).unwrap();
         let b = std::fs::read(common::root().join("crates/coop-core/schemas").join(f)).unwrap();
         assert_eq!(a, b, "{f} differs from Foxglove's");
@@ -104,9 +109,140 @@ fn every_shipped_scenario_runs_and_its_log_validates() {
             );
         }
         assert!(checked > 0, "{}: no foxglove messages", s.display());
+        frames_are_per_variant(&log, s);
+        layout_fits(&log, s);
         // The stored summary is what --json prints.
         let j = common::coop_run(&["run", s.to_str().unwrap(), "--json"]);
         let printed: serde_json::Value = serde_json::from_slice(&j.stdout).unwrap();
         assert_eq!(log.summary().unwrap(), printed, "{}", s.display());
+    }
+}
+
+/// The frame ids of a scene's entities, or a grid's.
+fn frame_ids(message: &Value) -> Vec<&str> {
+    match message.get("entities") {
+        Some(es) => es
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["frame_id"].as_str().unwrap())
+            .collect(),
+        None => vec![message["frame_id"].as_str().unwrap()],
+    }
+}
+
+/// Each variant's scenes and grids are in the frame named after it, one
+/// `/tf` message at the log's start places every variant's frame in
+/// `world` with the boxes apart, and every message is stamped at or after
+/// the start.
+fn frames_are_per_variant(log: &LogContents, s: &std::path::Path) {
+    assert_eq!(log.log_start_ns(), LOG_START_NS);
+    assert_eq!(log.coop("log_start"), Some("2000-01-01T00:00:00Z"));
+    let tf: Vec<_> = log
+        .messages
+        .iter()
+        .filter(|m| log.channels[m.channel].topic == "/tf")
+        .collect();
+    assert_eq!(tf.len(), 1, "{}: one /tf message", s.display());
+    assert_eq!(
+        log.channels[tf[0].channel].schema,
+        "foxglove.FrameTransforms"
+    );
+    assert_eq!(tf[0].log_time, LOG_START_NS);
+    let tf: Value = serde_json::from_slice(&tf[0].data).unwrap();
+    let mut placed = Vec::new();
+    for t in tf["transforms"].as_array().unwrap() {
+        assert_eq!(t["parent_frame_id"], "world");
+        placed.push((
+            t["child_frame_id"].as_str().unwrap().to_owned(),
+            t["translation"]["x"].as_f64().unwrap(),
+        ));
+    }
+    let mut variants = Vec::new();
+    for m in &log.messages {
+        assert!(
+            m.log_time >= LOG_START_NS,
+            "{}: a message before the start",
+            s.display()
+        );
+        let topic = &log.channels[m.channel].topic;
+        let Some((variant, suffix)) = topic[1..].split_once('/') else {
+            continue;
+        };
+        if suffix == "metrics" {
+            continue;
+        }
+        let value: Value = serde_json::from_slice(&m.data).unwrap();
+        for f in frame_ids(&value) {
+            assert_eq!(f, variant, "{}: {topic} draws in {f}", s.display());
+        }
+        if !variants.iter().any(|v| v == variant) {
+            variants.push(variant.to_owned());
+        }
+    }
+    let names: Vec<&String> = placed.iter().map(|(n, _)| n).collect();
+    assert_eq!(
+        names,
+        variants.iter().collect::<Vec<_>>(),
+        "{}",
+        s.display()
+    );
+    // Side by side, in order: each frame starts right of the one before.
+    assert!(
+        placed.windows(2).all(|w| w[1].1 > w[0].1),
+        "{}: frames overlap: {placed:?}",
+        s.display()
+    );
+}
+
+/// The layout shipped for scenario `s` is what `coop layout` prints for it,
+/// and every topic and metric field it names is in `log`.
+fn layout_fits(log: &LogContents, s: &std::path::Path) {
+    let stem = s.file_stem().unwrap().to_str().unwrap();
+    let shipped = common::root().join(format!("scenarios/foxglove/{stem}.json"));
+    let shipped = std::fs::read_to_string(&shipped).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (coop layout {} > it)",
+            shipped.display(),
+            s.display()
+        )
+    });
+    let o = common::coop_run(&["layout", s.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert_eq!(
+        String::from_utf8(o.stdout).unwrap(),
+        shipped,
+        "scenarios/foxglove/{stem}.json is stale: regenerate it with coop layout"
+    );
+    let layout: Value = serde_json::from_str(&shipped).unwrap();
+    let topics: Vec<&str> = log.channels.iter().map(|c| c.topic.as_str()).collect();
+    let config = layout["configById"].as_object().unwrap();
+    for t in config["3D!scene"]["topics"].as_object().unwrap().keys() {
+        assert!(
+            topics.contains(&t.as_str()),
+            "{stem}: the layout shows {t}, not in the log"
+        );
+    }
+    let metrics: Vec<Value> = log
+        .messages
+        .iter()
+        .filter(|m| log.channels[m.channel].topic.ends_with("/metrics"))
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect();
+    for (id, panel) in config.iter().filter(|(id, _)| id.starts_with("Plot!")) {
+        for p in panel["paths"].as_array().unwrap() {
+            let path = p["value"].as_str().unwrap();
+            let (topic, field) = path.rsplit_once('.').unwrap();
+            assert!(
+                topics.contains(&topic),
+                "{stem} {id}: {topic} is not in the log"
+            );
+            assert!(
+                metrics
+                    .iter()
+                    .any(|m| m.get(field).is_some_and(|v| !v.is_null())),
+                "{stem} {id}: no metrics message has a value for {field}"
+            );
+        }
     }
 }

@@ -443,7 +443,10 @@ fn outputs_have_the_documented_shapes() {
         assert_eq!(last["step"], 30);
         assert_eq!(last["distances"].as_array().unwrap().len(), 3);
         assert!(last["V"].is_number());
-        assert_eq!(metrics[30].log_time, 30_000_000_000);
+        assert_eq!(
+            metrics[30].log_time,
+            coop_core::record::foxglove::LOG_START_NS + 30_000_000_000
+        );
     }
     // Theorem 1 is only claimed for g_f.
     assert_ne!(f(&vs[0], "theorem1_bound"), Value::Null);

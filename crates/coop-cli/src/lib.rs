@@ -39,6 +39,10 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Tell what a coop MCAP log holds.
     Inspect(inspect::InspectArgs),
+    /// Print a Foxglove layout for a scenario's logs (import it with
+    /// Layouts > Import from file): its variants side by side, their maps
+    /// and their metric plots.
+    Layout(run::ValidateArgs),
     /// Print a shell completion script for bash, zsh, fish, elvish or powershell.
     Completions {
         /// The shell.
@@ -172,6 +176,12 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         Command::Validate(a) => run::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Inspect(a) => inspect::inspect(a),
+        Command::Layout(a) => {
+            let s = run::load(&a.scenario)?;
+            let layout = coop_core::record::layout::foxglove_layout(&s);
+            let text = serde_json::to_string_pretty(&layout).expect("JSON values serialise");
+            output::emit(&format!("{text}\n"))
+        }
         Command::Completions { shell } => {
             let mut out = Vec::new();
             clap_complete::generate(shell, &mut Cli::command(), "coop", &mut out);

@@ -64,6 +64,7 @@ pub fn result_from_log(
         ),
     };
     let dt_ns = (dt * 1e9).round() as u64;
+    let start_ns = c.log_start_ns();
     let empty = serde_json::Map::new();
     let vs = summary
         .get("variants")
@@ -96,12 +97,12 @@ pub fn result_from_log(
                     if let Some(last) = d.grids.last() {
                         arrays.insert("final_map".into(), last);
                     }
-                    arrays.insert("map_steps".into(), d.grids.steps(dt_ns));
+                    arrays.insert("map_steps".into(), d.grids.steps(start_ns, dt_ns));
                     grids = Some(d.grids);
                 }
             }
             Scenario::Swarm(_) => {
-                if let Some((pos, steps)) = d.positions(shape.0, shape.1, dt_ns) {
+                if let Some((pos, steps)) = d.positions(shape.0, shape.1, start_ns, dt_ns) {
                     arrays.insert("positions".into(), pos);
                     arrays.insert("position_steps".into(), steps);
                 }
@@ -117,6 +118,7 @@ pub fn result_from_log(
             series,
             arrays,
             log: Vec::new(),
+            bounds: None,
         });
     }
     Ok(RunData {

@@ -123,20 +123,25 @@ impl Grids {
         })
     }
 
-    /// The step of each grid.
-    pub fn steps(&self, dt_ns: u64) -> Array {
+    /// The step of each grid, for a log whose step 0 is at `start_ns`
+    /// ([`LogContents::log_start_ns`]) and whose steps are `dt_ns` apart.
+    pub fn steps(&self, start_ns: u64, dt_ns: u64) -> Array {
         Array {
             shape: vec![self.len()],
-            data: steps_of(&self.times, dt_ns),
+            data: steps_of(&self.times, start_ns, dt_ns),
         }
     }
 }
 
-fn steps_of(times: &[u64], dt_ns: u64) -> Vec<f64> {
+fn steps_of(times: &[u64], start_ns: u64, dt_ns: u64) -> Vec<f64> {
     times
         .iter()
         .enumerate()
-        .map(|(i, &t)| t.checked_div(dt_ns).unwrap_or(i as u64) as f64)
+        .map(|(i, &t)| {
+            t.saturating_sub(start_ns)
+                .checked_div(dt_ns)
+                .unwrap_or(i as u64) as f64
+        })
         .collect()
 }
 
@@ -183,8 +188,15 @@ impl Decoded {
     }
 
     /// `positions` (n, K, min(m, 3)) and `position_steps` (K), NaN where a
-    /// member is not drawn; `None` without `/swarm` messages.
-    pub fn positions(&self, n: usize, m: usize, dt_ns: u64) -> Option<(Array, Array)> {
+    /// member is not drawn; `None` without `/swarm` messages. Steps count
+    /// from `start_ns` in steps of `dt_ns`, as in [`Grids::steps`].
+    pub fn positions(
+        &self,
+        n: usize,
+        m: usize,
+        start_ns: u64,
+        dt_ns: u64,
+    ) -> Option<(Array, Array)> {
         if self.swarm.is_empty() {
             return None;
         }
@@ -204,7 +216,7 @@ impl Decoded {
             },
             Array {
                 shape: vec![k],
-                data: steps_of(&self.swarm_times, dt_ns),
+                data: steps_of(&self.swarm_times, start_ns, dt_ns),
             },
         ))
     }
@@ -477,6 +489,8 @@ strategy = "random"
         let (r, bytes) = logged(SEARCH);
         let (contents, decoded) = read_arrays(&bytes, None).unwrap();
         assert!(contents.messages.is_empty(), "messages are not kept");
+        let start = contents.log_start_ns();
+        assert_eq!(start, crate::record::foxglove::LOG_START_NS);
         for v in &r.variants {
             let d = &decoded[&v.name];
             let (traj, head) = d.trajectories(2).unwrap();
@@ -491,7 +505,10 @@ strategy = "random"
                 assert!((a - b).abs() < 1e-9, "{}: heading {a} vs {b}", v.name);
             }
             // Grids every 4 steps, 0..=12, within 1/255 of the final map.
-            assert_eq!(d.grids.steps(1_000_000_000).data, [0.0, 4.0, 8.0, 12.0]);
+            assert_eq!(
+                d.grids.steps(start, 1_000_000_000).data,
+                [0.0, 4.0, 8.0, 12.0]
+            );
             let last = d.grids.last().unwrap();
             let want = &v.arrays["final_map"];
             assert_eq!(last.shape, want.shape);
@@ -511,9 +528,11 @@ strategy = "random"
         let text =
             "kind = \"swarm\"\nsteps = 6\n[swarm]\nmembers = 4\ndimensions = 2\n[variants.a]\n";
         let (r, bytes) = logged(text);
-        let (_, decoded) = read_arrays(&bytes, None).unwrap();
+        let (contents, decoded) = read_arrays(&bytes, None).unwrap();
         let v = &r.variants[0];
-        let (pos, steps) = decoded["a"].positions(4, 2, 1_000_000_000).unwrap();
+        let (pos, steps) = decoded["a"]
+            .positions(4, 2, contents.log_start_ns(), 1_000_000_000)
+            .unwrap();
         assert_eq!(pos.shape[0..1], [4]);
         assert_eq!(steps.shape, [pos.shape[1]]);
         // The log draws every logged step of the run's positions exactly.

@@ -1,15 +1,81 @@
 //! JSON messages on Foxglove's well-known schemas (foxglove.SceneUpdate,
 //! foxglove.Grid), built to validate against the JSON Schemas Foxglove
-//! publishes, with every required field present. All scenes use the frame
-//! `map`, whose x-y plane is the search region.
+//! publishes, with every required field present.
+//!
+//! Each variant draws in its own frame, named after the variant, whose x-y
+//! plane is the search region (or the swarm's first two coordinates). One
+//! foxglove.FrameTransforms message on `/tf` places those frames side by
+//! side in a root frame, `world`, so a 3D panel that displays `world` shows
+//! the teams next to each other and one that displays a variant's frame
+//! shows that team alone.
 
 use base64::Engine;
 use serde_json::{json, Value};
 
 use crate::map::MAGIC;
 
-/// The frame every message is expressed in.
-pub const FRAME: &str = "map";
+/// The log time of step 0: 2000-01-01T00:00:00Z, in ns since the Unix
+/// epoch. Step k of a variant with time step dt is logged at
+/// `LOG_START_NS + k dt`. A fixed instant keeps logs byte-for-byte
+/// reproducible, and Foxglove shows a date that is plainly not a wall clock
+/// instead of 1970.
+pub const LOG_START_NS: u64 = 946_684_800 * 1_000_000_000;
+
+/// [`LOG_START_NS`] as the logs' metadata spells it.
+pub const LOG_START: &str = "2000-01-01T00:00:00Z";
+
+/// The root frame's name for variants `names`: `world`, or, where a variant
+/// is itself called `world`, the first of `world_0`, `world_1`, ... that
+/// none is called.
+pub fn root_frame<S: AsRef<str>>(names: &[S]) -> String {
+    let taken = |f: &str| names.iter().any(|n| n.as_ref() == f);
+    if !taken("world") {
+        return "world".to_owned();
+    }
+    (0..)
+        .map(|i| format!("world_{i}"))
+        .find(|f| !taken(f))
+        .expect("finitely many names")
+}
+
+/// Where each variant's frame sits in the root frame, given the box
+/// `[x_min, y_min, x_max, y_max]` its scenes occupy in its own frame (`None`:
+/// a point at its origin): side by side along x, in order, each box's
+/// lower-left corner on the x axis, a tenth of the widest box apart.
+pub fn frame_offsets(bounds: &[Option<[f64; 4]>]) -> Vec<[f64; 2]> {
+    let width = |b: &Option<[f64; 4]>| b.map_or(0.0, |[x0, _, x1, _]| (x1 - x0).max(0.0));
+    let widest = bounds.iter().map(width).fold(0.0, f64::max);
+    let gap = if widest > 0.0 { widest / 10.0 } else { 1.0 };
+    let mut x = 0.0;
+    bounds
+        .iter()
+        .map(|b| {
+            let [x0, y0, _, _] = b.unwrap_or([0.0; 4]);
+            let at = [x - x0, -y0];
+            x += width(b) + gap;
+            at
+        })
+        .collect()
+}
+
+/// The foxglove.FrameTransforms that places `children` at `offsets` in
+/// `root`, stamped `ns`.
+pub fn frame_transforms(ns: u64, root: &str, children: &[&str], offsets: &[[f64; 2]]) -> Value {
+    let transforms: Vec<Value> = children
+        .iter()
+        .zip(offsets)
+        .map(|(child, [x, y])| {
+            json!({
+                "timestamp": time(ns),
+                "parent_frame_id": root,
+                "child_frame_id": child,
+                "translation": {"x": x, "y": y, "z": 0.0},
+                "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+            })
+        })
+        .collect();
+    json!({ "transforms": transforms })
+}
 
 /// `{sec, nsec}` for a time in nanoseconds.
 pub fn time(ns: u64) -> Value {
@@ -110,8 +176,8 @@ pub struct Entity {
 }
 
 impl Entity {
-    /// The entity as foxglove.SceneEntity JSON at time `ns`.
-    pub fn to_json(self, ns: u64) -> Value {
+    /// The entity as foxglove.SceneEntity JSON at time `ns` in `frame`.
+    pub fn to_json(self, ns: u64, frame: &str) -> Value {
         let metadata: Vec<Value> = self
             .metadata
             .into_iter()
@@ -119,7 +185,7 @@ impl Entity {
             .collect();
         json!({
             "timestamp": time(ns),
-            "frame_id": FRAME,
+            "frame_id": frame,
             "id": self.id,
             "lifetime": time(self.lifetime_ns),
             "frame_locked": false,
@@ -141,13 +207,21 @@ pub fn scene_update(entities: Vec<Value>) -> Value {
     json!({"deletions": [], "entities": entities})
 }
 
-/// A foxglove.Grid of one UINT8 field `name` (value = 255 * `values`,
-/// clamped), as JSON text. The small header goes through serde_json; the
-/// base64 data, which needs no escaping, is written straight after it.
-pub fn grid_u8(ns: u64, cols: usize, cell: f64, name: &str, values: &[f64]) -> Vec<u8> {
+/// A foxglove.Grid in `frame` of one UINT8 field `name` (value = 255 *
+/// `values`, clamped), as JSON text. The small header goes through
+/// serde_json; the base64 data, which needs no escaping, is written
+/// straight after it.
+pub fn grid_u8(
+    ns: u64,
+    frame: &str,
+    cols: usize,
+    cell: f64,
+    name: &str,
+    values: &[f64],
+) -> Vec<u8> {
     let head = json!({
         "timestamp": time(ns),
-        "frame_id": FRAME,
+        "frame_id": frame,
         "pose": pose(0.0, 0.0, 0.0, 0.0),
         "column_count": cols,
         "cell_size": {"x": cell, "y": cell},

@@ -143,11 +143,20 @@ impl JsonOut {
         self.raw(r#"],"color":"#)
     }
 
-    /// The start of a foxglove.SceneEntity up to (and including) `"arrows":`.
-    pub fn entity_start(&mut self, ns: u64, id: &str, metadata: &[(&str, &str)]) -> &mut Self {
+    /// The start of a foxglove.SceneEntity up to (and including) `"arrows":`;
+    /// `frame` is the frame's name as a JSON string (quoted and escaped).
+    pub fn entity_start(
+        &mut self,
+        ns: u64,
+        frame: &str,
+        id: &str,
+        metadata: &[(&str, &str)],
+    ) -> &mut Self {
         self.raw(r#"{"timestamp":"#)
             .time(ns)
-            .raw(r#","frame_id":"map","id":"#)
+            .raw(r#","frame_id":"#)
+            .raw(frame)
+            .raw(r#","id":"#)
             .string(id);
         self.raw(r#","lifetime":{"sec":0,"nsec":0},"frame_locked":false,"metadata":["#);
         for (i, (k, v)) in metadata.iter().enumerate() {

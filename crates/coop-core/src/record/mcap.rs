@@ -1,8 +1,10 @@
 //! MCAP logs that open and play in Foxglove: JSON message encoding on
 //! Foxglove's well-known schemas (schema encoding `jsonschema`), `log_time` =
-//! simulated time in ns, and two metadata records that make a run repeatable
-//! from its log alone: `coop` (the resolved scenario TOML, seed, steps, kind
-//! and coop version) and `coop.summary` (the `--json` summary).
+//! [`foxglove::LOG_START_NS`] + simulated time in ns, a `/tf` message that
+//! places each variant's frame beside the others, and two metadata records
+//! that make a run repeatable from its log alone: `coop` (the resolved
+//! scenario TOML, seed, steps, kind, log start and coop version) and
+//! `coop.summary` (the `--json` summary).
 //!
 //! Output is deterministic: messages are merged by (log time, variant order,
 //! emission order), and zstd compresses on the calling thread.
@@ -18,6 +20,10 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 const SCENE_UPDATE_SCHEMA: &str = include_str!("../../schemas/SceneUpdate.json");
 const GRID_SCHEMA: &str = include_str!("../../schemas/Grid.json");
+const FRAME_TRANSFORMS_SCHEMA: &str = include_str!("../../schemas/FrameTransforms.json");
+
+/// The topic of the frame transforms.
+pub const TF_TOPIC: &str = "/tf";
 
 /// Errors writing or reading a log.
 #[derive(Debug, thiserror::Error)]
@@ -48,10 +54,35 @@ pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<(), LogErr
     for (name, text) in [
         ("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA),
         ("foxglove.Grid", GRID_SCHEMA),
+        ("foxglove.FrameTransforms", FRAME_TRANSFORMS_SCHEMA),
         ("coop.Metrics", foxglove::metrics_schema()),
     ] {
         schema_ids.insert(name, out.add_schema(name, "jsonschema", text.as_bytes())?);
     }
+    // The frames, first: every scene is stamped at or after their time.
+    let names: Vec<&str> = result.variants.iter().map(|v| v.name.as_str()).collect();
+    let bounds: Vec<_> = result.variants.iter().map(|v| v.bounds).collect();
+    let tf = foxglove::frame_transforms(
+        foxglove::LOG_START_NS,
+        &foxglove::root_frame(&names),
+        &names,
+        &foxglove::frame_offsets(&bounds),
+    );
+    let tf_channel = out.add_channel(
+        schema_ids["foxglove.FrameTransforms"],
+        TF_TOPIC,
+        "json",
+        &BTreeMap::new(),
+    )?;
+    out.write_to_known_channel(
+        &::mcap::records::MessageHeader {
+            channel_id: tf_channel,
+            sequence: 0,
+            log_time: foxglove::LOG_START_NS,
+            publish_time: foxglove::LOG_START_NS,
+        },
+        tf.to_string().as_bytes(),
+    )?;
     let mut channels: BTreeMap<(usize, Topic), (u16, u32)> = BTreeMap::new();
     let mut order: Vec<(u64, usize, usize)> = Vec::new();
     for (vi, v) in result.variants.iter().enumerate() {
@@ -93,6 +124,11 @@ pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<(), LogErr
     meta.insert("seed".to_owned(), result.seed.to_string());
     meta.insert("steps".to_owned(), result.steps.to_string());
     meta.insert("coop_version".to_owned(), VERSION.to_owned());
+    meta.insert("log_start".to_owned(), foxglove::LOG_START.to_owned());
+    meta.insert(
+        "log_start_ns".to_owned(),
+        foxglove::LOG_START_NS.to_string(),
+    );
     out.write_metadata(&::mcap::records::Metadata {
         name: "coop".to_owned(),
         metadata: meta,
@@ -150,6 +186,14 @@ impl LogContents {
     /// The `coop` metadata value `key`.
     pub fn coop(&self, key: &str) -> Option<&str> {
         self.metadata.get("coop")?.get(key).map(String::as_str)
+    }
+
+    /// The log time of step 0 (`log_start_ns` in the `coop` metadata; 0 in
+    /// logs from before coop 0.1 stored it, which started at 0).
+    pub fn log_start_ns(&self) -> u64 {
+        self.coop("log_start_ns")
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0)
     }
 
     /// The summary JSON stored in the log.

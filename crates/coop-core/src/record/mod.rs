@@ -6,6 +6,7 @@ pub mod decode;
 pub mod file;
 pub mod foxglove;
 pub mod json;
+pub mod layout;
 pub mod mcap;
 mod summary;
 
@@ -110,6 +111,10 @@ pub struct VariantResult {
     pub arrays: IndexMap<String, Array>,
     /// Log messages in emission order (empty unless logging was asked for).
     pub log: Vec<LogMessage>,
+    /// The box `[x_min, y_min, x_max, y_max]` the variant's scenes cover in
+    /// its own frame, which places the frames side by side in a log (`None`
+    /// where nothing is drawn).
+    pub bounds: Option<[f64; 4]>,
 }
 
 /// Everything a run produced.

@@ -20,8 +20,12 @@ const SWATH_COLOR: [f64; 4] = [1.0, 1.0, 1.0, 0.8];
 
 /// What the agents messages carry over from step to step: each vehicle's
 /// trail points since its current block began, as JSON, and the colours'
-/// JSON. Each point is formatted once, not once per step it stays in view.
+/// and the frame's JSON. Each point is formatted once, not once per step it
+/// stays in view.
 pub struct Trails {
+    /// The variant's frame name, and the same as a JSON string.
+    frame: String,
+    frame_json: String,
     /// Per vehicle: the block's points (Point3 JSON, comma-separated) and
     /// where the last one starts.
     blocks: Vec<(String, usize)>,
@@ -31,14 +35,18 @@ pub struct Trails {
 }
 
 impl Trails {
-    /// Empty trails for `n` vehicles.
-    pub fn new(n: usize) -> Self {
+    /// Empty trails for `n` vehicles drawn in `frame`.
+    pub fn new(n: usize, frame: &str) -> Self {
         let color = |c: [f64; 4]| {
             let mut j = JsonOut::default();
             j.color(c);
             j.buf
         };
+        let mut frame_json = JsonOut::default();
+        frame_json.string(frame);
         Self {
+            frame: frame.to_owned(),
+            frame_json: frame_json.buf,
             blocks: vec![(String::new(), 0); n],
             colors: (0..n).map(|i| color(PALETTE[i % PALETTE.len()])).collect(),
             swath_color: color(SWATH_COLOR),
@@ -61,7 +69,12 @@ pub fn agents(sim: &SearchSim, t: u64, trails: &mut Trails, log: &mut Vec<LogMes
         let color = &trails.colors[v.id];
         let p = v.pose.pos;
         let force = format!("{:.4},{:.4}", v.force.x, v.force.y);
-        j.entity_start(t, &format!("vehicle/{}", v.id), &[("force", &force)]);
+        j.entity_start(
+            t,
+            &trails.frame_json,
+            &format!("vehicle/{}", v.id),
+            &[("force", &force)],
+        );
         j.raw(r#"[{"pose":"#).pose(p.x, p.y, 1.0, v.pose.heading);
         j.raw(r#","shaft_length":4.2,"shaft_diameter":0.9,"head_length":1.8,"head_diameter":2.1,"color":"#);
         j.raw(color)
@@ -90,8 +103,12 @@ pub fn agents(sim: &SearchSim, t: u64, trails: &mut Trails, log: &mut Vec<LogMes
         }
         *last = block.len();
         push_point(block, p.x, p.y, TRAIL_Z);
-        j.raw(",")
-            .entity_start(t, &format!("trail/{}/{}", v.id, k / TRAIL_BLOCK), &[]);
+        j.raw(",").entity_start(
+            t,
+            &trails.frame_json,
+            &format!("trail/{}/{}", v.id, k / TRAIL_BLOCK),
+            &[],
+        );
         j.raw(r#"[],"cubes":[],"spheres":[],"cylinders":[],"lines":["#);
         j.line_json(LINE_STRIP, block, 0.4, color);
         j.raw(r#"],"triangles":[],"texts":[],"models":[]}"#);
@@ -128,11 +145,18 @@ pub fn metrics(sim: &SearchSim, t: u64, log: &mut Vec<LogMessage>) {
 }
 
 /// The foxglove.Grid of the team's combined certainty at time `t`.
-pub fn search_map(sim: &SearchSim, t: u64, log: &mut Vec<LogMessage>) {
+pub fn search_map(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMessage>) {
     let g = sim.geometry();
     log.push(LogMessage {
         topic: Topic::SearchMap,
         log_time: t,
-        data: fx::grid_u8(t, g.cols, g.cell, "certainty", sim.team_map().values()),
+        data: fx::grid_u8(
+            t,
+            &trails.frame,
+            g.cols,
+            g.cell,
+            "certainty",
+            sim.team_map().values(),
+        ),
     });
 }

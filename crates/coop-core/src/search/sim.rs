@@ -38,6 +38,7 @@ use super::rivaling::{KnownPath, RivalingForce};
 use super::sensor::sweep_spans;
 use super::terms::{Evaluation, Objective, TermInput};
 use super::vehicle::{Candidate, Kinematics, Pose};
+use crate::record::foxglove::LOG_START_NS;
 
 /// Vehicle counts from which decisions run in parallel.
 const PARALLEL_FROM: usize = 32;
@@ -687,7 +688,7 @@ pub fn run_variant_with(
     let mut poses: Vec<[f64; 3]> = Vec::new();
     let dt_ns = (o.vehicles.dt * 1e9).round() as u64;
     let mut log = Vec::new();
-    let mut trails = frames::Trails::new(n);
+    let mut trails = frames::Trails::new(n, variant);
     let mut record = |sim: &SearchSim, log: &mut Vec<_>, trails: &mut frames::Trails| {
         let k = sim.step_index();
         step_col.push(k);
@@ -700,11 +701,11 @@ pub fn run_variant_with(
                 .map(|v| [v.pose.pos.x, v.pose.pos.y, v.pose.heading]),
         );
         if ctl.log {
-            let t = k * dt_ns;
+            let t = LOG_START_NS + k * dt_ns;
             frames::agents(sim, t, trails, log);
             frames::metrics(sim, t, log);
             if k % o.record.map_every == 0 || k == steps {
-                frames::search_map(sim, t, log);
+                frames::search_map(sim, t, trails, log);
             }
         }
     };
@@ -765,11 +766,13 @@ pub fn run_variant_with(
             data: sim.team_map().values().to_vec(),
         },
     );
+    let (width, height) = (g.cols as f64 * g.cell, g.rows as f64 * g.cell);
     Ok(VariantResult {
         name: variant.to_owned(),
         final_metrics,
         series,
         arrays,
         log,
+        bounds: Some([0.0, 0.0, width, height]),
     })
 }

@@ -28,8 +28,8 @@ fn point(p: &[f64]) -> Value {
     fx::point(x, y, z)
 }
 
-/// The foxglove.SceneUpdate of the swarm at log time `t` (ns).
-pub fn scene(sim: &SwarmSim, radius: f64, t: u64, log: &mut Vec<LogMessage>) {
+/// The foxglove.SceneUpdate of the swarm at log time `t` (ns), in `frame`.
+pub fn scene(sim: &SwarmSim, radius: f64, t: u64, frame: &str, log: &mut Vec<LogMessage>) {
     let (n, m) = (sim.members(), sim.dimensions());
     let x = sim.positions();
     let topo = sim.topology();
@@ -54,7 +54,7 @@ pub fn scene(sim: &SwarmSim, radius: f64, t: u64, log: &mut Vec<LogMessage>) {
         if let Some(p) = topo.parent(i) {
             e.metadata.push(("follows".into(), (p + 1).to_string()));
         }
-        entities.push(e.to_json(t));
+        entities.push(e.to_json(t, frame));
     }
     let mut points = Vec::with_capacity(2 * n);
     for (p, j) in topo.links() {
@@ -71,7 +71,7 @@ pub fn scene(sim: &SwarmSim, radius: f64, t: u64, log: &mut Vec<LogMessage>) {
         )],
         ..Entity::default()
     };
-    entities.push(links.to_json(t));
+    entities.push(links.to_json(t, frame));
     if let Some(f) = sim.formation() {
         let mut slots = Entity {
             id: "places".into(),
@@ -90,7 +90,7 @@ pub fn scene(sim: &SwarmSim, radius: f64, t: u64, log: &mut Vec<LogMessage>) {
                 fx::color(1.0, 1.0, 1.0, 0.3),
             ));
         }
-        entities.push(slots.to_json(t));
+        entities.push(slots.to_json(t, frame));
     }
     push(log, Topic::Swarm, t, &fx::scene_update(entities));
 }

@@ -8,6 +8,7 @@ use super::metrics::{theorem1_bound, Tracker};
 use super::options::SwarmOptions;
 use super::sim::SwarmSim;
 use super::stepfn::StepKind;
+use crate::record::foxglove::LOG_START_NS;
 use crate::record::{Array, Column, VariantResult};
 use crate::{Control, RunError};
 
@@ -55,8 +56,8 @@ pub fn run_variant(
         err_col.push(Some(tr.max_error));
         form_col.push(tr.formation_error);
         if ctl.log && (k % every == 0 || k == steps) {
-            let t = k.saturating_mul(dt_ns);
-            frames::scene(&sim, s.radius, t, &mut log);
+            let t = LOG_START_NS.saturating_add(k.saturating_mul(dt_ns));
+            frames::scene(&sim, s.radius, t, variant, &mut log);
             frames::metrics(k, &tr, t, &mut log);
         }
     }
@@ -89,13 +90,40 @@ pub fn run_variant(
             data: distances,
         },
     );
+    let bounds = ctl
+        .log
+        .then(|| drawn_bounds(&arrays["positions"], s.radius));
     Ok(VariantResult {
         name: variant.to_owned(),
         final_metrics: final_metrics(&sim, &tr),
         series,
         arrays,
         log,
+        bounds,
     })
+}
+
+/// The x-y box the members' spheres (radius `radius`) cover over the run,
+/// from `positions` (n, K, M); the scene shows the first coordinate on x
+/// and the second (0 for M = 1) on y.
+fn drawn_bounds(positions: &Array, radius: f64) -> [f64; 4] {
+    let m = positions.shape[2];
+    let mut b = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for p in positions.data.chunks_exact(m) {
+        let (x, y) = (p[0], if m > 1 { p[1] } else { 0.0 });
+        if x.is_finite() && y.is_finite() {
+            b = [b[0].min(x), b[1].min(y), b[2].max(x), b[3].max(y)];
+        }
+    }
+    if b[0] > b[2] {
+        return [0.0; 4];
+    }
+    [b[0] - radius, b[1] - radius, b[2] + radius, b[3] + radius]
 }
 
 /// The final metrics of a variant (`"final"` in `coop run --json`) from its

@@ -13,4 +13,5 @@ mod determinism;
 mod foxglove_logs;
 mod knowledge;
 mod policies;
+mod schema;
 mod swarm;

@@ -43,6 +43,14 @@ enum Command {
     /// Layouts > Import from file): its variants side by side, their maps
     /// and their metric plots.
     Layout(run::ValidateArgs),
+    /// Print the scenario format's JSON Schema (for editors: put
+    /// `#:schema PATH` on a scenario's first line) or, with --markdown,
+    /// its reference (docs/scenarios.md).
+    Schema {
+        /// Print the reference as Markdown instead.
+        #[arg(long)]
+        markdown: bool,
+    },
     /// Print a shell completion script for bash, zsh, fish, elvish or powershell.
     Completions {
         /// The shell.
@@ -181,6 +189,17 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             let layout = coop_core::record::layout::foxglove_layout(&s);
             let text = serde_json::to_string_pretty(&layout).expect("JSON values serialise");
             output::emit(&format!("{text}\n"))
+        }
+        Command::Schema { markdown } => {
+            let text = if markdown {
+                coop_core::scenario::schema::reference_markdown()
+            } else {
+                let schema = coop_core::scenario::schema::json_schema();
+                let mut t = serde_json::to_string_pretty(&schema).expect("JSON values serialise");
+                t.push('\n');
+                t
+            };
+            output::emit(&text)
         }
         Command::Completions { shell } => {
             let mut out = Vec::new();

@@ -11,7 +11,7 @@ fn d_sigma() -> f64 {
 }
 
 /// The search map and its a priori knowledge (section 2.1).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapOptions {
     /// lambda in theta <- (1 - lambda) theta + lambda on each visit (default: 0.5).
@@ -44,7 +44,7 @@ impl Default for MapOptions {
 }
 
 /// A simple polygon of known certainty.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PolygonOptions {
     /// Certainty inside the polygon, in [0, 1] (required).
@@ -55,7 +55,7 @@ pub struct PolygonOptions {
 }
 
 /// Gaussian target prior p(x, y) = exp(-d_c^2 / sigma) (eq. 8).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TargetOptions {
     /// Centres `[[x, y], ...]`, region units (required).

@@ -6,6 +6,7 @@
 
 mod doc;
 pub mod error;
+pub mod schema;
 pub mod search;
 pub mod swarm;
 

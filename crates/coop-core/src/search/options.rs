@@ -43,7 +43,7 @@ fn d_map_every() -> u64 {
 }
 
 /// A whole search scenario.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SearchOptions {
     /// Simulation kind: `"search"`.
@@ -83,7 +83,7 @@ pub struct SearchOptions {
 }
 
 /// The rectangular search region [0, width] x [0, height].
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RegionOptions {
     /// Width, region units (required).
@@ -96,7 +96,7 @@ pub struct RegionOptions {
 }
 
 /// The vehicles' kinematics, sensor and start (section 2.2).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleOptions {
     /// Number of vehicles N (required).
@@ -128,7 +128,7 @@ pub struct VehicleOptions {
 }
 
 /// The recursive q-step look-ahead planner (section 2.2, eqs. 4-7).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlannerOptions {
     /// Look-ahead q, steps (default: 3).
@@ -163,7 +163,7 @@ impl Default for PlannerOptions {
 }
 
 /// Inter-vehicle communication (sections 2 and 4.2).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CommsOptions {
     /// T_c / T_m: steps between exchanges (default: 5).
@@ -196,7 +196,7 @@ impl Default for CommsOptions {
 }
 
 /// What the log records.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RecordOptions {
     /// Steps between search-map grids in the log (default: 10).
@@ -213,7 +213,7 @@ impl Default for RecordOptions {
 }
 
 /// How a variant's vehicles choose their moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Strategy {
     /// The recursive q-step look-ahead planner with cost J.
@@ -244,7 +244,7 @@ impl Strategy {
 }
 
 /// One variant: a strategy and, for the planner, optional weights.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VariantOptions {
     /// The move strategy (required).

@@ -129,7 +129,7 @@ fn d_path_behind() -> f64 {
 }
 
 /// The rivaling force F_ij (eqs. 1-2) and cooperation cost (eq. 3).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RivalingOptions {
     /// k1, force at zero distance (default: 50).

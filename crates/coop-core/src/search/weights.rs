@@ -90,6 +90,32 @@ impl<'de> Deserialize<'de> for Weights {
     }
 }
 
+impl schemars::JsonSchema for Weights {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Weights".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let names = crate::search::terms::NAMES;
+        schemars::json_schema!({
+            "description": "The cost terms' weights: a table by term name, or the chapter's shorthand [w1, w2, w3] for S1, S2, C1",
+            "oneOf": [
+                {
+                    "type": "array",
+                    "items": {"type": "number", "minimum": 0},
+                    "minItems": 3,
+                    "maxItems": 3
+                },
+                {
+                    "type": "object",
+                    "propertyNames": {"enum": names},
+                    "additionalProperties": {"type": "number", "minimum": 0}
+                }
+            ]
+        })
+    }
+}
+
 struct WeightsVisitor;
 
 impl<'de> Visitor<'de> for WeightsVisitor {

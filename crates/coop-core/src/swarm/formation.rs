@@ -16,7 +16,7 @@ use super::space::{dist, orthonormalise, unit};
 use super::topology::Topology;
 
 /// The formation's shape.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum FormationShape {
     /// Every follower at the same bearing behind its leader.

@@ -33,7 +33,9 @@ use super::topology::Topology;
 use crate::rng::Stream;
 
 /// How initial positions are made.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Generator {
     /// The seeded random walk along the topology (see `swarm::initial`).

@@ -12,7 +12,9 @@ fn d_speed() -> f64 {
 }
 
 /// How member 1 moves.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum LeaderMotion {
     /// It stays put (eq. 15).
@@ -25,7 +27,7 @@ pub enum LeaderMotion {
 }
 
 /// Member 1's motion (the mobile swarm).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LeaderOptions {
     /// `"stationary"`, `"velocity"` or `"waypoints"` (default: `"stationary"`).

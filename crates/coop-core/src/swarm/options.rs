@@ -52,7 +52,7 @@ fn d_bound() -> u64 {
 }
 
 /// A whole swarm scenario.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SwarmOptions {
     /// Simulation kind: `"swarm"`.
@@ -92,7 +92,7 @@ pub struct SwarmOptions {
 }
 
 /// The N members: size, sensors, comfortable distance (section 5.1).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MemberOptions {
     /// N, members, 2 to 1000 (default: 10).
@@ -136,7 +136,7 @@ impl Default for MemberOptions {
 }
 
 /// The fixed communication topology: whom each member follows.
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TopologyOptions {
     /// `"line"`, `"v"` or `"tree"` (default: `"line"`).
@@ -149,7 +149,7 @@ pub struct TopologyOptions {
 }
 
 /// Initial positions x^i(0).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InitialOptions {
     /// `"walk"` or `"given"` (default: `"walk"`).
@@ -186,7 +186,7 @@ impl Default for InitialOptions {
 
 /// A formation: each follower at distance d and a fixed bearing from its
 /// leader (see `swarm::formation`).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FormationOptions {
     /// `"line"` or `"v"` (required).
@@ -210,8 +210,9 @@ pub struct FormationOptions {
 }
 
 /// What the log records.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "SwarmRecordOptions")]
 pub struct RecordOptions {
     /// Time indices between logged scenes and metrics; the last step is
     /// always logged (default: 1).
@@ -230,8 +231,9 @@ impl Default for RecordOptions {
 }
 
 /// One variant: a step function and a timing model.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "SwarmVariantOptions")]
 pub struct VariantOptions {
     /// `"g_a"` or `"g_f"` (default: `"g_f"`).
     #[serde(default = "d_step")]

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::rng::Stream;
 
 /// Which timing model for T^i and tau.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum AsynchronyMode {
     /// Every member updates at every t with current information.

@@ -11,7 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Which attraction-repulsion function.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum StepKind {
     /// g_a (eqs. 9-11): asymptotic convergence (Lemma 1).
     #[serde(rename = "g_a")]

@@ -6,7 +6,9 @@
 use serde::{Deserialize, Serialize};
 
 /// The shape of the communication topology.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum TopologyShape {
     /// Member i+1 follows member i (eq. 15).

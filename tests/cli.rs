@@ -718,4 +718,14 @@ fn runs_that_cannot_fit_in_memory_are_refused_up_front() {
     assert!(o.status.success());
     let o = common::coop_run(&["run", s, "--steps", "5", "--max-memory", "lots"]);
     assert_eq!(o.status.code(), Some(2));
+    // What a run holds from its first step, a large map here, counts too,
+    // for runs and for sweeps (whose threads each set one up), and the
+    // message names the key that drives it.
+    let big = ["--set", "region.width=8000", "--set", "region.height=8000"];
+    for cmd in [&["run", s][..], &["sweep", s, "--seeds", "0..4"][..]] {
+        common::assert_refused(
+            &[cmd, &big[..], &["--steps", "1", "--max-memory", "1G"][..]].concat(),
+            "most of it for `region` of 8000 x 8000 cells",
+        );
+    }
 }

@@ -38,6 +38,11 @@ pub struct SweepArgs {
     /// Print every row as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Refuse a sweep whose runs in flight at once are estimated to need
+    /// more memory than this (e.g. 8G, or `none`); the default is the
+    /// memory the machine has available.
+    #[arg(long, value_name = "SIZE", value_parser = crate::parse_memory)]
+    pub max_memory: Option<u64>,
 }
 
 /// Parses `A..B` or `a,b,c`.
@@ -325,6 +330,11 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
             threads: args.threads,
             cancel: Some(&cancel),
             progress: Some(&progress),
+            max_memory: match args.max_memory {
+                Some(u64::MAX) => None,
+                Some(limit) => Some(limit),
+                None => crate::available_memory(),
+            },
         };
         let stats = &mut stats[pi];
         let mut emit = |r: &SweepRow, keys: &[String], out: &mut Out<_>| -> bool {

@@ -59,11 +59,9 @@ pub enum RunError {
     Steps(u64),
     /// The run would need more memory than allowed.
     #[error(
-        "this run would hold about {} in memory (`steps` = {steps} x {variants} variants: \
-         the per-step series and positions{}), more than the {} allowed \
-         (the memory available; --max-memory / max_memory= sets the limit): \
-         lower `steps`, run fewer variants, or split the run",
-        human_bytes(*estimate), if *log { " and the log's messages" } else { "" }, human_bytes(*limit)
+        "this would hold about {} in memory at once, most of it for {driver}; more than the {} allowed \
+         (the memory available; --max-memory / max_memory= sets the limit): {advice}",
+        human_bytes(*estimate), human_bytes(*limit)
     )]
     Memory {
         /// Estimated bytes.
@@ -76,6 +74,10 @@ pub enum RunError {
         variants: usize,
         /// Whether log messages were asked for.
         log: bool,
+        /// The largest part of the estimate, with the keys that drive it.
+        driver: String,
+        /// What to change.
+        advice: String,
     },
     /// A policy failed or gave actions that cannot be flown.
     #[error("variant `{variant}`: {message}")]
@@ -112,6 +114,11 @@ impl<'a> Control<'a> {
         }
     }
 
+    /// The flag that cancels the run, for work between ticks (set-up).
+    pub fn cancel_flag(&self) -> Option<&'a AtomicBool> {
+        self.cancel
+    }
+
     /// Called once per step: reports progress, fails if cancelled.
     pub fn tick(&self) -> Result<(), RunError> {
         if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
@@ -140,6 +147,50 @@ pub fn check_seed(seed: u64) -> Result<u64, RunError> {
 
 /// The most worker threads a run may ask for.
 pub const MAX_THREADS: usize = 1024;
+
+/// Refuses a run whose estimate, the sum of `parts`, is above `limit`,
+/// naming the largest part.
+fn check_memory(
+    parts: &[(String, f64)],
+    limit: u64,
+    steps: u64,
+    variants: usize,
+    log: bool,
+) -> Result<(), RunError> {
+    let total: f64 = parts.iter().map(|p| p.1).sum();
+    let estimate = total.min(u64::MAX as f64) as u64;
+    if estimate <= limit {
+        return Ok(());
+    }
+    let (driver, _) = parts
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .cloned()
+        .unwrap_or_default();
+    let advice = if driver.starts_with("`steps`") {
+        "lower `steps`, run fewer variants, or split the run"
+    } else {
+        "lower the key named, or run fewer variants at once (--threads)"
+    };
+    Err(RunError::Memory {
+        estimate,
+        limit,
+        steps,
+        variants,
+        log,
+        driver,
+        advice: advice.to_owned(),
+    })
+}
+
+/// The worker threads a pool of `threads` has (0: one per core).
+fn workers(threads: usize) -> usize {
+    if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    }
+}
 
 fn pool(threads: usize) -> Result<rayon::ThreadPool, RunError> {
     if threads > MAX_THREADS {
@@ -186,23 +237,84 @@ pub fn human_bytes(b: u64) -> String {
     }
 }
 
-/// Roughly the memory a run of `steps` steps holds at its end, in bytes:
-/// what grows with the step count (each variant's metric series and
-/// positions, and with `log` its log messages, held until the log is
-/// written), from per-step costs measured on the shipped scenarios (see
-/// docs/performance.md, "Memory"). A guide for refusing runs that cannot
-/// fit, not an account: it may be off by a factor of two either way.
-pub fn memory_estimate(scenario: &Scenario, steps: u64, log: bool) -> u64 {
-    let per_variant_step: f64 = match scenario {
+/// Roughly the memory a run of `steps` steps holds at its end, in bytes,
+/// with `workers` variants set up at once; see [`memory_parts`].
+pub fn memory_estimate(scenario: &Scenario, steps: u64, log: bool, workers: usize) -> u64 {
+    let at_once = scenario.variant_names().len().min(workers);
+    let total: f64 = memory_parts(scenario, steps, log, at_once)
+        .iter()
+        .map(|p| p.1)
+        .sum();
+    total.min(u64::MAX as f64) as u64
+}
+
+/// The parts of [`memory_estimate`], each with the scenario keys that
+/// drive it: what grows with the step count (each variant's metric series
+/// and positions, and with `log` its log messages, held until the log is
+/// written) for every variant, and what a variant holds however long it
+/// runs (its maps, its vehicles and what each knows of its neighbours) for
+/// `at_once` variants set up at the same time (one per worker thread). The costs are measured
+/// on this project's scenarios (docs/performance.md, "Memory"): a guide
+/// for refusing runs that cannot fit, not an account; it may be off by a
+/// factor of two either way.
+pub fn memory_parts(
+    scenario: &Scenario,
+    steps: u64,
+    log: bool,
+    at_once: usize,
+) -> Vec<(String, f64)> {
+    let variants = scenario.variant_names().len() as f64;
+    let at_once = at_once.max(1) as f64;
+    let steps = steps as f64 + 1.0;
+    let mut parts = Vec::new();
+    match scenario {
         Scenario::Search(o) => {
             let n = f64::from(o.vehicles.count);
+            let r = &o.region;
+            let (cols, rows) = (
+                (r.width / r.cell_size).round(),
+                (r.height / r.cell_size).round(),
+            );
+            let cells = cols * rows;
             let mut b = 100.0 + 150.0 * n;
             if log {
-                let cells = (o.region.width / o.region.cell_size).ceil()
-                    * (o.region.height / o.region.cell_size).ceil();
                 b += 300.0 + 3600.0 * n + 1.4 * cells / o.record.map_every.max(1) as f64;
             }
-            b
+            parts.push((
+                format!(
+                    "`steps` = {} x {variants} variants: the per-step series and positions{}",
+                    steps - 1.0,
+                    if log { " and the log's messages" } else { "" }
+                ),
+                b * steps * variants,
+            ));
+            let per_cell = if o.map.targets.is_some() { 44.0 } else { 36.0 };
+            parts.push((
+                format!("`region` of {cols} x {rows} cells: the team's map, its prior and sums"),
+                per_cell * cells * at_once,
+            ));
+            if !crate::search::sim::shared_knowledge_applies(o) {
+                let plans = o.variants.values().any(|v| v.strategy.reads_map());
+                let per = if plans { 16.0 } else { 8.0 };
+                parts.push((
+                    format!(
+                        "`vehicles.count` = {n} maps of {cells} cells: each vehicle's own \
+                         (a lossy, ranged, jittered or decaying `comms`, or a decaying `map`)"
+                    ),
+                    per * cells * n * at_once,
+                ));
+            }
+            // What each vehicle holds of the others within the rivaling
+            // force's reach, and its own state.
+            let reach = std::f64::consts::PI * o.rivaling.max_distance.powi(2);
+            let near = ((n - 1.0).max(0.0) * reach / (r.width * r.height)).min((n - 1.0).max(0.0));
+            parts.push((
+                format!(
+                    "`vehicles.count` = {n}: each vehicle's state and what it knows of \
+                     its ~{near:.0} neighbours within `rivaling.max_distance`"
+                ),
+                (8192.0 + 85.0 * near) * n * at_once,
+            ));
         }
         Scenario::Swarm(o) => {
             let n = f64::from(o.swarm.members);
@@ -211,11 +323,17 @@ pub fn memory_estimate(scenario: &Scenario, steps: u64, log: bool) -> u64 {
             if log {
                 b += 300.0 + 1500.0 * n;
             }
-            b
+            parts.push((
+                format!(
+                    "`steps` = {} x {variants} variants: the per-step series and positions{}",
+                    steps - 1.0,
+                    if log { " and the log's messages" } else { "" }
+                ),
+                b * steps * variants,
+            ));
         }
-    };
-    let total = per_variant_step * (steps as f64 + 1.0) * scenario.variant_names().len() as f64;
-    total.min(u64::MAX as f64) as u64
+    }
+    parts
 }
 
 /// Runs every variant of `scenario`.
@@ -227,16 +345,9 @@ pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunE
     }
     let names = scenario.variant_names();
     if let Some(limit) = opts.max_memory {
-        let estimate = memory_estimate(scenario, steps, opts.log);
-        if estimate > limit {
-            return Err(RunError::Memory {
-                estimate,
-                limit,
-                steps,
-                variants: names.len(),
-                log: opts.log,
-            });
-        }
+        let at_once = names.len().min(workers(opts.threads));
+        let parts = memory_parts(scenario, steps, opts.log, at_once);
+        check_memory(&parts, limit, steps, names.len(), opts.log)?;
     }
     let ctl = Control {
         log: opts.log,
@@ -284,6 +395,10 @@ pub struct SweepOptions<'a> {
     /// Called as steps complete: (steps done, steps in total) over every
     /// seed and variant.
     pub progress: Option<&'a ProgressFn<'a>>,
+    /// Refuse, before anything runs, a sweep whose runs in flight at once
+    /// (a block of seeds per thread, see [`memory_parts`]) are estimated to
+    /// need more than this many bytes.
+    pub max_memory: Option<u64>,
 }
 
 /// Runs every variant of `scenario` for each seed and collects the rows,
@@ -335,6 +450,14 @@ pub fn sweep_each(
             .saturating_mul(seeds.len() as u64),
     };
     let block = pool.current_num_threads().max(1) * SEEDS_PER_THREAD;
+    if let Some(limit) = opts.max_memory {
+        // A block's runs hold their series until the block ends; each
+        // thread sets up one variant at a time.
+        let jobs = seeds.len().saturating_mul(names.len());
+        let mut parts = memory_parts(scenario, steps, false, jobs.min(pool.current_num_threads()));
+        parts[0].1 *= seeds.len().min(block) as f64;
+        check_memory(&parts, limit, steps, names.len(), false)?;
+    }
     for chunk in seeds.chunks(block) {
         let jobs: Vec<(u64, &String)> = chunk
             .iter()
@@ -371,12 +494,67 @@ mod tests {
     #[test]
     fn the_memory_estimate_grows_with_steps_variants_and_the_log() {
         let s = Scenario::load(SWARM, &[]).unwrap();
-        let a = memory_estimate(&s, 1_000, false);
-        let b = memory_estimate(&s, 2_001, false);
+        let a = memory_estimate(&s, 1_000, false, 1);
+        let b = memory_estimate(&s, 2_001, false, 1);
         assert_eq!(b, 2 * a, "linear in steps + 1");
-        assert!(memory_estimate(&s, 1_000, true) > a);
+        assert!(memory_estimate(&s, 1_000, true, 1) > a);
         let one = Scenario::load(&SWARM.replace("[variants.b]\n", ""), &[]).unwrap();
-        assert_eq!(memory_estimate(&one, 1_000, false) * 2, a);
+        assert_eq!(memory_estimate(&one, 1_000, false, 1) * 2, a);
+    }
+
+    fn search(vehicles: usize, side: f64, extra: &str) -> Scenario {
+        let starts = vec!["[1.0, 1.0, 0.0]"; vehicles].join(", ");
+        Scenario::load(
+            &format!(
+                "kind = \"search\"\nsteps = 10\n[region]\nwidth = {side}\nheight = {side}\n\
+                 [vehicles]\ncount = {vehicles}\nstart = [{starts}]\n{extra}\n\
+                 [variants.a]\nstrategy = \"planner\"\n[variants.b]\nstrategy = \"random\"\n\
+                 [variants.c]\nstrategy = \"random\"\n"
+            ),
+            &[],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn what_a_variant_holds_however_long_it_runs_is_estimated_and_named() {
+        // The map: per cell, for as many variants as run at once.
+        let small = memory_estimate(&search(2, 100.0, ""), 10, false, 1);
+        let big = search(2, 8000.0, "");
+        let one = memory_estimate(&big, 10, false, 1);
+        assert!(one > 2_000_000_000 && one > 1000 * small, "{one}");
+        assert!(memory_estimate(&big, 10, false, 2) > one * 19 / 10);
+        assert_eq!(
+            memory_estimate(&big, 10, false, 8),
+            memory_estimate(&big, 10, false, 3)
+        );
+        // A lossy channel gives each vehicle its own map.
+        let shared = memory_estimate(&search(2, 4000.0, ""), 10, false, 1);
+        let lossy = search(2, 4000.0, "[comms]\nloss = 0.1");
+        assert!(memory_estimate(&lossy, 10, false, 1) > shared * 3 / 2);
+        // Crowds: each vehicle holds what it knows of its neighbours.
+        let crowd = search(20_000, 1000.0, "");
+        let parts = memory_parts(&crowd, 10, false, 1);
+        let three = memory_parts(&crowd, 10, false, 3);
+        assert_eq!(three.last().unwrap().1, 3.0 * parts.last().unwrap().1);
+        let (driver, bytes) = parts.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+        assert!(driver.contains("`vehicles.count` = 20000"), "{driver}");
+        assert!(*bytes > 300e6, "{bytes}");
+        match run(
+            &crowd,
+            &RunOptions {
+                max_memory: Some(100_000_000),
+                threads: 1,
+                ..Default::default()
+            },
+        ) {
+            Err(e @ RunError::Memory { .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains("`vehicles.count` = 20000"), "{msg}");
+                assert!(msg.contains("neighbours"), "{msg}");
+            }
+            other => panic!("expected a refusal, got {other:?}"),
+        }
     }
 
     #[test]
@@ -394,12 +572,13 @@ mod tests {
                 steps,
                 variants,
                 log,
+                ..
             }) => {
                 assert_eq!(
                     (limit, steps, variants, log),
                     (1 << 30, opts.steps.unwrap(), 2, false)
                 );
-                assert_eq!(estimate, memory_estimate(&s, steps, false));
+                assert_eq!(estimate, memory_estimate(&s, steps, false, workers(0)));
                 let msg = run(&s, &opts).unwrap_err().to_string();
                 assert!(msg.contains("lower `steps`"), "{msg}");
             }

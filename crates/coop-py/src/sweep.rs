@@ -110,6 +110,7 @@ pub fn sweep_rows<'py>(
                     threads,
                     cancel: Some(cancel),
                     progress: None,
+                    max_memory: coop_cli::available_memory(),
                 };
                 coop_core::sweep(s, &seeds, &opts)
             })

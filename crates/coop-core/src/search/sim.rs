@@ -162,6 +162,24 @@ impl<M: LearningMap> SearchSim<M> {
         knowledge: Knowledge,
         driven: bool,
     ) -> Self {
+        Self::build_with(o, variant, seed, knowledge, driven, None).expect("no cancel flag")
+    }
+
+    /// As [`SearchSim::build`], stopping with [`prior::Cancelled`] soon
+    /// after `cancel` is set: the set-up of a large map (its prior, polygons
+    /// and sums) takes seconds, and Ctrl-C must not wait for it.
+    pub fn build_with(
+        o: &SearchOptions,
+        variant: &str,
+        seed: u64,
+        knowledge: Knowledge,
+        driven: bool,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<Self, prior::Cancelled> {
+        let stop = || match cancel {
+            Some(c) if c.load(std::sync::atomic::Ordering::Relaxed) => Err(prior::Cancelled),
+            _ => Ok(()),
+        };
         let v = &o.vehicles;
         let turn_limit = v.turn_limit_deg.to_radians();
         let kin = Kinematics::new(
@@ -173,11 +191,12 @@ impl<M: LearningMap> SearchSim<M> {
             o.region.height,
         );
         let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
-        let target_p = prior::target_field(&geometry, &o.map);
-        let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p);
+        let target_p = prior::target_field(&geometry, &o.map, cancel)?;
+        let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
         let var = &o.variants[variant];
         let objective = Objective::new(o, var.weights.as_ref().unwrap_or(&o.planner.weights));
         let prior_map = M::from_prior(geometry.clone(), theta0.clone(), &o.map);
+        stop()?;
         let team = prior_map.clone();
         let n = v.count as usize;
         let c = &o.comms;
@@ -187,6 +206,7 @@ impl<M: LearningMap> SearchSim<M> {
         } else {
             prior_map
         };
+        stop()?;
         let use_shared = knowledge == Knowledge::Auto
             && shared_knowledge_applies(o)
             && planning.visits_commute();
@@ -255,9 +275,10 @@ impl<M: LearningMap> SearchSim<M> {
                 }
             })
             .collect();
+        stop()?;
         let uncertainty_sum = theta0.iter().map(|t| 1.0 - t).sum();
         let target_total: f64 = target_p.iter().sum();
-        Self {
+        Ok(Self {
             params: Params {
                 kin,
                 swath: v.swath,
@@ -282,7 +303,7 @@ impl<M: LearningMap> SearchSim<M> {
             visits: 0,
             overlap_visits: 0,
             gain: 0.0,
-        }
+        })
     }
 
     /// Steps completed so far.
@@ -666,13 +687,18 @@ pub fn run_variant_with(
     ctl: &Control<'_>,
     policy: Option<&dyn Decider>,
 ) -> Result<VariantResult, crate::RunError> {
-    let mut sim = match policy {
-        Some(_) => SearchSim::driven(o, variant, seed),
-        None if o.variants[variant].strategy == Strategy::External => {
-            return Err(crate::RunError::External(variant.to_owned()))
-        }
-        None => SearchSim::new(o, variant, seed),
-    };
+    if policy.is_none() && o.variants[variant].strategy == Strategy::External {
+        return Err(crate::RunError::External(variant.to_owned()));
+    }
+    let mut sim: SearchSim = SearchSim::build_with(
+        o,
+        variant,
+        seed,
+        Knowledge::Auto,
+        policy.is_some(),
+        ctl.cancel_flag(),
+    )
+    .map_err(|_| crate::RunError::Cancelled)?;
     let failed = |message: String| crate::RunError::Policy {
         variant: variant.to_owned(),
         message,

@@ -244,12 +244,26 @@ fn unknown_strategy_and_kind_are_named() {
         ("kind", Some(line_of(&t, "kind = 3")))
     );
     assert!(msg.contains("must be the string"), "{msg}");
-    // A variant name is a topic prefix in the log: not empty, no `/` or spaces.
-    for bad in ["\"\"", "\"a b\"", "\"x/y\""] {
+    // A variant name is a topic prefix in the log and a column of the
+    // table: not empty, no `/`, white space or control characters.
+    for bad in [
+        "\"\"",
+        "\"a b\"",
+        "\"x/y\"",
+        "\"a\\nb\"",
+        "\"a\\tb\"",
+        "\"a\\u0007\"",
+    ] {
         let t = with("[variants.cooperative]", &format!("[variants.{bad}]"));
         let (path, _, msg) = first_problem(&t);
         assert!(path.starts_with("variants."), "{bad}: {path}");
         assert!(msg.contains("variant name"), "{bad}: {msg}");
+        let shown = Scenario::load(&t, &[]).unwrap_err().to_string();
+        assert_eq!(
+            shown.lines().count(),
+            1,
+            "{bad}: one problem, one line: {shown}"
+        );
     }
 }
 

@@ -677,6 +677,20 @@ fn sweep_grids_cross_every_value_with_every_seed() {
     assert!(!table.contains("± 0.00 [8.000, 8.000]"), "{table}");
     let o = common::coop_run(&[&base[..], &["--grid", "planner.ahead_length="]].concat());
     assert_eq!(o.status.code(), Some(2));
+    // A bad grid value or key is blamed on its --grid, not on a --set.
+    for (grid, says) in [
+        (
+            "vehicles.swath=8,abc",
+            "--grid vehicles.swath=abc: invalid type",
+        ),
+        (
+            "vehicles.swath=8,-1",
+            "--grid vehicles.swath=-1: must be > 0",
+        ),
+        ("vehicles.swth=8", "--grid vehicles.swth=8: unknown field"),
+    ] {
+        common::assert_refused(&[&base[..], &["--grid", grid]].concat(), says);
+    }
 }
 
 #[test]

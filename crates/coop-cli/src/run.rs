@@ -75,11 +75,29 @@ pub fn load_with(args: &ScenarioArgs, extra: &[(String, String)]) -> Result<Scen
         );
     }
     overrides.extend_from_slice(extra);
+    // A problem with a sweep's grid point names the --grid it came from.
+    let grid_point = |p: &coop_core::scenario::Problem| {
+        let related = |k: &str| {
+            p.path == k
+                || p.path.starts_with(&format!("{k}."))
+                || k.starts_with(&format!("{}.", p.path))
+        };
+        let from_set = args
+            .set
+            .iter()
+            .any(|s| coop_core::scenario::parse_override(s).is_ok_and(|(k, _)| related(&k)));
+        extra
+            .iter()
+            .find(|(k, _)| p.from_override && !from_set && related(k))
+    };
     let mut scenario = Scenario::load(&text, &overrides).map_err(|e| {
         let lines: Vec<String> = e
             .problems
             .iter()
-            .map(|p| format!("{}: {p}", path.display()))
+            .map(|p| match grid_point(p) {
+                Some((k, v)) => format!("{}: --grid {k}={v}: {}", path.display(), p.message),
+                None => format!("{}: {p}", path.display()),
+            })
             .collect();
         Failure::input(lines.join("\n"))
     })?;

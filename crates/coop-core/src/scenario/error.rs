@@ -16,15 +16,35 @@ pub struct Problem {
     pub message: String,
 }
 
+/// A key path as a message shows it: control characters (a newline in a
+/// quoted key) escaped, so one problem stays on one line.
+fn shown(path: &str) -> std::borrow::Cow<'_, str> {
+    if path.contains(char::is_control) {
+        path.chars()
+            .map(|c| {
+                if c.is_control() {
+                    c.escape_default().to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect::<String>()
+            .into()
+    } else {
+        path.into()
+    }
+}
+
 impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let path = shown(&self.path);
         if self.from_override {
-            write!(f, "--set {}: {}", self.path, self.message)
+            write!(f, "--set {path}: {}", self.message)
         } else {
             match (self.line, self.path.is_empty()) {
-                (Some(l), false) => write!(f, "line {l}: {}: {}", self.path, self.message),
+                (Some(l), false) => write!(f, "line {l}: {path}: {}", self.message),
                 (Some(l), true) => write!(f, "line {l}: {}", self.message),
-                (None, false) => write!(f, "{}: {}", self.path, self.message),
+                (None, false) => write!(f, "{path}: {}", self.message),
                 (None, true) => write!(f, "{}", self.message),
             }
         }
@@ -166,17 +186,19 @@ impl Checker {
     }
 
     /// At least one variant, each name usable as the log's topic prefix
-    /// (`/NAME/agents`): not empty, without `/` or spaces.
+    /// (`/NAME/agents`) and a column of a table: not empty, without `/`,
+    /// white space or control characters.
     pub fn variant_names<'a>(&mut self, names: impl ExactSizeIterator<Item = &'a String>) {
         if names.len() == 0 {
             self.fail("variants", "needs at least one variant");
         }
         for name in names {
-            if name.is_empty() || name.contains(['/', ' ', '\t']) {
+            let odd = |c: char| c == '/' || c.is_whitespace() || c.is_control();
+            if name.is_empty() || name.contains(odd) {
                 self.fail(
                     format!("variants.{name}"),
                     format!(
-                        "a variant name must be non-empty, without `/` or spaces (got {name:?})"
+                        "a variant name must be non-empty, without `/`, white space or control characters (got {name:?})"
                     ),
                 );
             }

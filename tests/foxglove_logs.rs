@@ -1,7 +1,9 @@
-//! Every shipped scenario runs with plain `coop run`, and every message of
-//! its log on a `foxglove.*` schema validates against Foxglove's published
-//! JSON Schema (../shared/foxglove-jsonschema, vendored unchanged in
-//! crates/coop-core/schemas). Channels use schema encoding `jsonschema` and
+//! Every shipped scenario runs with plain `coop run`, and its log is ready
+//! for Foxglove: the schemas it embeds are Foxglove's published JSON Schemas
+//! (../shared/foxglove-jsonschema, vendored unchanged in
+//! crates/coop-core/schemas), against which every message validates
+//! (crates/coop-py/tests/test_schemas.py, with the reference validator,
+//! Python's jsonschema). Channels use schema encoding `jsonschema` and
 //! message encoding `json`; log times are simulated nanoseconds from a fixed
 //! start; each variant draws in its own frame, placed by `/tf`; and the
 //! shipped Foxglove layouts are what `coop layout` prints and name only
@@ -16,15 +18,6 @@ use coop_core::record::foxglove::LOG_START_NS;
 use coop_core::record::mcap::{read_log, LogContents};
 use serde_json::Value;
 
-fn schema_dir() -> PathBuf {
-    let shared = common::root().join("../shared/foxglove-jsonschema");
-    if shared.is_dir() {
-        shared
-    } else {
-        common::root().join("crates/coop-core/schemas")
-    }
-}
-
 #[test]
 fn vendored_schemas_are_foxgloves_unchanged() {
     let shared = common::root().join("../shared/foxglove-jsonschema");
@@ -38,23 +31,8 @@ fn vendored_schemas_are_foxgloves_unchanged() {
     }
 }
 
-fn validators() -> BTreeMap<String, jsonschema::Validator> {
-    let mut out = BTreeMap::new();
-    for entry in std::fs::read_dir(schema_dir()).unwrap() {
-        let p = entry.unwrap().path();
-        if p.extension().is_some_and(|e| e == "json") {
-            let schema: serde_json::Value =
-                serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
-            let name = format!("foxglove.{}", p.file_stem().unwrap().to_string_lossy());
-            out.insert(name, jsonschema::validator_for(&schema).unwrap());
-        }
-    }
-    out
-}
-
 #[test]
-fn every_shipped_scenario_runs_and_its_log_validates() {
-    let validators = validators();
+fn every_shipped_scenario_runs_and_its_log_is_foxglove_ready() {
     let dir = common::tempdir();
     let mut scenarios: Vec<PathBuf> = std::fs::read_dir(common::root().join("scenarios"))
         .unwrap()
@@ -77,7 +55,6 @@ fn every_shipped_scenario_runs_and_its_log_validates() {
         assert!(log
             .coop("scenario_toml")
             .is_some_and(|t| t.contains("kind")));
-        let mut checked = 0;
         for c in &log.channels {
             assert_eq!(c.message_encoding, "json", "{}", c.topic);
             assert_eq!(c.schema_encoding, "jsonschema", "{}", c.topic);
@@ -86,21 +63,7 @@ fn every_shipped_scenario_runs_and_its_log_validates() {
         let mut last_time = BTreeMap::new();
         for m in &log.messages {
             let c = &log.channels[m.channel];
-            let value: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-            if c.schema.starts_with("foxglove.") {
-                let v = validators
-                    .get(&c.schema)
-                    .unwrap_or_else(|| panic!("no Foxglove schema {}", c.schema));
-                if let Err(e) = v.validate(&value) {
-                    panic!(
-                        "{}: {} message at {} does not validate: {e}",
-                        s.display(),
-                        c.topic,
-                        m.log_time
-                    );
-                }
-                checked += 1;
-            }
+            let _: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
             let prev = last_time.insert(m.channel, m.log_time);
             assert!(
                 prev.is_none_or(|p| p < m.log_time),
@@ -108,7 +71,6 @@ fn every_shipped_scenario_runs_and_its_log_validates() {
                 c.topic
             );
         }
-        assert!(checked > 0, "{}: no foxglove messages", s.display());
         frames_are_per_variant(&log, s);
         layout_fits(&log, s);
         // The stored summary is what --json prints.

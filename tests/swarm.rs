@@ -465,20 +465,9 @@ fn same_seed_same_result_other_seed_other_result() {
     assert_ne!(a.arrays["positions"], c.arrays["positions"]);
 }
 
-fn scene_validator() -> jsonschema::Validator {
-    let shared = common::root().join("../shared/foxglove-jsonschema/SceneUpdate.json");
-    let path = if shared.is_file() {
-        shared
-    } else {
-        common::root().join("crates/coop-core/schemas/SceneUpdate.json")
-    };
-    let schema: Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
-    jsonschema::validator_for(&schema).unwrap()
-}
-
 #[test]
-fn scenes_validate_and_show_members_and_links_in_every_dimension() {
-    let validator = scene_validator();
+fn scenes_show_members_and_links_in_every_dimension() {
+    // That they validate, in every dimension: test_schemas.py.
     for m in 1..=4 {
         let heading: Vec<f64> = (0..m).map(|k| if k == 0 { 1.0 } else { 0.0 }).collect();
         let formation = if m >= 2 {
@@ -500,10 +489,6 @@ fn scenes_validate_and_show_members_and_links_in_every_dimension() {
             .map(|l| serde_json::from_slice(&l.data).unwrap())
             .collect();
         assert_eq!(scenes.len(), 13);
-        for s in &scenes {
-            let errors: Vec<String> = validator.iter_errors(s).map(|e| e.to_string()).collect();
-            assert!(errors.is_empty(), "M = {m}: {errors:?}");
-        }
         let last = scenes.last().unwrap();
         let ents = last["entities"].as_array().unwrap();
         let members: Vec<&Value> = ents

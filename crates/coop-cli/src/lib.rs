@@ -109,6 +109,16 @@ pub fn parse_memory(s: &str) -> Result<u64, String> {
     }
 }
 
+/// The memory limit for `--max-memory`: the value given, none for `none`,
+/// and by default the memory available.
+pub fn memory_limit(arg: Option<u64>) -> Option<u64> {
+    match arg {
+        Some(u64::MAX) => None,
+        Some(limit) => Some(limit),
+        None => available_memory(),
+    }
+}
+
 /// An error with its exit code.
 pub struct Failure {
     /// Process exit code.

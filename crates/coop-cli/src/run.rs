@@ -152,11 +152,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         cancel: Some(&cancel),
         progress: Some(&progress),
         policies: &[],
-        max_memory: match args.max_memory {
-            Some(u64::MAX) => None,
-            Some(limit) => Some(limit),
-            None => crate::available_memory(),
-        },
+        max_memory: crate::memory_limit(args.max_memory),
     };
     let result = coop_core::run(&scenario, &opts);
     if let Some(b) = &bar {

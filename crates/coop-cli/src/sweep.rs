@@ -330,11 +330,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
             threads: args.threads,
             cancel: Some(&cancel),
             progress: Some(&progress),
-            max_memory: match args.max_memory {
-                Some(u64::MAX) => None,
-                Some(limit) => Some(limit),
-                None => crate::available_memory(),
-            },
+            max_memory: crate::memory_limit(args.max_memory),
         };
         let stats = &mut stats[pi];
         let mut emit = |r: &SweepRow, keys: &[String], out: &mut Out<_>| -> bool {

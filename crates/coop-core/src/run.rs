@@ -266,8 +266,10 @@ pub fn memory_parts(
     let variants = scenario.variant_names().len() as f64;
     let at_once = at_once.max(1) as f64;
     let steps = steps as f64 + 1.0;
-    let mut parts = Vec::new();
-    match scenario {
+    // The per-step part comes first (a sweep scales it by its block of
+    // seeds), then what each variant set up at once holds.
+    let mut parts = vec![(String::new(), 0.0)];
+    let per_variant_step = match scenario {
         Scenario::Search(o) => {
             let n = f64::from(o.vehicles.count);
             let r = &o.region;
@@ -276,18 +278,6 @@ pub fn memory_parts(
                 (r.height / r.cell_size).round(),
             );
             let cells = cols * rows;
-            let mut b = 100.0 + 150.0 * n;
-            if log {
-                b += 300.0 + 3600.0 * n + 1.4 * cells / o.record.map_every.max(1) as f64;
-            }
-            parts.push((
-                format!(
-                    "`steps` = {} x {variants} variants: the per-step series and positions{}",
-                    steps - 1.0,
-                    if log { " and the log's messages" } else { "" }
-                ),
-                b * steps * variants,
-            ));
             let per_cell = if o.map.targets.is_some() { 44.0 } else { 36.0 };
             parts.push((
                 format!("`region` of {cols} x {rows} cells: the team's map, its prior and sums"),
@@ -315,6 +305,11 @@ pub fn memory_parts(
                 ),
                 (8192.0 + 85.0 * near) * n * at_once,
             ));
+            let mut b = 100.0 + 150.0 * n;
+            if log {
+                b += 300.0 + 3600.0 * n + 1.4 * cells / o.record.map_every.max(1) as f64;
+            }
+            b
         }
         Scenario::Swarm(o) => {
             let n = f64::from(o.swarm.members);
@@ -323,16 +318,17 @@ pub fn memory_parts(
             if log {
                 b += 300.0 + 1500.0 * n;
             }
-            parts.push((
-                format!(
-                    "`steps` = {} x {variants} variants: the per-step series and positions{}",
-                    steps - 1.0,
-                    if log { " and the log's messages" } else { "" }
-                ),
-                b * steps * variants,
-            ));
+            b
         }
-    }
+    };
+    parts[0] = (
+        format!(
+            "`steps` = {} x {variants} variants: the per-step series and positions{}",
+            steps - 1.0,
+            if log { " and the log's messages" } else { "" }
+        ),
+        per_variant_step * steps * variants,
+    );
     parts
 }
 

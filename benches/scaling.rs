@@ -3,7 +3,7 @@
 //! 200^2, 1000^2 and 4000^2 cells, for the combinations whose per-vehicle
 //! maps fit in memory (each vehicle keeps its own map; see
 //! docs/performance.md). Throughput is in vehicle-steps.
-//! Run: `cargo bench -p coop-core --bench scaling`.
+//! Run: `cargo bench -p coop-benches --bench scaling`.
 
 use coop_core::search::SearchSim;
 use coop_core::Scenario;
@@ -11,7 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 fn scenario(n: usize, side: usize) -> Option<Scenario> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios/high_uncertainty_5.toml");
+        .join("../scenarios/high_uncertainty_5.toml");
     let text = std::fs::read_to_string(path).expect("scenario file");
     let starts: Vec<String> = (0..n)
         .map(|i| {

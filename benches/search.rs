@@ -2,7 +2,7 @@
 //! candidate evaluation, one step of N vehicles, the whole
 //! high_uncertainty_5 cooperative variant, sweep throughput, and a whole
 //! high_uncertainty_5 run with and without its MCAP log.
-//! Run: `cargo bench -p coop-core --bench search`.
+//! Run: `cargo bench -p coop-benches --bench search`.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -21,7 +21,7 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughpu
 
 fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
+        .join("../scenarios")
         .join(name);
     let text = std::fs::read_to_string(path).expect("scenario file");
     let o: Vec<(String, String)> = overrides

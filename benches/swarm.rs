@@ -1,6 +1,6 @@
 //! Criterion benchmarks of the swarm engine: one time index of eq. 15 for
 //! N = 10 and N = 1000 members (partial asynchrony, g_f, M = 2).
-//! Run: `cargo bench -p coop-core --bench swarm`.
+//! Run: `cargo bench -p coop-benches --bench swarm`.
 
 use coop_core::swarm::SwarmSim;
 use coop_core::Scenario;
@@ -8,7 +8,7 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughpu
 
 fn scenario(members: usize) -> Scenario {
     let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/swarm_async.toml");
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/swarm_async.toml");
     let text = std::fs::read_to_string(path).expect("scenario file");
     let o = vec![("swarm.members".to_owned(), members.to_string())];
     Scenario::load(&text, &o).expect("valid scenario")

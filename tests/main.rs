@@ -15,3 +15,4 @@ mod knowledge;
 mod policies;
 mod schema;
 mod swarm;
+mod targets;

@@ -14,6 +14,14 @@ pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N]
     to_array(Vec::<f64>::deserialize(d)?).map_err(D::Error::custom)
 }
 
+/// Exactly `N` numbers, for an optional key (with `#[serde(default)]`:
+/// called only when the key is there).
+pub fn some_array<'de, D: Deserializer<'de>, const N: usize>(
+    d: D,
+) -> Result<Option<[f64; N]>, D::Error> {
+    array(d).map(Some)
+}
+
 /// A list of rows of exactly `N` numbers each.
 pub fn rows<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Vec<[f64; N]>, D::Error> {
     Vec::<Vec<f64>>::deserialize(d)?

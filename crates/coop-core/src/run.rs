@@ -294,6 +294,17 @@ pub fn memory_parts(
                     per * cells * n * at_once,
                 ));
             }
+            if let Some(t) = &o.targets {
+                let count =
+                    t.list.len() as f64 + t.draw.as_ref().map_or(0.0, |d| f64::from(d.count));
+                parts.push((
+                    format!(
+                        "`targets`: {n} target maps of {cells} cells (one per vehicle) \
+                         and {count} targets"
+                    ),
+                    (8.0 * cells * n + 8.0 * cells + 64.0 * count) * at_once,
+                ));
+            }
             // What each vehicle holds of the others within the rivaling
             // force's reach, and its own state.
             let reach = std::f64::consts::PI * o.rivaling.max_distance.powi(2);

@@ -411,6 +411,21 @@ impl PyVariant {
         self.array(py, "final_map")
     }
 
+    /// Search with `[targets]`: each vehicle's final target map (the
+    /// probability of a target per cell), vehicles x rows x cols; None
+    /// without targets.
+    #[getter]
+    fn target_map<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.array(py, "target_map")
+    }
+
+    /// Search with `[targets]`: the real targets' positions, targets x
+    /// (steps + 1) x 2; None without targets.
+    #[getter]
+    fn target_tracks<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.array(py, "target_tracks")
+    }
+
     /// Swarm: member positions, members x (steps + 1) x M.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {

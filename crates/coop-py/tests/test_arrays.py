@@ -55,6 +55,42 @@ def test_a_priori_map_is_the_start_of_the_team_map(search):
     assert prior[50, 50] < 0.01 and prior[100, 150] < 0.01 and prior[0, 199] > 0.99
 
 
+def test_target_arrays_and_metrics():
+    text = open(scenario_path("low_uncertainty")).read()
+    text = text.replace(
+        "[variants.",
+        '[targets]\np_d = 1.0\np_fa = 0.0\ndraw = { count = 4, priority = [2, 2] }\n\n[variants.',
+        1,
+    )
+    r = coop.run(coop.load(text), seed=4, steps=30)
+    s = r.load_scenario()
+    n = s.get("vehicles.count")
+    rows = round(s.get("region.height") / s.get("region.cell_size"))
+    cols = round(s.get("region.width") / s.get("region.cell_size"))
+    for name in r.variants:
+        v = r[name]
+        assert v.target_map.shape == (n, rows, cols)
+        assert ((v.target_map >= 0) & (v.target_map <= 1)).all()
+        assert v.target_tracks.shape == (4, 31, 2)
+        # Static targets stay put.
+        assert (v.target_tracks == v.target_tracks[:, :1]).all()
+        assert (v.arrays["target_priority"] == 2).all()
+        detected = v.final["targets_detected"]
+        assert detected == int((v.arrays["target_detected_step"] >= 0).sum())
+        assert v.series["targets_detected"][-1] == detected
+        # A perfect sensor: every reported target's cell is certain in the
+        # map of some vehicle, and nothing else is.
+        assert v.final["false_alarms"] == 0
+        certain = v.target_map.max(axis=0) == 1.0
+        assert int(certain.sum()) == len(
+            {(int(y), int(x)) for x, y in v.target_tracks[v.arrays["target_detected_step"] >= 0, 0]}
+        )
+    plain = coop.run(coop.load(scenario_path("low_uncertainty")), seed=4, steps=5)
+    v = plain[plain.variants[0]]
+    assert v.target_map is None and v.target_tracks is None
+    assert v.final["targets_detected"] == 0 and v.final["first_detection_step"] is None
+
+
 def test_swarm_arrays(swarm):
     s = swarm.load_scenario()
     n, m = s.get("swarm.members"), s.get("swarm.dimensions")
@@ -75,7 +111,15 @@ def test_swarm_arrays(swarm):
 
 def test_pandas_frames(search, swarm):
     df = search.to_pandas()
-    assert list(df.columns) == ["variant", "step", "uncertainty_pct", "target_gain_pct", "overlap_pct"]
+    assert list(df.columns) == [
+        "variant",
+        "step",
+        "uncertainty_pct",
+        "target_gain_pct",
+        "overlap_pct",
+        "targets_detected",
+        "false_alarms",
+    ]
     assert len(df) == 3 * 41
     assert df[df.variant == "cooperative"].uncertainty_pct.tolist() == search["cooperative"].series["uncertainty_pct"].tolist()
     fin = search.final_to_pandas()

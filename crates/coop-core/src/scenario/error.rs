@@ -212,11 +212,16 @@ impl Checker {
         }
     }
 
-    /// `value` must be finite and in [lo, hi].
-    pub fn within(&mut self, path: &str, value: f64, lo: f64, hi: f64) {
-        if self.finite(path, value) && !(lo..=hi).contains(&value) {
-            self.fail(path, format!("must be in [{lo}, {hi}] (got {value})"));
+    /// `value` must be finite and in [lo, hi]; whether it is.
+    pub fn within(&mut self, path: &str, value: f64, lo: f64, hi: f64) -> bool {
+        if !self.finite(path, value) {
+            return false;
         }
+        if !(lo..=hi).contains(&value) {
+            self.fail(path, format!("must be in [{lo}, {hi}] (got {value})"));
+            return false;
+        }
+        true
     }
 
     /// An integer that must be >= 1.

@@ -22,6 +22,9 @@ pub const MAX_CELLS: u64 = 1 << 26;
 /// planner variant's map counts twice: it also keeps prefix sums.
 pub const MAX_MAP_VALUES: u64 = 1 << 28;
 
+/// The most discrete targets a scenario may place.
+pub const MAX_TARGETS: u64 = 100_000;
+
 /// Most vertices of an a priori polygon.
 const MAX_POLYGON_VERTICES: usize = 10_000;
 
@@ -83,6 +86,7 @@ impl SearchOptions {
         check_planner(self, c);
         check_rivaling(self, c);
         check_comms(self, c);
+        check_targets(self, c, region_ok);
         check_record_and_variants(self, c);
     }
 }
@@ -348,6 +352,126 @@ fn check_comms(o: &SearchOptions, c: &mut Checker) {
     ] {
         if steps > 1_000_000 {
             c.fail(key, format!("must be <= 1000000 steps (got {steps})"));
+        }
+    }
+}
+
+fn check_targets(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
+    use crate::search::targets::MotionOptions;
+    let Some(t) = &o.targets else { return };
+    let r = &o.region;
+    let p_ok =
+        c.within("targets.p_d", t.p_d, 0.0, 1.0) & c.within("targets.p_fa", t.p_fa, 0.0, 1.0);
+    if p_ok && t.p_d <= t.p_fa {
+        c.fail(
+            "targets.p_d",
+            format!(
+                "must exceed targets.p_fa, or a report says nothing (got p_d = {}, p_fa = {})",
+                t.p_d, t.p_fa
+            ),
+        );
+    }
+    if c.finite("targets.initial_probability", t.initial_probability)
+        && !(t.initial_probability > 0.0 && t.initial_probability < 1.0)
+    {
+        c.fail(
+            "targets.initial_probability",
+            format!(
+                "must be in (0, 1): a target map at 0 or 1 never changes (got {})",
+                t.initial_probability
+            ),
+        );
+    }
+    c.within("targets.diffusion", t.diffusion, 0.0, 1.0);
+    if c.finite("targets.confirm", t.confirm) && !(t.confirm > 0.0 && t.confirm <= 1.0) {
+        c.fail(
+            "targets.confirm",
+            format!("must be in (0, 1] (got {})", t.confirm),
+        );
+    }
+    let moving = match t.motion {
+        MotionOptions::Static => false,
+        MotionOptions::ConstantVelocity { speed } => {
+            c.non_negative("targets.motion.speed", speed);
+            true
+        }
+        MotionOptions::RandomWalk { sigma } => {
+            c.non_negative("targets.motion.sigma", sigma);
+            false
+        }
+    };
+    for (i, s) in t.list.iter().enumerate() {
+        let base = format!("targets.list[{i}]");
+        let x_ok = c.finite(&format!("{base}.x"), s.x);
+        let y_ok = c.finite(&format!("{base}.y"), s.y);
+        if region_ok
+            && x_ok
+            && y_ok
+            && !((0.0..=r.width).contains(&s.x) && (0.0..=r.height).contains(&s.y))
+        {
+            c.fail(
+                &base,
+                format!(
+                    "lies outside the region [0, {}] x [0, {}] (got ({}, {}))",
+                    r.width, r.height, s.x, s.y
+                ),
+            );
+        }
+        c.positive(&format!("{base}.priority"), s.priority);
+        if let Some(v) = s.velocity {
+            if !moving {
+                c.fail(
+                    format!("{base}.velocity"),
+                    "a velocity needs targets.motion = { kind = \"constant_velocity\", speed = .. }",
+                );
+            }
+            for (k, x) in v.iter().enumerate() {
+                c.finite(&format!("{base}.velocity[{k}]"), *x);
+            }
+        }
+    }
+    let drawn = t.draw.as_ref().map_or(0, |d| u64::from(d.count));
+    if let Some(d) = &t.draw {
+        c.at_least_one("targets.draw.count", u64::from(d.count));
+        let [lo, hi] = d.priority;
+        c.positive("targets.draw.priority[0]", lo);
+        c.positive("targets.draw.priority[1]", hi);
+        if lo.is_finite() && hi.is_finite() && lo > hi {
+            c.fail(
+                "targets.draw.priority",
+                format!("needs lo <= hi (got [{lo}, {hi}])"),
+            );
+        }
+    } else if t.list.is_empty() {
+        c.fail(
+            "targets",
+            "places no target: give `targets.list` or `targets.draw`",
+        );
+    }
+    let count = t.list.len() as u64 + drawn;
+    if count > MAX_TARGETS {
+        c.fail(
+            if drawn > 0 {
+                "targets.draw.count"
+            } else {
+                "targets.list"
+            },
+            format!("at most {MAX_TARGETS} targets are supported (got {count})"),
+        );
+    }
+    if region_ok {
+        let cells = (r.width / r.cell_size).round() * (r.height / r.cell_size).round();
+        let values = cells * f64::from(o.vehicles.count);
+        if values > MAX_MAP_VALUES as f64 {
+            c.fail(
+                "targets",
+                format!(
+                    "{} vehicles each keep a target map of {cells} cells: \
+                     {values:.3e} values, more than {MAX_MAP_VALUES} (about {:.1} GB)",
+                    o.vehicles.count,
+                    values * 8.0 / 1e9
+                ),
+            );
         }
     }
 }

@@ -75,6 +75,10 @@ pub struct SearchOptions {
     /// Inter-vehicle communication.
     #[serde(default)]
     pub comms: CommsOptions,
+    /// Discrete targets, their motion and the sensor's detection model
+    /// (omitted: no targets).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub targets: Option<crate::search::targets::TargetsOptions>,
     /// What the MCAP log records.
     #[serde(default)]
     pub record: RecordOptions,

@@ -36,6 +36,7 @@ use super::planner::initial_plan;
 use super::policy::{self, Context, Move, Policy};
 use super::rivaling::{KnownPath, RivalingForce};
 use super::sensor::sweep_spans;
+use super::targets::TargetWorld;
 use super::terms::{Evaluation, Objective, TermInput};
 use super::vehicle::{Candidate, Kinematics, Pose};
 use crate::record::foxglove::LOG_START_NS;
@@ -120,6 +121,8 @@ pub struct SearchSim<M = Grid> {
     target_p: Vec<f64>,
     target_total: f64,
     has_targets: bool,
+    /// Discrete targets and the vehicles' target maps (`[targets]`).
+    objects: Option<TargetWorld>,
     first_visitor: Vec<u32>,
     step: u64,
     /// Whether this step's messages are delivered.
@@ -278,6 +281,14 @@ impl<M: LearningMap> SearchSim<M> {
         stop()?;
         let uncertainty_sum = theta0.iter().map(|t| 1.0 - t).sum();
         let target_total: f64 = target_p.iter().sum();
+        let objects = o.targets.as_ref().map(|t| {
+            let prior: &[f64] = if o.map.targets.is_some() {
+                &target_p
+            } else {
+                &[]
+            };
+            TargetWorld::new(t, &geometry, prior, seed, variant, n)
+        });
         Ok(Self {
             params: Params {
                 kin,
@@ -298,6 +309,7 @@ impl<M: LearningMap> SearchSim<M> {
             target_p,
             target_total,
             has_targets: o.map.targets.is_some(),
+            objects,
             step: 0,
             begun: false,
             visits: 0,
@@ -509,6 +521,9 @@ impl<M: LearningMap> SearchSim<M> {
             });
         for v in &mut self.vehicles {
             let id = v.id as u32;
+            if let Some(t) = &mut self.objects {
+                t.look(v.id, &v.sensed, k + 1);
+            }
             for &c in &v.sensed {
                 let c = c as usize;
                 self.uncertainty_sum -= self.team.visit_gain(c);
@@ -531,6 +546,9 @@ impl<M: LearningMap> SearchSim<M> {
             self.team.decay();
             self.knowledge.decay();
         }
+        if let Some(t) = &mut self.objects {
+            t.end_step(&self.geometry);
+        }
         self.step += 1;
         self.begun = false;
         if self.step % self.params.period == 0 {
@@ -549,7 +567,29 @@ impl<M: LearningMap> SearchSim<M> {
         m.insert("uncertainty_pct".into(), json!(self.uncertainty_pct()));
         m.insert("target_gain_pct".into(), json!(self.target_gain_pct()));
         m.insert("overlap_pct".into(), json!(self.overlap_pct()));
+        m.insert("targets_detected".into(), json!(self.targets_detected()));
+        m.insert("false_alarms".into(), json!(self.false_alarms()));
+        m.insert(
+            "first_detection_step".into(),
+            json!(self.objects.as_ref().and_then(|t| t.first_detection_step())),
+        );
         m
+    }
+
+    /// The discrete targets and the vehicles' target maps, where the
+    /// scenario has `[targets]`.
+    pub fn targets(&self) -> Option<&TargetWorld> {
+        self.objects.as_ref()
+    }
+
+    /// How many real targets some vehicle has reported (0 without targets).
+    pub fn targets_detected(&self) -> u64 {
+        self.objects.as_ref().map_or(0, |t| t.detected())
+    }
+
+    /// Reports from cells without a target so far (0 without targets).
+    pub fn false_alarms(&self) -> u64 {
+        self.objects.as_ref().map_or(0, |t| t.false_alarms())
     }
 
     /// Vehicle `i`'s map as it plans on it.
@@ -710,6 +750,10 @@ pub fn run_variant_with(
     let mut unc = Vec::new();
     let mut gain = Vec::new();
     let mut overlap = Vec::new();
+    let mut detected = Vec::new();
+    let mut alarms = Vec::new();
+    // Real target positions, step-major.
+    let mut target_pos: Vec<[f64; 2]> = Vec::new();
     // Step-major while running; transposed to vehicle-major at the end.
     let mut poses: Vec<[f64; 3]> = Vec::new();
     let dt_ns = (o.vehicles.dt * 1e9).round() as u64;
@@ -721,6 +765,11 @@ pub fn run_variant_with(
         unc.push(Some(sim.uncertainty_pct()));
         gain.push(sim.target_gain_pct());
         overlap.push(Some(sim.overlap_pct()));
+        detected.push(sim.targets_detected());
+        alarms.push(sim.false_alarms());
+        if let Some(t) = sim.targets() {
+            target_pos.extend(t.truth().targets.iter().map(|x| [x.pos.x, x.pos.y]));
+        }
         poses.extend(
             sim.vehicles
                 .iter()
@@ -756,6 +805,8 @@ pub fn run_variant_with(
     series.insert("uncertainty_pct".into(), Column::Float(unc));
     series.insert("target_gain_pct".into(), Column::Float(gain));
     series.insert("overlap_pct".into(), Column::Float(overlap));
+    series.insert("targets_detected".into(), Column::Int(detected));
+    series.insert("false_alarms".into(), Column::Int(alarms));
     let mut final_metrics = sim.metrics();
     let (sent, dropped) = sim.message_counts();
     final_metrics.insert("messages_sent".into(), json!(sent));
@@ -792,6 +843,9 @@ pub fn run_variant_with(
             data: sim.team_map().values().to_vec(),
         },
     );
+    if let Some(t) = sim.targets() {
+        target_arrays(t, &g, n, len, &target_pos, &mut arrays);
+    }
     let (width, height) = (g.cols as f64 * g.cell, g.rows as f64 * g.cell);
     Ok(VariantResult {
         name: variant.to_owned(),
@@ -801,4 +855,62 @@ pub fn run_variant_with(
         log,
         bounds: Some([0.0, 0.0, width, height]),
     })
+}
+
+/// The target arrays of a run: `target_tracks` (targets x (steps + 1) x 2,
+/// the real positions), `target_priority`, `target_detected_step` (the step
+/// each was first reported, -1 for never) and `target_map` (each vehicle's
+/// final target map, vehicles x rows x cols).
+fn target_arrays(
+    t: &TargetWorld,
+    g: &GridGeometry,
+    n: usize,
+    len: usize,
+    step_major: &[[f64; 2]],
+    arrays: &mut IndexMap<String, Array>,
+) {
+    let count = t.truth().targets.len();
+    let mut tracks = vec![0.0; count * len * 2];
+    for (at, p) in step_major.iter().enumerate() {
+        let (k, j) = (at / count, at % count);
+        let dst = j * len + k;
+        tracks[2 * dst] = p[0];
+        tracks[2 * dst + 1] = p[1];
+    }
+    arrays.insert(
+        "target_tracks".into(),
+        Array {
+            shape: vec![count, len, 2],
+            data: tracks,
+        },
+    );
+    arrays.insert(
+        "target_priority".into(),
+        Array {
+            shape: vec![count],
+            data: t.truth().targets.iter().map(|x| x.priority).collect(),
+        },
+    );
+    arrays.insert(
+        "target_detected_step".into(),
+        Array {
+            shape: vec![count],
+            data: t
+                .detected_at()
+                .iter()
+                .map(|d| d.map_or(-1.0, |k| k as f64))
+                .collect(),
+        },
+    );
+    let mut maps = Vec::with_capacity(n * g.len());
+    for i in 0..n {
+        maps.extend_from_slice(t.map(i).values());
+    }
+    arrays.insert(
+        "target_map".into(),
+        Array {
+            shape: vec![n, g.rows, g.cols],
+            data: maps,
+        },
+    );
 }

@@ -1,0 +1,119 @@
+//! The options of discrete targets: where they are, how they move, and how
+//! the sensor reports them (section 2 of the chapter: a target search map
+//! beside the search map, stationary or moving targets, one-sided search).
+
+use serde::{Deserialize, Serialize};
+
+fn d_p_d() -> f64 {
+    0.9
+}
+fn d_p_fa() -> f64 {
+    0.001
+}
+fn d_initial_probability() -> f64 {
+    0.01
+}
+fn d_confirm() -> f64 {
+    0.9
+}
+fn d_priority() -> f64 {
+    1.0
+}
+fn d_priority_range() -> [f64; 2] {
+    [1.0, 3.0]
+}
+
+/// Discrete targets (`[targets]`): listed, or drawn with the seed.
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TargetsOptions {
+    /// Probability p_d that one look at a cell holding a target reports it
+    /// (default: 0.9).
+    #[serde(default = "d_p_d")]
+    pub p_d: f64,
+    /// Probability p_fa that one look at a cell without a target reports
+    /// one anyway: a false alarm, per cell-visit (default: 0.001).
+    #[serde(default = "d_p_fa")]
+    pub p_fa: f64,
+    /// Targets placed by hand, `[{ x = .., y = .., priority = .. }, ...]`.
+    #[serde(default)]
+    pub list: Vec<TargetSpec>,
+    /// Targets drawn with the seed: from the target prior `map.targets`
+    /// where it is set, uniformly over the region otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub draw: Option<DrawOptions>,
+    /// How the targets move: `{ kind = "static" }` (the default),
+    /// `{ kind = "constant_velocity", speed = .. }` or
+    /// `{ kind = "random_walk", sigma = .. }`.
+    #[serde(default)]
+    pub motion: MotionOptions,
+    /// The probability of a target in a cell that every vehicle's target
+    /// map starts from, before anyone looks (default: 0.01).
+    #[serde(default = "d_initial_probability")]
+    pub initial_probability: f64,
+    /// Per step, each target-map cell moves this fraction of the way toward
+    /// the mean of its four neighbours: the certainty a moving target
+    /// erodes (default: 0, for static targets).
+    #[serde(default)]
+    pub diffusion: f64,
+    /// Target-map probability from which a vehicle counts a cell as a
+    /// detected target (a track) (default: 0.9).
+    #[serde(default = "d_confirm")]
+    pub confirm: f64,
+}
+
+/// One listed target.
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Position x, region units (required).
+    pub x: f64,
+    /// Position y, region units (required).
+    pub y: f64,
+    /// Priority, > 0; higher matters more (default: 1).
+    #[serde(default = "d_priority")]
+    pub priority: f64,
+    /// Velocity `[vx, vy]`, region units per step, for
+    /// `motion.kind = "constant_velocity"` (default: a heading drawn with the
+    /// seed at `motion.speed`).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::fixed::some_array"
+    )]
+    pub velocity: Option<[f64; 2]>,
+}
+
+/// Targets drawn with the seed.
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DrawOptions {
+    /// How many (required).
+    pub count: u32,
+    /// Priorities drawn uniformly from `[lo, hi]` and rounded to whole
+    /// numbers (default: [1, 3]).
+    #[serde(default = "d_priority_range", deserialize_with = "crate::fixed::array")]
+    pub priority: [f64; 2],
+}
+
+/// How targets move, the same for every variant of a scenario.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MotionOptions {
+    /// Targets stay where they are.
+    #[default]
+    Static,
+    /// Each target keeps its velocity, reflected at the region's edges.
+    ConstantVelocity {
+        /// Speed of targets without a listed velocity, region units per
+        /// step (required).
+        speed: f64,
+    },
+    /// Each step a target moves by a seeded normal step in x and y,
+    /// reflected at the region's edges.
+    RandomWalk {
+        /// Standard deviation of each step in x and in y, region units
+        /// (required).
+        sigma: f64,
+    },
+}

@@ -1,0 +1,169 @@
+//! A vehicle's target map: the probability of a target in each cell,
+//! updated by Bayes' rule from every look (a report or none) and spread by
+//! diffusion where targets can move.
+
+use crate::map::GridGeometry;
+
+/// The sensor model a look is judged by.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensor {
+    /// P(report | target in the cell).
+    pub p_d: f64,
+    /// P(report | no target in the cell).
+    pub p_fa: f64,
+}
+
+impl Sensor {
+    /// The probability of a target after one look at a cell that held it
+    /// with probability `p`: Bayes' rule, with a report
+    /// `p_d p / (p_d p + p_fa (1 - p))`, without one
+    /// `(1 - p_d) p / ((1 - p_d) p + (1 - p_fa) (1 - p))`. Where the look
+    /// contradicts a certainty (a report from a cell held empty for sure,
+    /// say, after its target moved in), the look wins.
+    pub fn posterior(self, p: f64, report: bool) -> f64 {
+        let (hit, clear) = if report {
+            (self.p_d * p, self.p_fa * (1.0 - p))
+        } else {
+            ((1.0 - self.p_d) * p, (1.0 - self.p_fa) * (1.0 - p))
+        };
+        let total = hit + clear;
+        if total > 0.0 {
+            hit / total
+        } else if report {
+            1.0
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The probability of a target per cell, row-major like the search map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetMap {
+    p: Vec<f64>,
+}
+
+impl TargetMap {
+    /// A map holding `p0` in each of `cells` cells.
+    pub fn uniform(cells: usize, p0: f64) -> Self {
+        Self { p: vec![p0; cells] }
+    }
+
+    /// The probabilities, row-major.
+    pub fn values(&self) -> &[f64] {
+        &self.p
+    }
+
+    /// The probability of a target in cell `c`.
+    pub fn get(&self, c: usize) -> f64 {
+        self.p[c]
+    }
+
+    /// One look at cell `c`, with or without a report.
+    pub fn look(&mut self, sensor: Sensor, c: usize, report: bool) {
+        self.p[c] = sensor.posterior(self.p[c], report);
+    }
+
+    /// One step of diffusion: every cell moves `rate` of the way toward the
+    /// mean of its (up to four) neighbours inside the grid, all at once
+    /// (`scratch` holds the old values). `rate` in [0, 1].
+    pub fn diffuse(&mut self, g: &GridGeometry, rate: f64, scratch: &mut Vec<f64>) {
+        if rate == 0.0 {
+            return;
+        }
+        scratch.clear();
+        scratch.extend_from_slice(&self.p);
+        let (cols, rows) = (g.cols, g.rows);
+        for r in 0..rows {
+            for c in 0..cols {
+                let at = r * cols + c;
+                let (mut sum, mut n) = (0.0, 0u32);
+                if c > 0 {
+                    sum += scratch[at - 1];
+                    n += 1;
+                }
+                if c + 1 < cols {
+                    sum += scratch[at + 1];
+                    n += 1;
+                }
+                if r > 0 {
+                    sum += scratch[at - cols];
+                    n += 1;
+                }
+                if r + 1 < rows {
+                    sum += scratch[at + cols];
+                    n += 1;
+                }
+                if n > 0 {
+                    let old = scratch[at];
+                    self.p[at] = old + rate * (sum / f64::from(n) - old);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const S: Sensor = Sensor {
+        p_d: 0.9,
+        p_fa: 0.1,
+    };
+
+    #[test]
+    fn bayes_by_hand() {
+        // p = 0.5: report -> 0.45 / (0.45 + 0.05) = 0.9;
+        // none -> 0.05 / (0.05 + 0.45) = 0.1.
+        assert!((S.posterior(0.5, true) - 0.9).abs() < 1e-15);
+        assert!((S.posterior(0.5, false) - 0.1).abs() < 1e-15);
+        // p = 0.01: report -> 0.009 / (0.009 + 0.099) = 1 / 12.
+        assert!((S.posterior(0.01, true) - 0.009 / 0.108).abs() < 1e-15);
+        // Two misses in a row from 0.5: 0.1, then 0.01 / (0.01 + 0.81).
+        let twice = S.posterior(S.posterior(0.5, false), false);
+        assert!((twice - 0.01 / 0.82).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_perfect_sensor_settles_a_cell_and_a_contradiction_takes_the_look() {
+        let perfect = Sensor {
+            p_d: 1.0,
+            p_fa: 0.0,
+        };
+        assert_eq!(perfect.posterior(0.3, true), 1.0);
+        assert_eq!(perfect.posterior(0.3, false), 0.0);
+        // Held empty for sure, yet a report (the target moved in): 1.
+        assert_eq!(perfect.posterior(0.0, true), 1.0);
+        assert_eq!(perfect.posterior(1.0, false), 0.0);
+        // A sensor that cannot tell changes nothing.
+        let blind = Sensor {
+            p_d: 0.2,
+            p_fa: 0.2,
+        };
+        assert!((blind.posterior(0.37, true) - 0.37).abs() < 1e-15);
+        assert!((blind.posterior(0.37, false) - 0.37).abs() < 1e-15);
+    }
+
+    #[test]
+    fn diffusion_moves_each_cell_toward_the_mean_of_its_neighbours() {
+        let g = GridGeometry::new(3.0, 3.0, 1.0);
+        let mut m = TargetMap::uniform(9, 0.0);
+        m.p[4] = 1.0;
+        let mut scratch = Vec::new();
+        m.diffuse(&g, 0.5, &mut scratch);
+        // Centre: 1 + 0.5 (0 - 1) = 0.5. An edge neighbour (three
+        // neighbours, one of them the centre): 0.5 * 1/3. Corners: 0.
+        assert!((m.get(4) - 0.5).abs() < 1e-15);
+        for c in [1, 3, 5, 7] {
+            assert!((m.get(c) - 0.5 / 3.0).abs() < 1e-15);
+        }
+        for c in [0, 2, 6, 8] {
+            assert_eq!(m.get(c), 0.0);
+        }
+        // A zero rate is no step at all.
+        let before = m.clone();
+        m.diffuse(&g, 0.0, &mut scratch);
+        assert_eq!(m, before);
+    }
+}

@@ -1,0 +1,213 @@
+//! Discrete targets: detection with p_d and p_fa, each vehicle's target
+//! map, moving targets, the metrics, and the bad input they can bring.
+
+use crate::common;
+
+use coop_core::search::SearchSim;
+use coop_core::{RunOptions, Scenario};
+
+const TARGETS: &str = r#"
+[targets]
+p_d = 0.9
+p_fa = 0.001
+draw = { count = 6, priority = [1, 3] }
+motion = { kind = "random_walk", sigma = 0.5 }
+diffusion = 0.01
+
+[[targets.list]]
+x = 30.0
+y = 25.0
+priority = 3
+"#;
+
+fn with_targets(extra: &str) -> String {
+    // Before the first variant table, so the keys land in `[targets]`.
+    let at = common::SMALL_SEARCH
+        .find("[variants.")
+        .expect("variants in the base");
+    format!(
+        "{}{extra}\n{}",
+        &common::SMALL_SEARCH[..at],
+        &common::SMALL_SEARCH[at..]
+    )
+}
+
+fn search(text: &str) -> coop_core::scenario::SearchOptions {
+    match Scenario::load(text, &[]).unwrap() {
+        Scenario::Search(o) => o,
+        Scenario::Swarm(_) => unreachable!(),
+    }
+}
+
+fn first_problem(text: &str) -> (String, Option<usize>, String) {
+    let e = Scenario::load(text, &[]).expect_err("the scenario must be refused");
+    let p = &e.problems[0];
+    (p.path.clone(), p.line, p.message.clone())
+}
+
+#[test]
+fn watching_for_targets_changes_no_move() {
+    // The targets are observed, not acted on: every path and every search
+    // metric are those of the same scenario without them.
+    let plain = search(common::SMALL_SEARCH);
+    let watched = search(&with_targets(TARGETS));
+    for variant in ["cooperative", "standard", "random"] {
+        let mut a = SearchSim::new(&plain, variant, 3);
+        let mut b = SearchSim::new(&watched, variant, 3);
+        for _ in 0..60 {
+            a.step();
+            b.step();
+            for (x, y) in a.vehicles.iter().zip(&b.vehicles) {
+                assert_eq!(x.pose, y.pose, "{variant}");
+            }
+            assert_eq!(a.uncertainty_pct(), b.uncertainty_pct());
+            assert_eq!(a.overlap_pct(), b.overlap_pct());
+        }
+        assert!(a.targets().is_none());
+        assert_eq!(b.targets().unwrap().truth().targets.len(), 7);
+    }
+}
+
+#[test]
+fn a_perfect_sensor_reports_the_target_under_the_first_sweep() {
+    // Vehicle 0 starts at (10, 30) heading east (jitter off): its first
+    // sweep covers (11, 30).
+    let text = with_targets(
+        "[targets]\np_d = 1.0\np_fa = 0.0\nlist = [{ x = 11.5, y = 30.5, priority = 2 }]\n",
+    )
+    .replace("start_jitter = 3.0", "start_jitter = 0.0")
+    .replace("heading_jitter_deg = 10.0", "heading_jitter_deg = 0.0");
+    let o = search(&text);
+    let mut sim = SearchSim::new(&o, "random", 0);
+    sim.step();
+    let t = sim.targets().unwrap();
+    assert_eq!(t.detected_at(), &[Some(1)]);
+    assert_eq!(t.first_detection_step(), Some(1));
+    assert_eq!(t.false_alarms(), 0);
+    let cell = 30 * 60 + 11;
+    assert_eq!(t.map(0).get(cell), 1.0);
+    assert_eq!(t.tracks(0).collect::<Vec<_>>(), vec![cell]);
+    // Vehicle 1 never looked there: its target map is still the prior.
+    assert_eq!(t.map(1).get(cell), 0.01);
+    let m = sim.metrics();
+    assert_eq!(m["targets_detected"], 1);
+    assert_eq!(m["false_alarms"], 0);
+    assert_eq!(m["first_detection_step"], 1);
+}
+
+#[test]
+fn target_metrics_series_and_arrays_and_none_without_targets() {
+    let run = |text: &str, threads| {
+        coop_core::run(
+            &Scenario::load(text, &[]).unwrap(),
+            &RunOptions {
+                seed: Some(5),
+                threads,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let plain = run(common::SMALL_SEARCH, 1);
+    for v in &plain.variants {
+        assert_eq!(v.final_metrics["targets_detected"], 0);
+        assert_eq!(v.final_metrics["false_alarms"], 0);
+        assert!(v.final_metrics["first_detection_step"].is_null());
+        assert!(!v.arrays.contains_key("target_map"));
+    }
+    let text = with_targets(TARGETS);
+    let one = run(&text, 1);
+    let two = run(&text, 2);
+    assert_eq!(
+        one.summary().to_string(),
+        two.summary().to_string(),
+        "the same bytes on 1 or 2 threads"
+    );
+    for v in &one.variants {
+        assert_eq!(v.arrays["target_tracks"].shape, vec![7, 61, 2]);
+        assert_eq!(v.arrays["target_map"].shape, vec![3, 50, 60]);
+        assert_eq!(v.arrays["target_priority"].data[0], 3.0);
+        // Random walks move the targets, the same way in every variant.
+        let tracks = &v.arrays["target_tracks"].data;
+        assert_ne!(tracks[0..2], tracks[120..122]);
+        assert_eq!(tracks, &one.variants[0].arrays["target_tracks"].data);
+        // The series end at the final values and never fall.
+        let final_detected = v.final_metrics["targets_detected"].as_u64().unwrap();
+        match &v.series["targets_detected"] {
+            coop_core::record::Column::Int(s) => {
+                assert_eq!(*s.last().unwrap(), final_detected);
+                assert!(s.windows(2).all(|w| w[0] <= w[1]));
+                assert_eq!(s[0], 0);
+            }
+            _ => panic!("targets_detected is an integer series"),
+        }
+        let steps = &v.arrays["target_detected_step"].data;
+        assert_eq!(
+            steps.iter().filter(|&&k| k >= 0.0).count() as u64,
+            final_detected
+        );
+    }
+}
+
+#[test]
+fn bad_target_input_names_the_key() {
+    let cases: &[(&str, &str)] = &[
+        (
+            "[targets]\nlist = [{ x = 1, y = 1, priorty = 2 }]",
+            "targets.list[0].priorty",
+        ),
+        (
+            "[targets]\np_d = 1.5\nlist = [{ x = 1, y = 1 }]",
+            "targets.p_d",
+        ),
+        (
+            "[targets]\np_fa = -0.1\nlist = [{ x = 1, y = 1 }]",
+            "targets.p_fa",
+        ),
+        (
+            "[targets]\np_d = 0.1\np_fa = 0.2\nlist = [{ x = 1, y = 1 }]",
+            "targets.p_d",
+        ),
+        ("[targets]\nlist = [{ x = 61, y = 1 }]", "targets.list[0]"),
+        (
+            "[targets]\nlist = [{ x = 1, y = 1, priority = 0 }]",
+            "targets.list[0].priority",
+        ),
+        ("[targets]\np_d = 0.9", "targets"),
+        (
+            "[targets]\nlist = [{ x = 1, y = 1, velocity = [1, 0] }]",
+            "targets.list[0].velocity",
+        ),
+        (
+            "[targets]\ndraw = { count = 2, priority = [3, 1] }",
+            "targets.draw.priority",
+        ),
+        (
+            "[targets]\ndraw = { count = 2 }\nmotion = { kind = \"teleport\" }",
+            "targets.motion.kind",
+        ),
+        (
+            "[targets]\ndraw = { count = 2 }\nmotion = { kind = \"random_walk\", sigma = -1 }",
+            "targets.motion.sigma",
+        ),
+        (
+            "[targets]\ndraw = { count = 2 }\ninitial_probability = 0",
+            "targets.initial_probability",
+        ),
+        ("[targets]\ndraw = { count = 200000 }", "targets.draw.count"),
+    ];
+    for (extra, key) in cases {
+        let (path, line, msg) = first_problem(&with_targets(extra));
+        assert_eq!(&path, key, "for `{extra}`: {msg}");
+        assert!(line.is_some(), "no line for `{extra}`: {msg}");
+    }
+    // The CLI: exit code 2, the key named.
+    let dir = common::tempdir();
+    let f = dir.path().join("t.toml");
+    std::fs::write(
+        &f,
+        with_targets("[targets]\np_fa = 2\ndraw = { count = 1 }"),
+    )
+    .unwrap();
+    common::assert_refused(&["validate", f.to_str().unwrap()], "targets.p_fa");
+}

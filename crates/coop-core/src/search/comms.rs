@@ -13,25 +13,27 @@ use crate::rng::Stream;
 
 use super::rivaling::KnownPath;
 
-/// One message from `sender` to `receiver`.
+/// One message from `sender` to `receiver`, carrying `P` (the sensed
+/// cells by default; a vehicle's target looks for the target channel).
 #[derive(Clone, Debug)]
-pub struct Message {
+pub struct Message<P = Arc<Vec<u32>>> {
     /// Step at whose start the message arrives.
     pub deliver_at: u64,
     /// Sending vehicle.
     pub sender: usize,
     /// Receiving vehicle.
     pub receiver: usize,
-    /// Cells the sender sensed since its previous message, one entry per
-    /// visit.
-    pub cells: Arc<Vec<u32>>,
+    /// What the sender gathered since its previous message: the cells it
+    /// sensed, one entry per visit, by default.
+    pub cells: P,
     /// The sender's plan point and heading.
     pub path: KnownPath,
 }
 
-/// Link model and in-flight messages.
+/// Link model and in-flight messages of payload `P` (cheap to clone: one
+/// copy per receiver).
 #[derive(Clone, Debug)]
-pub struct Comms {
+pub struct Comms<P = Arc<Vec<u32>>> {
     /// Steps between exchanges (T_c / T_m).
     pub period: u64,
     delay: u64,
@@ -39,14 +41,14 @@ pub struct Comms {
     range: Option<f64>,
     loss: f64,
     rng: Stream,
-    in_flight: Vec<Message>,
+    in_flight: Vec<Message<P>>,
     /// Messages sent, delivered and dropped so far.
     pub sent: u64,
     /// Messages refused by range or lost.
     pub dropped: u64,
 }
 
-impl Comms {
+impl<P: Clone> Comms<P> {
     /// A link model drawing from `rng`.
     pub fn new(
         period: u64,
@@ -80,7 +82,7 @@ impl Comms {
         now: u64,
         sender: usize,
         pos: Vec2,
-        cells: Arc<Vec<u32>>,
+        cells: P,
         path: KnownPath,
         positions: &[Vec2],
     ) {
@@ -104,7 +106,7 @@ impl Comms {
                 deliver_at: now + self.delay + extra,
                 sender,
                 receiver,
-                cells: Arc::clone(&cells),
+                cells: cells.clone(),
                 path,
             });
         }
@@ -112,11 +114,11 @@ impl Comms {
 
     /// Removes and returns the messages due at the start of step `now`, in
     /// the order they were sent.
-    pub fn due(&mut self, now: u64) -> Vec<Message> {
+    pub fn due(&mut self, now: u64) -> Vec<Message<P>> {
         if self.in_flight.is_empty() {
             return Vec::new();
         }
-        let (due, keep): (Vec<Message>, Vec<Message>) = std::mem::take(&mut self.in_flight)
+        let (due, keep): (Vec<Message<P>>, Vec<Message<P>>) = std::mem::take(&mut self.in_flight)
             .into_iter()
             .partition(|m| m.deliver_at <= now);
         self.in_flight = keep;
@@ -193,7 +195,7 @@ mod tests {
         assert_eq!(d.len(), 1);
         assert_eq!(d[0].receiver, 1);
         let mut c = Comms::new(5, 0, 0, None, 1.0, Stream::derive(0, "c", 0));
-        c.broadcast(5, 0, pos[0], Arc::new(vec![]), path(), &pos);
+        c.broadcast(5, 0, pos[0], Arc::new(Vec::<u32>::new()), path(), &pos);
         assert_eq!(c.dropped, 2);
         assert!(c.due(100).is_empty());
     }

@@ -287,7 +287,7 @@ impl<M: LearningMap> SearchSim<M> {
             } else {
                 &[]
             };
-            TargetWorld::new(t, &geometry, prior, seed, variant, n)
+            TargetWorld::new(t, &o.comms, &geometry, prior, seed, variant, n)
         });
         Ok(Self {
             params: Params {
@@ -376,6 +376,9 @@ impl<M: LearningMap> SearchSim<M> {
     fn begin(&mut self) {
         if !self.begun {
             self.knowledge.deliver(self.step);
+            if let Some(t) = &mut self.objects {
+                t.deliver(self.step);
+            }
             self.begun = true;
         }
     }
@@ -558,6 +561,10 @@ impl<M: LearningMap> SearchSim<M> {
                 .map(|v| (v.pose.pos, v.plan_point()))
                 .collect();
             self.knowledge.broadcast(self.step, &senders);
+            if let Some(t) = &mut self.objects {
+                let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
+                t.broadcast(self.step, &positions);
+            }
         }
     }
 

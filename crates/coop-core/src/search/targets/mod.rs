@@ -17,21 +17,81 @@ pub use options::{DrawOptions, MotionOptions, TargetSpec, TargetsOptions};
 pub use target_map::{Sensor, TargetMap};
 pub use truth::{Target, Truth};
 
+use std::sync::Arc;
+
+use crate::geom::Vec2;
 use crate::map::GridGeometry;
 use crate::rng::Stream;
 
+use super::comms::Comms;
+use super::options::CommsOptions;
+use super::rivaling::KnownPath;
+
+/// The priority a false alarm reports: the lowest a target has by default.
+pub const FALSE_ALARM_PRIORITY: f64 = 1.0;
+
+/// One look at one cell: whether it gave a report, and the priority the
+/// report gave (the real target's, or [`FALSE_ALARM_PRIORITY`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Look {
+    /// The cell looked at.
+    pub cell: u32,
+    /// The reported priority, where the look gave a report.
+    pub report: Option<f64>,
+}
+
+/// What one vehicle knows of the targets: its target map and the cells it
+/// has had reports from, its own looks and those it heard of.
+#[derive(Clone, Debug)]
+pub struct VehicleTargets {
+    map: TargetMap,
+    /// (cell, highest priority reported there), sorted by cell.
+    reported: Vec<(u32, f64)>,
+    /// Its own looks since its last message.
+    pending: Vec<Look>,
+}
+
+impl VehicleTargets {
+    /// Its target map.
+    pub fn map(&self) -> &TargetMap {
+        &self.map
+    }
+
+    /// The cells it has had reports from, with the highest priority
+    /// reported in each, sorted by cell.
+    pub fn reported(&self) -> &[(u32, f64)] {
+        &self.reported
+    }
+
+    fn apply(&mut self, sensor: Sensor, look: Look) {
+        self.map
+            .look(sensor, look.cell as usize, look.report.is_some());
+        if let Some(priority) = look.report {
+            match self.reported.binary_search_by_key(&look.cell, |r| r.0) {
+                Ok(at) => self.reported[at].1 = self.reported[at].1.max(priority),
+                Err(at) => self.reported.insert(at, (look.cell, priority)),
+            }
+        }
+    }
+}
+
 /// The targets of one variant in progress and what each vehicle knows of
-/// them.
+/// them. Vehicles share their looks through the scenario's comms model
+/// (T_c, delay, jitter, range, loss) on a channel of their own, with its
+/// own stream: what the target messages meet does not change what the map
+/// messages meet, so a scenario's search results are the same with or
+/// without targets.
 #[derive(Clone, Debug)]
 pub struct TargetWorld {
     truth: Truth,
     sensor: Sensor,
     diffusion: f64,
     confirm: f64,
-    maps: Vec<TargetMap>,
+    vehicles: Vec<VehicleTargets>,
     /// One detection stream per vehicle, so the draws do not depend on the
     /// order or the threads vehicles decide on.
     streams: Vec<Stream>,
+    comms: Comms<Arc<Vec<Look>>>,
     /// (cell, target) for every target, sorted: which targets a look sees.
     by_cell: Vec<(usize, usize)>,
     /// Per target, the step at which a vehicle first reported it.
@@ -42,9 +102,11 @@ pub struct TargetWorld {
 
 impl TargetWorld {
     /// The targets of `o` for `vehicles` vehicles of variant `variant` under
-    /// `seed`; `prior` weighs where drawn targets fall (empty: uniformly).
+    /// `seed`, talking over `comms`; `prior` weighs where drawn targets fall
+    /// (empty: uniformly).
     pub fn new(
         o: &TargetsOptions,
+        comms: &CommsOptions,
         g: &GridGeometry,
         prior: &[f64],
         seed: u64,
@@ -53,6 +115,11 @@ impl TargetWorld {
     ) -> Self {
         let truth = Truth::new(o, g, prior, seed);
         let detected_at = vec![None; truth.targets.len()];
+        let own = VehicleTargets {
+            map: TargetMap::uniform(g.len(), o.initial_probability),
+            reported: Vec::new(),
+            pending: Vec::new(),
+        };
         let mut w = Self {
             truth,
             sensor: Sensor {
@@ -61,10 +128,18 @@ impl TargetWorld {
             },
             diffusion: o.diffusion,
             confirm: o.confirm,
-            maps: vec![TargetMap::uniform(g.len(), o.initial_probability); vehicles],
+            vehicles: vec![own; vehicles],
             streams: (0..vehicles)
                 .map(|i| Stream::derive(seed, &format!("detect/{variant}"), i as u64))
                 .collect(),
+            comms: Comms::new(
+                comms.period,
+                comms.delay,
+                comms.delay_jitter,
+                comms.range,
+                comms.loss,
+                Stream::derive(seed, "comms/targets", 0),
+            ),
             by_cell: Vec::new(),
             detected_at,
             false_alarms: 0,
@@ -83,34 +158,68 @@ impl TargetWorld {
         self.by_cell.sort_unstable();
     }
 
+    /// Delivers the target messages due at the start of step `now`: each
+    /// receiver applies the sender's looks to its own target map.
+    pub fn deliver(&mut self, now: u64) {
+        for m in self.comms.due(now) {
+            let v = &mut self.vehicles[m.receiver];
+            for &look in m.cells.iter() {
+                v.apply(self.sensor, look);
+            }
+        }
+    }
+
     /// Vehicle `i` looks at the cells it sensed (each once) during the
     /// step that completes step `step`: each target in a sensed cell is
     /// reported with probability p_d, each sensed cell without a target
     /// gives a false alarm with probability p_fa, and the vehicle's target
     /// map takes every look by Bayes' rule.
     pub fn look(&mut self, i: usize, sensed: &[u32], step: u64) {
+        let share = self.streams.len() > 1;
         let rng = &mut self.streams[i];
-        let map = &mut self.maps[i];
+        let v = &mut self.vehicles[i];
         for &c in sensed {
-            let c = c as usize;
-            let from = self.by_cell.partition_point(|&(cell, _)| cell < c);
-            let mut report = false;
+            let cell = c as usize;
+            let from = self.by_cell.partition_point(|&(x, _)| x < cell);
+            let mut report = None;
             let mut any = false;
-            for &(cell, t) in &self.by_cell[from..] {
-                if cell != c {
+            for &(x, t) in &self.by_cell[from..] {
+                if x != cell {
                     break;
                 }
                 any = true;
                 if rng.chance(self.sensor.p_d) {
-                    report = true;
+                    let p = self.truth.targets[t].priority;
+                    report = Some(report.map_or(p, |r: f64| r.max(p)));
                     self.detected_at[t].get_or_insert(step);
                 }
             }
             if !any && rng.chance(self.sensor.p_fa) {
-                report = true;
+                report = Some(FALSE_ALARM_PRIORITY);
                 self.false_alarms += 1;
             }
-            map.look(self.sensor, c, report);
+            let look = Look { cell: c, report };
+            v.apply(self.sensor, look);
+            if share {
+                v.pending.push(look);
+            }
+        }
+    }
+
+    /// After step `now` (steps completed): every T_c steps each vehicle, at
+    /// `positions[i]`, sends its looks since its last message to the others.
+    pub fn broadcast(&mut self, now: u64, positions: &[Vec2]) {
+        if self.vehicles.len() < 2 || !self.comms.exchange_after(now) {
+            return;
+        }
+        let nowhere = KnownPath {
+            point: Vec2::zeros(),
+            heading: 0.0,
+        };
+        for (i, pos) in positions.iter().enumerate() {
+            let looks = Arc::new(std::mem::take(&mut self.vehicles[i].pending));
+            self.comms
+                .broadcast(now, i, *pos, looks, nowhere, positions);
         }
     }
 
@@ -122,8 +231,8 @@ impl TargetWorld {
         }
         self.truth.step();
         self.index(g);
-        for m in &mut self.maps {
-            m.diffuse(g, self.diffusion, &mut self.scratch);
+        for v in &mut self.vehicles {
+            v.map.diffuse(g, self.diffusion, &mut self.scratch);
         }
     }
 
@@ -132,9 +241,14 @@ impl TargetWorld {
         &self.truth
     }
 
+    /// What vehicle `i` knows of the targets.
+    pub fn vehicle(&self, i: usize) -> &VehicleTargets {
+        &self.vehicles[i]
+    }
+
     /// Vehicle `i`'s target map.
     pub fn map(&self, i: usize) -> &TargetMap {
-        &self.maps[i]
+        &self.vehicles[i].map
     }
 
     /// How many targets some vehicle has reported.
@@ -157,11 +271,17 @@ impl TargetWorld {
         self.detected_at.iter().flatten().min().copied()
     }
 
+    /// Target messages sent and dropped so far (one per receiver).
+    pub fn message_counts(&self) -> (u64, u64) {
+        (self.comms.sent, self.comms.dropped)
+    }
+
     /// The cells vehicle `i` holds a target in with probability at least
     /// `confirm`: its tracks.
     pub fn tracks(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
         let confirm = self.confirm;
-        self.maps[i]
+        self.vehicles[i]
+            .map
             .values()
             .iter()
             .enumerate()
@@ -189,7 +309,8 @@ mod tests {
                 velocity: None,
             })
             .collect();
-        (TargetWorld::new(&o, &g, &[], 0, "v", 2), g)
+        let comms = CommsOptions::default();
+        (TargetWorld::new(&o, &comms, &g, &[], 0, "v", 2), g)
     }
 
     #[test]
@@ -221,5 +342,48 @@ mod tests {
         assert_eq!(w.first_detection_step(), None);
         // p_fa = 1: a report says nothing, p = 0.5 * 0.5 / (0.25 + 0.5).
         assert!((w.map(0).get(1) - 0.25 / 0.75).abs() < 1e-15);
+    }
+
+    #[test]
+    fn looks_reach_the_others_through_the_comms_model() {
+        let g = GridGeometry::new(10.0, 10.0, 1.0);
+        let mut o: TargetsOptions =
+            toml::from_str("list = [{ x = 2.5, y = 3.5, priority = 3 }]").unwrap();
+        o.p_d = 1.0;
+        o.p_fa = 0.0;
+        let mut comms = CommsOptions {
+            delay: 2,
+            ..CommsOptions::default()
+        };
+        let positions = [Vec2::zeros(), Vec2::new(1.0, 0.0), Vec2::new(50.0, 0.0)];
+        comms.range = Some(10.0);
+        let mut w = TargetWorld::new(&o, &comms, &g, &[], 0, "v", 3);
+        w.look(0, &[32, 33], 3);
+        assert_eq!(w.vehicle(0).reported(), &[(32, 3.0)]);
+        // Not an exchange step: nothing sent.
+        w.broadcast(4, &positions);
+        assert_eq!(w.message_counts(), (0, 0));
+        // Step 5 ends with an exchange; vehicle 2 is out of range.
+        w.broadcast(5, &positions);
+        assert_eq!(w.message_counts(), (6, 4), "2 -> 0, 2 -> 1, 0 -> 2, 1 -> 2");
+        w.deliver(6);
+        assert_eq!(w.map(1).get(32), 0.01, "delivered 2 steps later, not 1");
+        w.deliver(7);
+        assert_eq!(w.map(1).get(32), 1.0);
+        assert_eq!(w.map(1).get(33), 0.0);
+        assert_eq!(w.vehicle(1).reported(), &[(32, 3.0)]);
+        assert_eq!(w.map(2).get(32), 0.01);
+        assert!(w.vehicle(2).reported().is_empty());
+        // Each look is sent once: the next exchange carries nothing old.
+        w.broadcast(10, &positions);
+        w.deliver(12);
+        assert_eq!(w.vehicle(1).reported(), &[(32, 3.0)]);
+        // Everything lost: nothing arrives.
+        comms.loss = 1.0;
+        let mut w = TargetWorld::new(&o, &comms, &g, &[], 0, "v", 3);
+        w.look(0, &[32], 1);
+        w.broadcast(5, &positions);
+        w.deliver(100);
+        assert_eq!(w.map(1).get(32), 0.01);
     }
 }

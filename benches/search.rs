@@ -84,6 +84,7 @@ fn candidates(c: &mut Criterion) {
             kin.candidates(origin, &mut cands);
             let force = rivaling.total(origin.pos, origin.heading, &others);
             let mut ctx = Context {
+                targets: None,
                 kin: &kin,
                 vehicle: 0,
                 step: 0,

@@ -73,6 +73,7 @@ fn j_c1_prefers_the_candidate_aligned_with_the_force() {
         0.0,
     );
     let x = TermInput {
+        targets: None,
         kin: &kin,
         map: &map,
         origin: Pose {

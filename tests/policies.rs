@@ -298,7 +298,7 @@ fn weights_by_term_name() {
     let (path, msg) = problem("planner.weights", "{ S1 = 0.5, S3 = 0.5 }");
     assert_eq!(path, "planner.weights.S3");
     assert!(
-        msg.contains("unknown term `S3`") && msg.contains("S1, S2, C1, turn"),
+        msg.contains("unknown term `S3`") && msg.contains("S1, S2, C1, SE1, E1, EC1, turn"),
         "{msg}"
     );
     let (path, msg) = problem("planner.weights", "{ S1 = 0.5, S2 = 0.25 }");

@@ -34,8 +34,8 @@ const MAX_LANES: f64 = 1e6;
 
 /// The weights `w` at `path`: known term names; sub-goal weights in
 /// [0, 1] summing to 1; penalties (the turn term) >= 0.
-fn check_weights(c: &mut Checker, path: &str, w: &Weights) {
-    use crate::search::terms::{NAMES, PENALTIES};
+fn check_weights(c: &mut Checker, path: &str, w: &Weights, o: &SearchOptions) {
+    use crate::search::terms::{NAMES, PENALTIES, TARGET_TERMS};
     let mut ok = true;
     let mut sum = 0.0;
     let mut subgoals = 0;
@@ -54,6 +54,18 @@ fn check_weights(c: &mut Checker, path: &str, w: &Weights) {
                 ),
             );
             ok = false;
+        } else if TARGET_TERMS.contains(&name) && o.targets.is_none() {
+            c.fail(
+                &p,
+                format!("`{name}` reads the targets, but the scenario has no [targets] table"),
+            );
+            ok = false;
+        } else if name == "E1" && o.engage.is_none() {
+            c.fail(
+                &p,
+                "`E1` follows a fuel budget, but the scenario has no [engage] table",
+            );
+            ok = false;
         } else if !c.finite(&p, x) {
             ok = false;
         } else if PENALTIES.contains(&name) {
@@ -70,7 +82,10 @@ fn check_weights(c: &mut Checker, path: &str, w: &Weights) {
         }
     }
     if ok && subgoals == 0 {
-        c.fail(path, "needs at least one sub-goal weight (S1, S2 or C1)");
+        c.fail(
+            path,
+            "needs at least one sub-goal weight (S1, S2, C1, SE1, E1 or EC1)",
+        );
     } else if ok && (sum - 1.0).abs() > 1e-9 {
         c.fail(path, format!("weights must sum to 1 (got {sum})"));
     }
@@ -87,6 +102,7 @@ impl SearchOptions {
         check_rivaling(self, c);
         check_comms(self, c);
         check_targets(self, c, region_ok);
+        check_engage(self, c);
         check_record_and_variants(self, c);
     }
 }
@@ -301,7 +317,7 @@ fn check_planner(o: &SearchOptions, c: &mut Checker) {
             format!("must be <= 1000 (got {})", pl.lookahead),
         );
     }
-    check_weights(c, "planner.weights", &pl.weights);
+    check_weights(c, "planner.weights", &pl.weights, o);
     c.non_negative("planner.ahead_length", pl.ahead_length);
     if c.finite("planner.ahead_half_angle_deg", pl.ahead_half_angle_deg)
         && !(0.0..90.0).contains(&pl.ahead_half_angle_deg)
@@ -476,12 +492,29 @@ fn check_targets(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
     }
 }
 
+fn check_engage(o: &SearchOptions, c: &mut Checker) {
+    let Some(e) = &o.engage else { return };
+    if o.targets.is_none() {
+        c.fail("engage", "engagement needs targets: add a [targets] table");
+    }
+    c.non_negative("engage.fuel", e.fuel);
+    c.non_negative("engage.burn", e.burn);
+    c.non_negative("engage.turn_burn", e.turn_burn);
+    c.non_negative("engage.reserve", e.reserve);
+    if let Some(r) = e.radius {
+        c.positive("engage.radius", r);
+    }
+    if let Some(p) = e.shared_priority {
+        c.positive("engage.shared_priority", p);
+    }
+}
+
 fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {
     c.at_least_one("record.map_every", o.record.map_every);
     c.variant_names(o.variants.keys());
     for (name, var) in &o.variants {
         if let Some(w) = &var.weights {
-            check_weights(c, &format!("variants.{name}.weights"), w);
+            check_weights(c, &format!("variants.{name}.weights"), w, o);
         }
     }
 }

@@ -57,6 +57,7 @@ mod tests {
             for step in 0..2000 {
                 kin.candidates(pose, &mut cands);
                 let mut ctx = Context {
+                    targets: None,
                     kin: &kin,
                     vehicle: 0,
                     step,

@@ -90,6 +90,7 @@ mod tests {
         let g = GridGeometry::new(20.0, 20.0, 1.0);
         let m = Grid::new(g, vec![0.0; 400], 0.5, 0.0);
         let x = |force| TermInput {
+            targets: None,
             kin: &kin,
             map: &m,
             origin: Pose {

@@ -79,6 +79,10 @@ pub struct SearchOptions {
     /// (omitted: no targets).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub targets: Option<crate::search::targets::TargetsOptions>,
+    /// Fuel and engagement: the sub-goals E1 and EC1 (needs `[targets]`;
+    /// omitted: unlimited fuel, no engagement).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engage: Option<crate::search::targets::EngageOptions>,
     /// What the MCAP log records.
     #[serde(default)]
     pub record: RecordOptions,

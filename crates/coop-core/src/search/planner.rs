@@ -58,6 +58,7 @@ impl Policy for Planner {
             return Move::Pose(ctx.kin.fallback(ctx.pose, ctx.candidates).pose);
         }
         let x = TermInput {
+            targets: ctx.targets,
             kin: ctx.kin,
             map: ctx.map,
             origin: ctx.pose,
@@ -140,6 +141,7 @@ mod tests {
         kin.candidates(origin, &mut cands);
         let mut rng = Stream::derive(0, "test", 0);
         let mut ctx = Context {
+            targets: None,
             kin: &kin,
             vehicle: 0,
             step: 0,

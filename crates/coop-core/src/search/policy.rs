@@ -54,6 +54,9 @@ pub struct Context<'a> {
     pub force: Vec2,
     /// The vehicle's own seeded stream.
     pub rng: &'a mut Stream,
+    /// What the vehicle knows of the targets (its target map, reports,
+    /// fuel and mode), where the scenario has them.
+    pub targets: Option<&'a crate::search::targets::VehicleTargets>,
 }
 
 /// A policy's answer.

@@ -36,7 +36,7 @@ use super::planner::initial_plan;
 use super::policy::{self, Context, Move, Policy};
 use super::rivaling::{KnownPath, RivalingForce};
 use super::sensor::sweep_spans;
-use super::targets::TargetWorld;
+use super::targets::{Setting, SubGoals, TargetWorld};
 use super::terms::{Evaluation, Objective, TermInput};
 use super::vehicle::{Candidate, Kinematics, Pose};
 use crate::record::foxglove::LOG_START_NS;
@@ -64,6 +64,8 @@ pub struct Vehicle {
     pub force: Vec2,
     /// The last move, p(k-1) -> p(k).
     pub last_move: (Vec2, Vec2),
+    /// The heading change of the last move, radians.
+    pub last_turn: f64,
     sensed: Vec<u32>,
     footprint: Spans,
     rng: Stream,
@@ -268,6 +270,7 @@ impl<M: LearningMap> SearchSim<M> {
                     spare: Vec::new(),
                     force: Vec2::zeros(),
                     last_move: (pos, pos),
+                    last_turn: 0.0,
                     sensed: Vec::new(),
                     footprint: Spans::default(),
                     rng: Stream::derive(seed, &format!("random/{variant}"), i as u64),
@@ -287,7 +290,20 @@ impl<M: LearningMap> SearchSim<M> {
             } else {
                 &[]
             };
-            TargetWorld::new(t, &o.comms, &geometry, prior, seed, variant, n)
+            let names = objective.names();
+            // Only a policy that follows J can follow E1's goal.
+            let follows_j =
+                matches!(var.strategy, Strategy::Planner | Strategy::External) || driven;
+            let goals = SubGoals {
+                e1: follows_j && names.contains(&"E1"),
+                ec1: follows_j && names.contains(&"EC1"),
+            };
+            let at = Setting {
+                geometry: &geometry,
+                swath: v.swath,
+                comms: &o.comms,
+            };
+            TargetWorld::new(t, o.engage.as_ref(), goals, at, prior, seed, variant, n)
         });
         Ok(Self {
             params: Params {
@@ -480,10 +496,12 @@ impl<M: LearningMap> SearchSim<M> {
                 .others(v.id, origin.pos, &mut v.near, &mut v.others);
             let force = p.rivaling.total(origin.pos, origin.heading, &v.others);
             let map = self.knowledge.map(v.id);
+            let targets = self.objects.as_ref().map(|t| t.vehicle(v.id));
             feasible.clear();
             feasible.extend(v.cands.iter().filter(|c| c.feasible).copied());
             if !feasible.is_empty() {
                 let x = TermInput {
+                    targets,
                     kin: &p.kin,
                     map: &map,
                     origin,
@@ -517,15 +535,25 @@ impl<M: LearningMap> SearchSim<M> {
         let params = &self.params;
         let geometry = &self.geometry;
         let parallel = self.vehicles.len() >= PARALLEL_FROM;
+        let objects = self.objects.as_ref();
         self.knowledge
             .for_each_slot(&mut self.vehicles, parallel, |v, slot| {
+                let targets = objects.map(|t| t.vehicle(v.id));
+                if targets.is_some_and(|t| !t.active()) {
+                    // Engaged or lost: it stays where it stopped.
+                    v.sensed.clear();
+                    v.last_move = (v.pose.pos, v.pose.pos);
+                    v.last_turn = 0.0;
+                    return;
+                }
                 let action = actions.map_or(-1, |a| a[v.id]);
-                decide_and_sense(params, geometry, k, action, v, slot);
+                decide_and_sense(params, geometry, k, action, v, slot, targets);
             });
         for v in &mut self.vehicles {
             let id = v.id as u32;
             if let Some(t) = &mut self.objects {
                 t.look(v.id, &v.sensed, k + 1);
+                t.after_move(v.id, v.pose.pos, v.last_turn, k + 1, &self.geometry);
             }
             for &c in &v.sensed {
                 let c = c as usize;
@@ -580,7 +608,32 @@ impl<M: LearningMap> SearchSim<M> {
             "first_detection_step".into(),
             json!(self.objects.as_ref().and_then(|t| t.first_detection_step())),
         );
+        m.insert("targets_engaged".into(), json!(self.targets_engaged()));
+        m.insert(
+            "duplicate_engagements".into(),
+            json!(self
+                .objects
+                .as_ref()
+                .map_or(0, |t| t.duplicate_engagements())),
+        );
+        m.insert("fuel_left_min".into(), json!(self.fuel_left_min()));
+        m.insert("vehicles_lost".into(), json!(self.vehicles_lost()));
         m
+    }
+
+    /// Real targets engaged at least once (0 without targets).
+    pub fn targets_engaged(&self) -> u64 {
+        self.objects.as_ref().map_or(0, |t| t.engaged())
+    }
+
+    /// The least fuel a vehicle has left (`None` without `[engage]`).
+    pub fn fuel_left_min(&self) -> Option<f64> {
+        self.objects.as_ref().and_then(|t| t.fuel_left_min())
+    }
+
+    /// Vehicles lost, out of fuel (0 without `[engage]`).
+    pub fn vehicles_lost(&self) -> u64 {
+        self.objects.as_ref().map_or(0, |t| t.lost())
     }
 
     /// The discrete targets and the vehicles' target maps, where the
@@ -643,6 +696,7 @@ fn decide_and_sense<M: LearningMap>(
     action: i64,
     v: &mut Vehicle,
     mut slot: Slot<'_, M>,
+    targets: Option<&super::targets::VehicleTargets>,
 ) {
     slot.refresh();
     let origin = v.origin();
@@ -658,6 +712,7 @@ fn decide_and_sense<M: LearningMap>(
     let chosen = if own {
         let map = slot.map();
         let mut ctx = Context {
+            targets,
             kin: &p.kin,
             vehicle: v.id,
             step,
@@ -710,6 +765,7 @@ fn decide_and_sense<M: LearningMap>(
         .for_each_cell(geometry.cols, |c| sensed.push(c as u32));
     slot.sense(&v.footprint, &v.sensed);
     v.last_move = (from, next.pos);
+    v.last_turn = crate::geom::wrap_angle(next.heading - v.pose.heading);
     v.pose = next;
 }
 
@@ -759,6 +815,9 @@ pub fn run_variant_with(
     let mut overlap = Vec::new();
     let mut detected = Vec::new();
     let mut alarms = Vec::new();
+    let mut engaged = Vec::new();
+    let mut lost = Vec::new();
+    let mut fuel = Vec::new();
     // Real target positions, step-major.
     let mut target_pos: Vec<[f64; 2]> = Vec::new();
     // Step-major while running; transposed to vehicle-major at the end.
@@ -774,6 +833,9 @@ pub fn run_variant_with(
         overlap.push(Some(sim.overlap_pct()));
         detected.push(sim.targets_detected());
         alarms.push(sim.false_alarms());
+        engaged.push(sim.targets_engaged());
+        lost.push(sim.vehicles_lost());
+        fuel.push(sim.fuel_left_min());
         if let Some(t) = sim.targets() {
             target_pos.extend(t.truth().targets.iter().map(|x| [x.pos.x, x.pos.y]));
         }
@@ -814,6 +876,9 @@ pub fn run_variant_with(
     series.insert("overlap_pct".into(), Column::Float(overlap));
     series.insert("targets_detected".into(), Column::Int(detected));
     series.insert("false_alarms".into(), Column::Int(alarms));
+    series.insert("targets_engaged".into(), Column::Int(engaged));
+    series.insert("vehicles_lost".into(), Column::Int(lost));
+    series.insert("fuel_left_min".into(), Column::Float(fuel));
     let mut final_metrics = sim.metrics();
     let (sent, dropped) = sim.message_counts();
     final_metrics.insert("messages_sent".into(), json!(sent));
@@ -866,8 +931,9 @@ pub fn run_variant_with(
 
 /// The target arrays of a run: `target_tracks` (targets x (steps + 1) x 2,
 /// the real positions), `target_priority`, `target_detected_step` (the step
-/// each was first reported, -1 for never) and `target_map` (each vehicle's
-/// final target map, vehicles x rows x cols).
+/// each was first reported, -1 for never), `engagements` (one row per
+/// engagement: step, vehicle, committed cell, real target or -1) and
+/// `target_map` (each vehicle's final target map, vehicles x rows x cols).
 fn target_arrays(
     t: &TargetWorld,
     g: &GridGeometry,
@@ -906,6 +972,24 @@ fn target_arrays(
                 .detected_at()
                 .iter()
                 .map(|d| d.map_or(-1.0, |k| k as f64))
+                .collect(),
+        },
+    );
+    let e = t.engagements();
+    arrays.insert(
+        "engagements".into(),
+        Array {
+            shape: vec![e.len(), 4],
+            data: e
+                .iter()
+                .flat_map(|x| {
+                    [
+                        x.step as f64,
+                        x.vehicle as f64,
+                        f64::from(x.cell),
+                        x.target.map_or(-1.0, |t| t as f64),
+                    ]
+                })
                 .collect(),
         },
     );

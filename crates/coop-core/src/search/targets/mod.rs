@@ -13,7 +13,7 @@ pub mod options;
 pub mod target_map;
 pub mod truth;
 
-pub use options::{DrawOptions, MotionOptions, TargetSpec, TargetsOptions};
+pub use options::{DrawOptions, EngageOptions, MotionOptions, TargetSpec, TargetsOptions};
 pub use target_map::{Sensor, TargetMap};
 pub use truth::{Target, Truth};
 
@@ -40,8 +40,50 @@ pub struct Look {
     pub report: Option<f64>,
 }
 
+/// Where a vehicle stands in its mission.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// Searching (and, with SE1 or EC1, covering the targets it knows).
+    Search,
+    /// Committed to the target in `cell`, flying to engage it (E1).
+    Engaging {
+        /// The committed cell.
+        cell: u32,
+    },
+    /// It engaged a target and stopped.
+    Engaged,
+    /// Out of fuel: it stopped, lost.
+    Lost,
+}
+
+/// One engagement: who engaged what, and when.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Engagement {
+    /// The step it completed.
+    pub step: u64,
+    /// The engaging vehicle.
+    pub vehicle: usize,
+    /// The cell it had committed to.
+    pub cell: u32,
+    /// The real target within the radius (the nearest), if any.
+    pub target: Option<usize>,
+    /// Whether another vehicle had engaged that target before.
+    pub duplicate: bool,
+}
+
+/// What a target message carries: the sender's looks since its last
+/// message, and the cell it committed to, once.
+#[derive(Clone, Debug, Default)]
+pub struct TargetMessage {
+    /// Looks, in the order made.
+    pub looks: Vec<Look>,
+    /// A new commitment: the cell, and the step it was made at.
+    pub commit: Option<(u32, u64)>,
+}
+
 /// What one vehicle knows of the targets: its target map and the cells it
-/// has had reports from, its own looks and those it heard of.
+/// has had reports from, its own looks and those it heard of; the
+/// commitments of others it heard of; its fuel and its mode.
 #[derive(Clone, Debug)]
 pub struct VehicleTargets {
     map: TargetMap,
@@ -49,6 +91,17 @@ pub struct VehicleTargets {
     reported: Vec<(u32, f64)>,
     /// Its own looks since its last message.
     pending: Vec<Look>,
+    /// (cell, vehicle) commitments of others, sorted.
+    claims: Vec<(u32, usize)>,
+    /// A commitment not yet announced: the cell and the step.
+    announce: Option<(u32, u64)>,
+    /// The step it committed at, while engaging.
+    committed_at: u64,
+    fuel: Option<f64>,
+    mode: Mode,
+    /// The committed cell's centre, while engaging.
+    goal: Option<Vec2>,
+    shared_priority: f64,
 }
 
 impl VehicleTargets {
@@ -61,6 +114,44 @@ impl VehicleTargets {
     /// reported in each, sorted by cell.
     pub fn reported(&self) -> &[(u32, f64)] {
         &self.reported
+    }
+
+    /// Its mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Whether it still moves and senses (not engaged, not lost).
+    pub fn active(&self) -> bool {
+        matches!(self.mode, Mode::Search | Mode::Engaging { .. })
+    }
+
+    /// Fuel left, where the scenario sets a budget.
+    pub fn fuel(&self) -> Option<f64> {
+        self.fuel
+    }
+
+    /// The centre of the cell it committed to, while engaging.
+    pub fn goal(&self) -> Option<Vec2> {
+        self.goal
+    }
+
+    /// Whether another vehicle has committed to `cell` (as far as this one
+    /// has heard) and its priority `priority` does not warrant a second.
+    pub fn left_to_others(&self, cell: u32, priority: f64) -> bool {
+        priority < self.shared_priority && self.claims.binary_search_by_key(&cell, |c| c.0).is_ok()
+    }
+
+    fn reported_priority(&self, cell: u32) -> f64 {
+        self.reported
+            .binary_search_by_key(&cell, |r| r.0)
+            .map_or(0.0, |at| self.reported[at].1)
+    }
+
+    fn claim(&mut self, cell: u32, vehicle: usize) {
+        if let Err(at) = self.claims.binary_search(&(cell, vehicle)) {
+            self.claims.insert(at, (cell, vehicle));
+        }
     }
 
     fn apply(&mut self, sensor: Sensor, look: Look) {
@@ -91,7 +182,12 @@ pub struct TargetWorld {
     /// One detection stream per vehicle, so the draws do not depend on the
     /// order or the threads vehicles decide on.
     streams: Vec<Stream>,
-    comms: Comms<Arc<Vec<Look>>>,
+    comms: Comms<Arc<TargetMessage>>,
+    /// Engagement and fuel, where the scenario has `[engage]`.
+    engage: Option<Engage>,
+    /// Per target, the vehicles that engaged it, in order.
+    engaged_by: Vec<Vec<usize>>,
+    engagements: Vec<Engagement>,
     /// (cell, target) for every target, sorted: which targets a look sees.
     by_cell: Vec<(usize, usize)>,
     /// Per target, the step at which a vehicle first reported it.
@@ -100,26 +196,73 @@ pub struct TargetWorld {
     scratch: Vec<f64>,
 }
 
+/// The fuel and engagement rules of a variant.
+#[derive(Clone, Debug)]
+struct Engage {
+    burn: f64,
+    turn_burn: f64,
+    reserve: f64,
+    radius: f64,
+    /// E1 is weighted: fuel switches the goal to engagement.
+    e1: bool,
+    /// EC1 is weighted: commitments avoid targets others committed to.
+    ec1: bool,
+}
+
+/// Which engagement sub-goals a variant weights.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SubGoals {
+    /// E1: fuel switches the goal to engaging a target.
+    pub e1: bool,
+    /// EC1: engage with minimum overlap.
+    pub ec1: bool,
+}
+
+/// The world a variant's targets live in: the map layout, the swath (the
+/// default engagement radius is half of it) and the comms model.
+#[derive(Clone, Copy, Debug)]
+pub struct Setting<'a> {
+    /// The map layout.
+    pub geometry: &'a GridGeometry,
+    /// The sensor swath W.
+    pub swath: f64,
+    /// The comms model the target messages use.
+    pub comms: &'a CommsOptions,
+}
+
 impl TargetWorld {
     /// The targets of `o` for `vehicles` vehicles of variant `variant` under
-    /// `seed`, talking over `comms`; `prior` weighs where drawn targets fall
-    /// (empty: uniformly).
+    /// `seed`, with fuel and engagement by `engage` and the variant's
+    /// `goals`; `prior` weighs where drawn targets fall (empty: uniformly).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         o: &TargetsOptions,
-        comms: &CommsOptions,
-        g: &GridGeometry,
+        engage: Option<&EngageOptions>,
+        goals: SubGoals,
+        at: Setting<'_>,
         prior: &[f64],
         seed: u64,
         variant: &str,
         vehicles: usize,
     ) -> Self {
+        let (g, comms) = (at.geometry, at.comms);
         let truth = Truth::new(o, g, prior, seed);
         let detected_at = vec![None; truth.targets.len()];
         let own = VehicleTargets {
             map: TargetMap::uniform(g.len(), o.initial_probability),
             reported: Vec::new(),
             pending: Vec::new(),
+            claims: Vec::new(),
+            announce: None,
+            committed_at: 0,
+            fuel: engage.map(|e| e.fuel),
+            mode: Mode::Search,
+            goal: None,
+            shared_priority: engage
+                .and_then(|e| e.shared_priority)
+                .unwrap_or(f64::INFINITY),
         };
+        let engaged_by = vec![Vec::new(); truth.targets.len()];
         let mut w = Self {
             truth,
             sensor: Sensor {
@@ -140,6 +283,16 @@ impl TargetWorld {
                 comms.loss,
                 Stream::derive(seed, "comms/targets", 0),
             ),
+            engage: engage.map(|e| Engage {
+                burn: e.burn,
+                turn_burn: e.turn_burn,
+                reserve: e.reserve,
+                radius: e.radius.unwrap_or(at.swath / 2.0),
+                e1: goals.e1,
+                ec1: goals.ec1,
+            }),
+            engaged_by,
+            engagements: Vec::new(),
             by_cell: Vec::new(),
             detected_at,
             false_alarms: 0,
@@ -161,10 +314,25 @@ impl TargetWorld {
     /// Delivers the target messages due at the start of step `now`: each
     /// receiver applies the sender's looks to its own target map.
     pub fn deliver(&mut self, now: u64) {
+        let ec1 = self.engage.as_ref().is_some_and(|e| e.ec1);
         for m in self.comms.due(now) {
             let v = &mut self.vehicles[m.receiver];
-            for &look in m.cells.iter() {
+            for &look in &m.cells.looks {
                 v.apply(self.sensor, look);
+            }
+            if let Some((cell, at)) = m.cells.commit {
+                v.claim(cell, m.sender);
+                // EC1: of two vehicles after one target, the one that
+                // committed later (or, at the same step, the higher id)
+                // gives it up and chooses again.
+                let mine = v.mode == Mode::Engaging { cell };
+                if ec1 && mine && (at, m.sender) < (v.committed_at, m.receiver) {
+                    let priority = v.reported_priority(cell);
+                    if v.left_to_others(cell, priority) {
+                        v.mode = Mode::Search;
+                        v.goal = None;
+                    }
+                }
             }
         }
     }
@@ -217,10 +385,111 @@ impl TargetWorld {
             heading: 0.0,
         };
         for (i, pos) in positions.iter().enumerate() {
-            let looks = Arc::new(std::mem::take(&mut self.vehicles[i].pending));
-            self.comms
-                .broadcast(now, i, *pos, looks, nowhere, positions);
+            let v = &mut self.vehicles[i];
+            let m = Arc::new(TargetMessage {
+                looks: std::mem::take(&mut v.pending),
+                commit: v.announce.take(),
+            });
+            self.comms.broadcast(now, i, *pos, m, nowhere, positions);
         }
+    }
+
+    /// Vehicle `i` has moved to `pos`, turning by `turn` radians, in the
+    /// step that completes step `step`: it burns fuel; a committed vehicle
+    /// within the radius of its target engages it and stops; one out of
+    /// fuel stops, lost; with E1, one at its reserve commits to the
+    /// highest-priority, most certain target it holds a track on (with EC1,
+    /// not one another has committed to, unless its priority warrants it).
+    pub fn after_move(&mut self, i: usize, pos: Vec2, turn: f64, step: u64, g: &GridGeometry) {
+        let Some(e) = &self.engage else { return };
+        let v = &mut self.vehicles[i];
+        if !v.active() {
+            return;
+        }
+        if let Some(f) = &mut v.fuel {
+            *f = (*f - e.burn - e.turn_burn * turn.abs()).max(0.0);
+        }
+        if let (Mode::Engaging { cell }, Some(goal)) = (v.mode, v.goal) {
+            if (pos - goal).norm() <= e.radius {
+                let target = self
+                    .truth
+                    .targets
+                    .iter()
+                    .enumerate()
+                    .map(|(t, x)| (t, (x.pos - pos).norm()))
+                    .filter(|&(_, d)| d <= e.radius)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(t, _)| t);
+                let duplicate = target.is_some_and(|t| !self.engaged_by[t].is_empty());
+                if let Some(t) = target {
+                    self.engaged_by[t].push(i);
+                }
+                self.engagements.push(Engagement {
+                    step,
+                    vehicle: i,
+                    cell,
+                    target,
+                    duplicate,
+                });
+                v.mode = Mode::Engaged;
+                v.goal = None;
+                return;
+            }
+        }
+        if v.fuel.is_some_and(|f| f <= 0.0) {
+            v.mode = Mode::Lost;
+            v.goal = None;
+            return;
+        }
+        if e.e1 && v.mode == Mode::Search && v.fuel.is_some_and(|f| f <= e.reserve) {
+            let confirm = self.confirm;
+            let best = v
+                .reported
+                .iter()
+                .filter(|&&(c, _)| v.map.get(c as usize) >= confirm)
+                .filter(|&&(c, pr)| !(e.ec1 && v.left_to_others(c, pr)))
+                .map(|&(c, pr)| (c, pr, v.map.get(c as usize)))
+                // Highest priority, then most certain, then the lowest cell.
+                .max_by(|a, b| {
+                    a.1.total_cmp(&b.1)
+                        .then(a.2.total_cmp(&b.2))
+                        .then(b.0.cmp(&a.0))
+                });
+            if let Some((cell, _, _)) = best {
+                v.mode = Mode::Engaging { cell };
+                v.goal = Some(g.center(cell as usize));
+                v.announce = Some((cell, step));
+                v.committed_at = step;
+            }
+        }
+    }
+
+    /// Every engagement so far, in order.
+    pub fn engagements(&self) -> &[Engagement] {
+        &self.engagements
+    }
+
+    /// Real targets engaged at least once.
+    pub fn engaged(&self) -> u64 {
+        self.engaged_by.iter().filter(|b| !b.is_empty()).count() as u64
+    }
+
+    /// Engagements of a target some vehicle had engaged before.
+    pub fn duplicate_engagements(&self) -> u64 {
+        self.engagements.iter().filter(|e| e.duplicate).count() as u64
+    }
+
+    /// Vehicles lost (out of fuel).
+    pub fn lost(&self) -> u64 {
+        self.vehicles
+            .iter()
+            .filter(|v| v.mode == Mode::Lost)
+            .count() as u64
+    }
+
+    /// The least fuel any vehicle has left, where fuel is set.
+    pub fn fuel_left_min(&self) -> Option<f64> {
+        self.vehicles.iter().filter_map(|v| v.fuel).reduce(f64::min)
     }
 
     /// The end of a step: the targets move and, where they can, every
@@ -294,6 +563,20 @@ impl TargetWorld {
 mod tests {
     use super::*;
 
+    fn world_of(
+        o: &TargetsOptions,
+        comms: &CommsOptions,
+        g: &GridGeometry,
+        n: usize,
+    ) -> TargetWorld {
+        let at = Setting {
+            geometry: g,
+            swath: 8.0,
+            comms,
+        };
+        TargetWorld::new(o, None, SubGoals::default(), at, &[], 0, "v", n)
+    }
+
     fn world(p_d: f64, p_fa: f64, list: &[(f64, f64)]) -> (TargetWorld, GridGeometry) {
         let g = GridGeometry::new(10.0, 10.0, 1.0);
         let mut o: TargetsOptions = toml::from_str("").unwrap();
@@ -310,7 +593,7 @@ mod tests {
             })
             .collect();
         let comms = CommsOptions::default();
-        (TargetWorld::new(&o, &comms, &g, &[], 0, "v", 2), g)
+        (world_of(&o, &comms, &g, 2), g)
     }
 
     #[test]
@@ -357,7 +640,7 @@ mod tests {
         };
         let positions = [Vec2::zeros(), Vec2::new(1.0, 0.0), Vec2::new(50.0, 0.0)];
         comms.range = Some(10.0);
-        let mut w = TargetWorld::new(&o, &comms, &g, &[], 0, "v", 3);
+        let mut w = world_of(&o, &comms, &g, 3);
         w.look(0, &[32, 33], 3);
         assert_eq!(w.vehicle(0).reported(), &[(32, 3.0)]);
         // Not an exchange step: nothing sent.
@@ -380,7 +663,7 @@ mod tests {
         assert_eq!(w.vehicle(1).reported(), &[(32, 3.0)]);
         // Everything lost: nothing arrives.
         comms.loss = 1.0;
-        let mut w = TargetWorld::new(&o, &comms, &g, &[], 0, "v", 3);
+        let mut w = world_of(&o, &comms, &g, 3);
         w.look(0, &[32], 1);
         w.broadcast(5, &positions);
         w.deliver(100);

@@ -117,3 +117,35 @@ pub enum MotionOptions {
         sigma: f64,
     },
 }
+
+fn d_burn() -> f64 {
+    1.0
+}
+
+/// Fuel and engagement (`[engage]`, needs `[targets]`): the sub-goal E1
+/// (fuel forces a change of goal) and how a vehicle engages a target.
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EngageOptions {
+    /// Each vehicle's fuel budget at the start, fuel units (required).
+    pub fuel: f64,
+    /// Fuel burnt per step (default: 1).
+    #[serde(default = "d_burn")]
+    pub burn: f64,
+    /// Extra fuel per radian of turn in a step (default: 0).
+    #[serde(default)]
+    pub turn_burn: f64,
+    /// With E1 weighted, a vehicle whose fuel falls to this level commits
+    /// to the highest-priority, most certain target it holds a track on and
+    /// flies to engage it (required).
+    pub reserve: f64,
+    /// A committed vehicle within this distance of its target's cell
+    /// centre engages it, region units (default: half the swath).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// With EC1 weighted, a target that another vehicle has committed to is
+    /// left to it unless its priority is at least this (default: never
+    /// shared).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shared_priority: Option<f64>,
+}

@@ -7,8 +7,11 @@
 //! [`NAMES`] and one line in [`build`] (see docs/extending.md).
 
 mod c1;
+mod e1;
+mod ec1;
 mod s1;
 mod s2;
+mod se1;
 mod turn;
 
 use std::fmt;
@@ -18,16 +21,24 @@ use crate::geom::Vec2;
 use crate::map::{SearchMap, Spans};
 
 use super::options::SearchOptions;
+use super::targets::VehicleTargets;
 use super::vehicle::{Candidate, Kinematics, Pose};
 use super::weights::Weights;
 
 pub use c1::C1;
+pub use e1::E1;
+pub use ec1::EC1;
 pub use s1::S1;
 pub use s2::S2;
+pub use se1::SE1;
 pub use turn::Turn;
 
 /// Every term a scenario may weight, in the order J sums them.
-pub const NAMES: [&str; 4] = ["S1", "S2", "C1", "turn"];
+pub const NAMES: [&str; 7] = ["S1", "S2", "C1", "SE1", "E1", "EC1", "turn"];
+
+/// Terms that read the targets: a variant may weight them only where the
+/// scenario has `[targets]` (and E1 only with `[engage]`).
+pub const TARGET_TERMS: [&str; 3] = ["SE1", "E1", "EC1"];
 
 /// Terms that penalise rather than reward: their weight is any number
 /// >= 0 and does not count toward the sub-goal weights' sum of 1.
@@ -39,6 +50,9 @@ pub fn build(name: &str, o: &SearchOptions) -> Option<Arc<dyn Term>> {
         "S1" => Arc::new(S1::new(o)),
         "S2" => Arc::new(S2::new(o)),
         "C1" => Arc::new(C1::new(o)),
+        "SE1" => Arc::new(SE1::new(o)),
+        "E1" => Arc::new(E1),
+        "EC1" => Arc::new(EC1::new(o)),
         "turn" => Arc::new(Turn),
         _ => return None,
     })
@@ -54,6 +68,8 @@ pub struct TermInput<'a> {
     pub origin: Pose,
     /// The rivaling force F_i at the origin.
     pub force: Vec2,
+    /// What the vehicle knows of the targets, where the scenario has them.
+    pub targets: Option<&'a VehicleTargets>,
 }
 
 /// Buffers terms reuse between decisions.
@@ -65,6 +81,8 @@ pub struct TermScratch {
     pub sweeps: Vec<Spans>,
     /// Whether `sweeps` holds the current candidates' rectangles.
     pub swept: bool,
+    /// A second region buffer.
+    pub extra: Spans,
 }
 
 /// One sub-goal of J.
@@ -155,10 +173,20 @@ impl Objective {
             .raw
             .chunks_exact_mut(n.max(1))
             .zip(e.norm.chunks_exact_mut(n.max(1)));
+        // A vehicle committed to a target follows E1 alone (E1: fuel
+        // forces the change of goal).
+        let engaging = x.targets.is_some_and(|t| t.goal().is_some());
         for ((term, &w), (raw, norm)) in self.terms.iter().zip(&self.weights).zip(rows) {
-            if all || w != 0.0 {
+            let goal = term.name() == "E1";
+            if all || w != 0.0 || (engaging && goal) {
                 term.raw(x, cands, &mut e.scratch, raw);
                 term.normalise(x, raw, norm);
+            }
+            if engaging {
+                if goal {
+                    e.scores.copy_from_slice(norm);
+                }
+                continue;
             }
             // J accumulates term by term, so each candidate's sum runs over
             // the terms in order from 0: sum of w_t x norm_t, left to right.
@@ -217,6 +245,7 @@ mod tests {
         let mut cands = Vec::new();
         kin.candidates(origin, &mut cands);
         let x = TermInput {
+            targets: None,
             kin: &kin,
             map: &map,
             origin,

@@ -201,6 +201,49 @@ fn bad_target_input_names_the_key() {
         assert_eq!(&path, key, "for `{extra}`: {msg}");
         assert!(line.is_some(), "no line for `{extra}`: {msg}");
     }
+    let place = "[targets]\ndraw = { count = 2 }\n";
+    let engage_cases: &[(String, &str)] = &[
+        (
+            format!("{place}[engage]\nfuel = -1\nreserve = 1"),
+            "engage.fuel",
+        ),
+        (
+            format!("{place}[engage]\nfuel = 10\nreserve = 1\nburn = -1"),
+            "engage.burn",
+        ),
+        (
+            format!("{place}[engage]\nfuel = 10\nreserve = 1\nturn_burn = -0.5"),
+            "engage.turn_burn",
+        ),
+        ("[engage]\nfuel = 10\nreserve = 1".to_string(), "engage"),
+    ];
+    for (extra, key) in engage_cases {
+        let (path, line, msg) = first_problem(&with_targets(extra));
+        assert_eq!(&path, key, "for `{extra}`: {msg}");
+        assert!(line.is_some(), "no line for `{extra}`: {msg}");
+    }
+    // A weight for a term the variant cannot compute.
+    let weighted = |w: &str| {
+        common::SMALL_SEARCH.replacen(
+            "[variants.cooperative]\nstrategy = \"planner\"",
+            &format!("[variants.cooperative]\nstrategy = \"planner\"\nweights = {w}"),
+            1,
+        )
+    };
+    let (path, _, msg) = first_problem(&weighted("{ S1 = 0.5, SE1 = 0.5 }"));
+    assert_eq!(path, "variants.cooperative.weights.SE1");
+    assert!(msg.contains("no [targets]"), "{msg}");
+    let (path, _, msg) = first_problem(&weighted("{ S1 = 0.5, EC1 = 0.5 }"));
+    assert_eq!(path, "variants.cooperative.weights.EC1", "{msg}");
+    let with_place = with_targets(place);
+    let e1 = with_place.replacen(
+        "[variants.cooperative]\nstrategy = \"planner\"",
+        "[variants.cooperative]\nstrategy = \"planner\"\nweights = { S1 = 0.5, E1 = 0.5 }",
+        1,
+    );
+    let (path, _, msg) = first_problem(&e1);
+    assert_eq!(path, "variants.cooperative.weights.E1");
+    assert!(msg.contains("no [engage]"), "{msg}");
     // The CLI: exit code 2, the key named.
     let dir = common::tempdir();
     let f = dir.path().join("t.toml");

@@ -426,6 +426,14 @@ impl PyVariant {
         self.array(py, "target_tracks")
     }
 
+    /// Search with `[targets]`: one row per engagement, in order: step,
+    /// vehicle, committed cell, engaged real target (-1 for none); None
+    /// without targets.
+    #[getter]
+    fn engagements<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.array(py, "engagements")
+    }
+
     /// Swarm: member positions, members x (steps + 1) x M.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {

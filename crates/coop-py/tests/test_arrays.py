@@ -85,10 +85,35 @@ def test_target_arrays_and_metrics():
         assert int(certain.sum()) == len(
             {(int(y), int(x)) for x, y in v.target_tracks[v.arrays["target_detected_step"] >= 0, 0]}
         )
+    assert v.engagements.shape == (0, 4)
     plain = coop.run(coop.load(scenario_path("low_uncertainty")), seed=4, steps=5)
     v = plain[plain.variants[0]]
     assert v.target_map is None and v.target_tracks is None
     assert v.final["targets_detected"] == 0 and v.final["first_detection_step"] is None
+    assert v.final["targets_engaged"] == 0 and v.final["vehicles_lost"] == 0
+    assert v.final["duplicate_engagements"] == 0 and v.final["fuel_left_min"] is None
+    assert v.engagements is None
+
+
+def test_engagements_of_the_engagement_scenario():
+    r = coop.run(coop.load(scenario_path("search_engage")), seed=1)
+    assert r.variants == ["search_only", "se1", "se1_e1", "se1_e1_ec1"]
+    for name in r.variants:
+        v = r[name]
+        e = v.engagements
+        f = v.final
+        real = e[e[:, 3] >= 0]
+        # Each engagement of a real target is its first or a duplicate.
+        assert len(real) == f["targets_engaged"] + f["duplicate_engagements"]
+        assert len({int(t) for t in real[:, 3]}) == f["targets_engaged"]
+        # A vehicle engages once and then stops: it does not move again.
+        for step, vehicle, _, _ in e:
+            tr = v.trajectories[int(vehicle), int(step):]
+            assert (tr == tr[0]).all()
+        # Without E1 nobody engages; fuel then runs out for all.
+        if "e1" not in name:
+            assert len(e) == 0 and f["vehicles_lost"] == 5
+        assert v.series["vehicles_lost"][-1] == f["vehicles_lost"]
 
 
 def test_swarm_arrays(swarm):
@@ -119,6 +144,9 @@ def test_pandas_frames(search, swarm):
         "overlap_pct",
         "targets_detected",
         "false_alarms",
+        "targets_engaged",
+        "vehicles_lost",
+        "fuel_left_min",
     ]
     assert len(df) == 3 * 41
     assert df[df.variant == "cooperative"].uncertainty_pct.tolist() == search["cooperative"].series["uncertainty_pct"].tolist()

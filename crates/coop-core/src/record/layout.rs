@@ -84,6 +84,21 @@ pub fn foxglove_layout(scenario: &Scenario) -> Value {
                         "maxValue": 255,
                     }),
                 );
+                if o.targets.is_some() {
+                    topics.insert(format!("/{n}/targets"), json!({"visible": true}));
+                    // Off at first: it would hide the search map beneath it.
+                    topics.insert(
+                        format!("/{n}/target_map"),
+                        json!({
+                            "visible": false,
+                            "colorField": "target_probability",
+                            "colorMode": "colormap",
+                            "colorMap": "turbo",
+                            "minValue": 0,
+                            "maxValue": 255,
+                        }),
+                    );
+                }
             }
             plots.push((
                 "Plot!uncertainty".into(),
@@ -99,6 +114,16 @@ pub fn foxglove_layout(scenario: &Scenario) -> Value {
                 "Plot!overlap".into(),
                 plot("Overlap (%)", &names, "overlap_pct"),
             ));
+            if o.targets.is_some() {
+                plots.push((
+                    "Plot!targets_detected".into(),
+                    plot("Targets detected", &names, "targets_detected"),
+                ));
+                plots.push((
+                    "Plot!targets_engaged".into(),
+                    plot("Targets engaged", &names, "targets_engaged"),
+                ));
+            }
             ([right / 2.0, h / 2.0], right.max(h))
         }
         Scenario::Swarm(o) => {

@@ -64,6 +64,12 @@ pub enum Topic {
     Swarm,
     /// `/VARIANT/metrics`: plain JSON metrics.
     Metrics,
+    /// `/VARIANT/targets`: foxglove.SceneUpdate of the real targets and the
+    /// engagements.
+    Targets,
+    /// `/VARIANT/target_map`: foxglove.Grid of the team's target map (per
+    /// cell, the highest probability any vehicle holds).
+    TargetMap,
 }
 
 impl Topic {
@@ -74,14 +80,16 @@ impl Topic {
             Topic::SearchMap => "search_map",
             Topic::Swarm => "swarm",
             Topic::Metrics => "metrics",
+            Topic::Targets => "targets",
+            Topic::TargetMap => "target_map",
         }
     }
 
     /// The schema name of the topic's messages.
     pub fn schema(self) -> &'static str {
         match self {
-            Topic::Agents | Topic::Swarm => "foxglove.SceneUpdate",
-            Topic::SearchMap => "foxglove.Grid",
+            Topic::Agents | Topic::Swarm | Topic::Targets => "foxglove.SceneUpdate",
+            Topic::SearchMap | Topic::TargetMap => "foxglove.Grid",
             Topic::Metrics => "coop.Metrics",
         }
     }

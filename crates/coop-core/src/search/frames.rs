@@ -1,6 +1,8 @@
 //! Log messages for a search variant: `/VARIANT/agents` (each vehicle, its
 //! heading, its planned q-step path as a line strip, its swath, and its trail
-//! so far), `/VARIANT/metrics` and `/VARIANT/search_map`.
+//! so far), `/VARIANT/metrics` and `/VARIANT/search_map`; with targets,
+//! `/VARIANT/targets` (the real targets and the engagements) and
+//! `/VARIANT/target_map`.
 //!
 //! The per-step messages are written straight to JSON text ([`JsonOut`]):
 //! they are the bulk of a log, and building `serde_json::Value` trees for
@@ -136,7 +138,19 @@ pub fn metrics(sim: &SearchSim, t: u64, log: &mut Vec<LogMessage>) {
         Some(g) => j.num(g),
         None => j.raw("null"),
     };
-    j.raw(r#","overlap_pct":"#).num(sim.overlap_pct()).raw("}");
+    j.raw(r#","overlap_pct":"#).num(sim.overlap_pct());
+    if sim.targets().is_some() {
+        j.raw(r#","targets_detected":"#).int(sim.targets_detected());
+        j.raw(r#","false_alarms":"#).int(sim.false_alarms());
+        j.raw(r#","targets_engaged":"#).int(sim.targets_engaged());
+        j.raw(r#","vehicles_lost":"#).int(sim.vehicles_lost());
+        j.raw(r#","fuel_left_min":"#);
+        match sim.fuel_left_min() {
+            Some(f) => j.num(f),
+            None => j.raw("null"),
+        };
+    }
+    j.raw("}");
     log.push(LogMessage {
         topic: Topic::Metrics,
         log_time: t,
@@ -157,6 +171,131 @@ pub fn search_map(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMes
             g.cell,
             "certainty",
             sim.team_map().values(),
+        ),
+    });
+}
+
+/// How red a target of priority `p` is drawn, among priorities up to `top`.
+fn priority_color(p: f64, top: f64) -> serde_json::Value {
+    let f = if top > 0.0 {
+        (p / top).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    fx::color(0.55 + 0.45 * f, 0.45 * (1.0 - f), 0.1, 1.0)
+}
+
+/// The foxglove.SceneUpdate of the real targets at time `t` (each a sphere
+/// coloured by priority, with its priority, whether it has been reported,
+/// and who engaged it) and of the engagements so far (a ring where each
+/// happened), when the scenario has targets.
+pub fn targets(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMessage>) {
+    let Some(w) = sim.targets() else { return };
+    let top = w
+        .truth()
+        .targets
+        .iter()
+        .map(|x| x.priority)
+        .fold(0.0, f64::max);
+    let mut engaged_by = vec![Vec::new(); w.truth().targets.len()];
+    for e in w.engagements() {
+        if let Some(j) = e.target {
+            engaged_by[j].push(e.vehicle);
+        }
+    }
+    let mut entities = Vec::new();
+    for (j, x) in w.truth().targets.iter().enumerate() {
+        let reported = w.detected_at()[j];
+        let by: Vec<String> = engaged_by[j]
+            .iter()
+            .map(|v| format!("A{}", v + 1))
+            .collect();
+        let mut label = format!("T{} p{}", j + 1, x.priority);
+        if !by.is_empty() {
+            label.push_str(&format!(" engaged by {}", by.join(", ")));
+        }
+        entities.push(
+            fx::Entity {
+                id: format!("target/{j}"),
+                spheres: vec![fx::sphere(
+                    fx::pose(x.pos.x, x.pos.y, 0.5, 0.0),
+                    2.5,
+                    priority_color(x.priority, top),
+                )],
+                texts: vec![fx::text(
+                    fx::pose(x.pos.x, x.pos.y, 2.5, 0.0),
+                    &label,
+                    fx::color(1.0, 1.0, 1.0, 1.0),
+                )],
+                metadata: vec![
+                    ("priority".into(), x.priority.to_string()),
+                    (
+                        "reported_at".into(),
+                        reported.map_or("never".into(), |k| k.to_string()),
+                    ),
+                    ("engaged_by".into(), by.join(",")),
+                ],
+                ..Default::default()
+            }
+            .to_json(t, &trails.frame),
+        );
+    }
+    let g = sim.geometry();
+    for (i, e) in w.engagements().iter().enumerate() {
+        let c = g.center(e.cell as usize);
+        let ring: Vec<serde_json::Value> = (0..=16)
+            .map(|s| {
+                let a = std::f64::consts::TAU * f64::from(s) / 16.0;
+                fx::point(c.x + 3.0 * a.cos(), c.y + 3.0 * a.sin(), 0.3)
+            })
+            .collect();
+        entities.push(
+            fx::Entity {
+                id: format!("engagement/{i}"),
+                lines: vec![fx::line(LINE_STRIP, ring, 0.4, fx::palette(e.vehicle))],
+                metadata: vec![
+                    ("step".into(), e.step.to_string()),
+                    ("vehicle".into(), e.vehicle.to_string()),
+                    (
+                        "target".into(),
+                        e.target.map_or("none".into(), |j| j.to_string()),
+                    ),
+                    ("duplicate".into(), e.duplicate.to_string()),
+                ],
+                ..Default::default()
+            }
+            .to_json(t, &trails.frame),
+        );
+    }
+    let msg = serde_json::json!({"deletions": [], "entities": entities});
+    log.push(LogMessage {
+        topic: Topic::Targets,
+        log_time: t,
+        data: msg.to_string().into_bytes(),
+    });
+}
+
+/// The foxglove.Grid of the team's target map at time `t`: per cell the
+/// highest probability any vehicle holds, when the scenario has targets.
+pub fn target_map(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMessage>) {
+    let Some(w) = sim.targets() else { return };
+    let g = sim.geometry();
+    let mut team = vec![0.0f64; g.len()];
+    for i in 0..sim.vehicles.len() {
+        for (m, &p) in team.iter_mut().zip(w.map(i).values()) {
+            *m = m.max(p);
+        }
+    }
+    log.push(LogMessage {
+        topic: Topic::TargetMap,
+        log_time: t,
+        data: fx::grid_u8(
+            t,
+            &trails.frame,
+            g.cols,
+            g.cell,
+            "target_probability",
+            &team,
         ),
     });
 }

@@ -825,6 +825,7 @@ pub fn run_variant_with(
     let dt_ns = (o.vehicles.dt * 1e9).round() as u64;
     let mut log = Vec::new();
     let mut trails = frames::Trails::new(n, variant);
+    let mut last_state = None;
     let mut record = |sim: &SearchSim, log: &mut Vec<_>, trails: &mut frames::Trails| {
         let k = sim.step_index();
         step_col.push(k);
@@ -850,6 +851,16 @@ pub fn run_variant_with(
             frames::metrics(sim, t, log);
             if k % o.record.map_every == 0 || k == steps {
                 frames::search_map(sim, t, trails, log);
+                frames::target_map(sim, t, trails, log);
+            }
+            // The targets when they move or something about them changed
+            // (entities stay in the scene until replaced).
+            if let Some(w) = sim.targets() {
+                let state = (w.detected(), w.engagements().len());
+                if k == 0 || w.truth().moves() || Some(state) != last_state {
+                    frames::targets(sim, t, trails, log);
+                }
+                last_state = Some(state);
             }
         }
     };

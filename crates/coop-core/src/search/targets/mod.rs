@@ -669,4 +669,99 @@ mod tests {
         w.deliver(100);
         assert_eq!(w.map(1).get(32), 0.01);
     }
+
+    fn engaging_world(ec1: bool) -> (TargetWorld, GridGeometry) {
+        let g = GridGeometry::new(10.0, 10.0, 1.0);
+        let mut o: TargetsOptions = toml::from_str(
+            "list = [{ x = 2.5, y = 3.5, priority = 3 }, { x = 7.5, y = 7.5, priority = 1 }]",
+        )
+        .unwrap();
+        o.p_d = 1.0;
+        o.p_fa = 0.0;
+        let e: EngageOptions = toml::from_str("fuel = 4\nreserve = 3\nradius = 1").unwrap();
+        let comms = CommsOptions {
+            period: 1,
+            ..CommsOptions::default()
+        };
+        let at = Setting {
+            geometry: &g,
+            swath: 8.0,
+            comms: &comms,
+        };
+        let goals = SubGoals { e1: true, ec1 };
+        (TargetWorld::new(&o, Some(&e), goals, at, &[], 0, "v", 3), g)
+    }
+
+    #[test]
+    fn fuel_commitment_engagement_duplicates_and_losses() {
+        let (mut w, g) = engaging_world(false);
+        let far = Vec2::new(9.0, 0.0);
+        // Vehicles 0 and 1 see both targets; vehicle 2 sees nothing.
+        w.look(0, &[32, 77], 1);
+        w.look(1, &[32, 77], 1);
+        w.after_move(0, far, 0.0, 1, &g);
+        assert_eq!(w.vehicle(0).fuel(), Some(3.0));
+        // At the reserve: committed to the priority-3 target in cell 32.
+        assert_eq!(w.vehicle(0).mode(), Mode::Engaging { cell: 32 });
+        assert_eq!(w.vehicle(0).goal(), Some(Vec2::new(2.5, 3.5)));
+        w.after_move(1, far, 0.0, 1, &g);
+        assert_eq!(w.vehicle(1).mode(), Mode::Engaging { cell: 32 });
+        // Within the radius of the cell centre: engaged, stopped.
+        w.after_move(0, Vec2::new(2.0, 3.0), 0.0, 2, &g);
+        assert_eq!(w.vehicle(0).mode(), Mode::Engaged);
+        assert!(!w.vehicle(0).active());
+        w.after_move(1, Vec2::new(3.0, 4.0), 0.0, 3, &g);
+        assert_eq!(
+            w.engagements(),
+            &[
+                Engagement {
+                    step: 2,
+                    vehicle: 0,
+                    cell: 32,
+                    target: Some(0),
+                    duplicate: false
+                },
+                Engagement {
+                    step: 3,
+                    vehicle: 1,
+                    cell: 32,
+                    target: Some(0),
+                    duplicate: true
+                },
+            ]
+        );
+        assert_eq!((w.engaged(), w.duplicate_engagements()), (1, 1));
+        // Vehicle 2 holds no track: it searches on until its fuel is gone.
+        for k in 1..=3 {
+            w.after_move(2, far, 0.0, k, &g);
+            assert_eq!(w.vehicle(2).mode(), Mode::Search);
+        }
+        w.after_move(2, far, 0.0, 4, &g);
+        assert_eq!(w.vehicle(2).mode(), Mode::Lost);
+        assert_eq!(w.lost(), 1);
+        assert_eq!(w.fuel_left_min(), Some(0.0));
+        // A stopped vehicle burns nothing more.
+        w.after_move(0, far, 1.0, 5, &g);
+        assert_eq!(w.vehicle(0).fuel(), Some(2.0));
+    }
+
+    #[test]
+    fn with_ec1_the_later_commitment_yields_and_takes_the_next_target() {
+        let (mut w, g) = engaging_world(true);
+        let far = [Vec2::new(9.0, 0.0); 3];
+        w.look(0, &[32, 77], 1);
+        w.look(1, &[32, 77], 1);
+        // Both reach the reserve at step 1 and commit to cell 32 before
+        // either hears of the other.
+        w.after_move(0, far[0], 0.0, 1, &g);
+        w.after_move(1, far[1], 0.0, 1, &g);
+        assert_eq!(w.vehicle(1).mode(), Mode::Engaging { cell: 32 });
+        w.broadcast(1, &far);
+        w.deliver(1);
+        // Same step: the higher id yields, then commits to what is left.
+        assert_eq!(w.vehicle(0).mode(), Mode::Engaging { cell: 32 });
+        assert_eq!(w.vehicle(1).mode(), Mode::Search);
+        w.after_move(1, far[1], 0.0, 2, &g);
+        assert_eq!(w.vehicle(1).mode(), Mode::Engaging { cell: 77 });
+    }
 }

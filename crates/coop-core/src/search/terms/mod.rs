@@ -276,3 +276,6 @@ mod tests {
         assert!(some.raw[3..6].iter().all(|&r| r == 0.0));
     }
 }
+
+#[cfg(test)]
+mod target_tests;

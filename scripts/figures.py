@@ -14,6 +14,8 @@ repository's scenarios, at each scenario's own seed and step count:
   docs/figures/fig_1_13.png    swarm_async: (a) snapshots, (b) inter-member
                                distances
   docs/figures/swarm_formation.png   swarm_formation: the mobile V formation
+  docs/figures/search_engage.png     search_engage: the E1 variants with and
+                               without EC1, paths, targets and engagements
 
 Needs the Python package with its plot extra:
 
@@ -83,6 +85,41 @@ def zamboni(name: str, vehicle: int, steps: int) -> "cp.Figure":
     return fig
 
 
+def engage(name: str, seed: int) -> "cp.Figure":
+    import matplotlib.pyplot as plt
+
+    s = scenario(name)
+    r = coop.run(s, seed=seed)
+    width, height = s.get("region.width"), s.get("region.height")
+    variants = ["se1_e1", "se1_e1_ec1"]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 5.4))
+    for ax, name_ in zip(axes, variants):
+        v = r[name_]
+        f = v.final
+        for i, xy in enumerate(v.trajectories):
+            ax.plot(xy[:, 0], xy[:, 1], linewidth=0.8, color=f"C{i}", label=f"A{i + 1}")
+            ax.plot(xy[0, 0], xy[0, 1], "o", color=f"C{i}", markersize=3)
+        tracks = v.target_tracks[:, 0]
+        pr = v.arrays["target_priority"]
+        seen = v.arrays["target_detected_step"] >= 0
+        sc = ax.scatter(tracks[:, 0], tracks[:, 1], c=pr, cmap="autumn_r", vmin=1, vmax=3,
+                        s=70, marker="s", edgecolors=["k" if d else "0.6" for d in seen], linewidths=1.2, zorder=3)
+        for step, vehicle, _, target in v.engagements:
+            i = int(vehicle)
+            x, y = v.trajectories[i, int(step)]
+            ax.plot(x, y, "x", color=f"C{i}", markersize=11, markeredgewidth=2.5, zorder=4)
+        ax.set_xlim(0, width)
+        ax.set_ylim(0, height)
+        ax.set_aspect("equal")
+        ax.set_title(
+            f"{name_}: engaged {f['targets_engaged']}, duplicates {f['duplicate_engagements']}, "
+            f"lost {f['vehicles_lost']}", fontsize=9)
+    axes[0].legend(loc="upper left", fontsize=7, ncol=5)
+    fig.colorbar(sc, ax=axes, shrink=0.7, label="target priority (black edge: detected)")
+    fig.suptitle(f"{s.name}, seed {seed}: paths, targets and engagements (x)", fontsize=10)
+    return fig
+
+
 FIGURES = {
     "fig_1_9": lambda: search(
         "high_uncertainty_2", 500, "Fig. 1.9: two vehicles, first 500 steps of the paths"
@@ -98,6 +135,7 @@ FIGURES = {
     "zamboni": lambda: zamboni("high_uncertainty_5", 2, 500),
     "fig_1_13": lambda: swarm("swarm_async", "Fig. 1.13: 10-member asynchronous swarm"),
     "swarm_formation": lambda: swarm("swarm_formation", "Mobile leader, V formation"),
+    "search_engage": lambda: engage("search_engage", 1),
 }
 
 

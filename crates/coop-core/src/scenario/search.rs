@@ -504,6 +504,9 @@ fn check_engage(o: &SearchOptions, c: &mut Checker) {
     if let Some(r) = e.radius {
         c.positive("engage.radius", r);
     }
+    if let Some(r) = e.track {
+        c.non_negative("engage.track", r);
+    }
     if let Some(p) = e.shared_priority {
         c.positive("engage.shared_priority", p);
     }

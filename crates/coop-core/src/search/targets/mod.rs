@@ -183,6 +183,7 @@ pub struct TargetWorld {
     /// order or the threads vehicles decide on.
     streams: Vec<Stream>,
     comms: Comms<Arc<TargetMessage>>,
+    geometry: GridGeometry,
     /// Engagement and fuel, where the scenario has `[engage]`.
     engage: Option<Engage>,
     /// Per target, the vehicles that engaged it, in order.
@@ -203,6 +204,8 @@ struct Engage {
     turn_burn: f64,
     reserve: f64,
     radius: f64,
+    /// A report this close to the goal moves the goal to it.
+    track: f64,
     /// E1 is weighted: fuel switches the goal to engagement.
     e1: bool,
     /// EC1 is weighted: commitments avoid targets others committed to.
@@ -288,11 +291,13 @@ impl TargetWorld {
                 turn_burn: e.turn_burn,
                 reserve: e.reserve,
                 radius: e.radius.unwrap_or(at.swath / 2.0),
+                track: e.track.unwrap_or(at.swath),
                 e1: goals.e1,
                 ec1: goals.ec1,
             }),
             engaged_by,
             engagements: Vec::new(),
+            geometry: g.clone(),
             by_cell: Vec::new(),
             detected_at,
             false_alarms: 0,
@@ -370,6 +375,15 @@ impl TargetWorld {
             v.apply(self.sensor, look);
             if share {
                 v.pending.push(look);
+            }
+            // A committed vehicle follows its target: a report near the
+            // goal is the target where it is now.
+            if let (Some(e), Some(goal), Some(_)) = (&self.engage, v.goal, report) {
+                let at = self.geometry.center(cell);
+                if (at - goal).norm() <= e.track {
+                    v.goal = Some(at);
+                    v.mode = Mode::Engaging { cell: c };
+                }
             }
         }
     }

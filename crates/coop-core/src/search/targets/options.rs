@@ -143,6 +143,11 @@ pub struct EngageOptions {
     /// centre engages it, region units (default: half the swath).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
+    /// A committed vehicle that gets a report within this distance of its
+    /// goal moves the goal there: it follows a moving target, region units
+    /// (default: the swath).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track: Option<f64>,
     /// With EC1 weighted, a target that another vehicle has committed to is
     /// left to it unless its priority is at least this (default: never
     /// shared).

@@ -114,6 +114,7 @@ def test_engagements_of_the_engagement_scenario():
         if "e1" not in name:
             assert len(e) == 0 and f["vehicles_lost"] == 5
         assert v.series["vehicles_lost"][-1] == f["vehicles_lost"]
+        assert v.series["duplicate_engagements"][-1] == f["duplicate_engagements"]
 
 
 def test_swarm_arrays(swarm):
@@ -145,6 +146,7 @@ def test_pandas_frames(search, swarm):
         "targets_detected",
         "false_alarms",
         "targets_engaged",
+        "duplicate_engagements",
         "vehicles_lost",
         "fuel_left_min",
     ]

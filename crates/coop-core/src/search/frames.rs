@@ -143,6 +143,8 @@ pub fn metrics(sim: &SearchSim, t: u64, log: &mut Vec<LogMessage>) {
         j.raw(r#","targets_detected":"#).int(sim.targets_detected());
         j.raw(r#","false_alarms":"#).int(sim.false_alarms());
         j.raw(r#","targets_engaged":"#).int(sim.targets_engaged());
+        j.raw(r#","duplicate_engagements":"#)
+            .int(sim.duplicate_engagements());
         j.raw(r#","vehicles_lost":"#).int(sim.vehicles_lost());
         j.raw(r#","fuel_left_min":"#);
         match sim.fuel_left_min() {

@@ -611,10 +611,7 @@ impl<M: LearningMap> SearchSim<M> {
         m.insert("targets_engaged".into(), json!(self.targets_engaged()));
         m.insert(
             "duplicate_engagements".into(),
-            json!(self
-                .objects
-                .as_ref()
-                .map_or(0, |t| t.duplicate_engagements())),
+            json!(self.duplicate_engagements()),
         );
         m.insert("fuel_left_min".into(), json!(self.fuel_left_min()));
         m.insert("vehicles_lost".into(), json!(self.vehicles_lost()));
@@ -624,6 +621,13 @@ impl<M: LearningMap> SearchSim<M> {
     /// Real targets engaged at least once (0 without targets).
     pub fn targets_engaged(&self) -> u64 {
         self.objects.as_ref().map_or(0, |t| t.engaged())
+    }
+
+    /// Engagements of a target already engaged (0 without targets).
+    pub fn duplicate_engagements(&self) -> u64 {
+        self.objects
+            .as_ref()
+            .map_or(0, |t| t.duplicate_engagements())
     }
 
     /// The least fuel a vehicle has left (`None` without `[engage]`).
@@ -816,6 +820,7 @@ pub fn run_variant_with(
     let mut detected = Vec::new();
     let mut alarms = Vec::new();
     let mut engaged = Vec::new();
+    let mut duplicates = Vec::new();
     let mut lost = Vec::new();
     let mut fuel = Vec::new();
     // Real target positions, step-major.
@@ -835,6 +840,7 @@ pub fn run_variant_with(
         detected.push(sim.targets_detected());
         alarms.push(sim.false_alarms());
         engaged.push(sim.targets_engaged());
+        duplicates.push(sim.duplicate_engagements());
         lost.push(sim.vehicles_lost());
         fuel.push(sim.fuel_left_min());
         if let Some(t) = sim.targets() {
@@ -888,6 +894,7 @@ pub fn run_variant_with(
     series.insert("targets_detected".into(), Column::Int(detected));
     series.insert("false_alarms".into(), Column::Int(alarms));
     series.insert("targets_engaged".into(), Column::Int(engaged));
+    series.insert("duplicate_engagements".into(), Column::Int(duplicates));
     series.insert("vehicles_lost".into(), Column::Int(lost));
     series.insert("fuel_left_min".into(), Column::Float(fuel));
     let mut final_metrics = sim.metrics();

@@ -1,7 +1,9 @@
 //! Results rebuilt from MCAP logs: the summary the log stores (so that it is
 //! the run's exactly), the series from it, and the arrays that core's
 //! `record::decode` rebuilds from the logged messages in one streaming pass
-//! (search `trajectories`, `headings`, `maps`, `map_steps`, `final_map`;
+//! (search `trajectories`, `headings`, `maps`, `map_steps`, `final_map`,
+//! and with targets `target_tracks`, `target_priority`,
+//! `target_detected_step`, `engagements`;
 //! swarm `positions`, `position_steps`) plus swarm `distances` from the
 //! series. The map grids stay bytes until `maps` is asked for.
 
@@ -92,6 +94,9 @@ pub fn result_from_log(
                 if let Some((traj, head)) = d.trajectories(shape.0) {
                     arrays.insert("trajectories".into(), traj);
                     arrays.insert("headings".into(), head);
+                }
+                for (key, a) in d.target_arrays(start_ns, dt_ns) {
+                    arrays.insert(key.into(), a);
                 }
                 if !d.grids.is_empty() {
                     if let Some(last) = d.grids.last() {

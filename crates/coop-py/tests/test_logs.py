@@ -13,6 +13,25 @@ import coop
 from conftest import scenario_path
 
 
+@pytest.mark.parametrize("motion", [{}, {"targets.motion.kind": "random_walk", "targets.motion.sigma": 0.5}])
+def test_target_arrays_round_trip_through_a_log(tmp_path, motion):
+    out = tmp_path / "run.mcap"
+    s = coop.load(scenario_path("search_engage"), motion)
+    result = coop.run(s, seed=1, steps=320, log=out)
+    back = coop.read_log(out)
+    for name in s.variants:
+        a, b = result[name], back[name]
+        assert b.final == a.final
+        # Targets are logged when they move or change, and held in between:
+        # their positions come back exactly, every step.
+        assert np.array_equal(b.target_tracks, a.target_tracks)
+        for key in ["target_priority", "target_detected_step", "engagements"]:
+            assert np.array_equal(b.arrays[key], a.arrays[key]), key
+        # Each vehicle's own target map is not in the log (the team's is).
+        assert b.target_map is None
+    assert len(result["se1_e1_ec1"].engagements) > 0
+
+
 def test_search_log_round_trips(tmp_path):
     out = tmp_path / "run.mcap"
     s = coop.load(scenario_path("low_uncertainty"))

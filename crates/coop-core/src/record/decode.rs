@@ -36,6 +36,36 @@ struct Entity<'a> {
     arrows: Vec<Primitive>,
     #[serde(default)]
     spheres: Vec<Primitive>,
+    #[serde(default, borrow)]
+    metadata: Vec<KeyValue<'a>>,
+}
+
+#[derive(Deserialize)]
+struct KeyValue<'a> {
+    #[serde(borrow)]
+    key: Cow<'a, str>,
+    #[serde(borrow)]
+    value: Cow<'a, str>,
+}
+
+impl Entity<'_> {
+    /// The number under metadata `key`.
+    fn number(&self, key: &str) -> Option<f64> {
+        self.metadata
+            .iter()
+            .find(|m| m.key == key)
+            .and_then(|m| m.value.parse().ok())
+    }
+}
+
+/// One `/targets` scene: each real target (index, x, y, priority, the step
+/// it was first reported at or -1), and every engagement so far (step,
+/// vehicle, cell, target or -1).
+#[derive(Clone, Debug, Default, PartialEq)]
+struct TargetScene {
+    time: u64,
+    targets: Vec<(usize, [f64; 4])>,
+    engagements: Vec<(usize, [f64; 4])>,
 }
 
 #[derive(Deserialize)]
@@ -155,6 +185,8 @@ pub struct Decoded {
     swarm_times: Vec<u64>,
     /// The `/search_map` grids.
     pub grids: Grids,
+    /// The `/targets` scenes, in log order.
+    targets: Vec<TargetScene>,
 }
 
 impl Decoded {
@@ -220,6 +252,104 @@ impl Decoded {
             },
         ))
     }
+}
+
+impl Decoded {
+    /// The target arrays of a search log with targets: `target_tracks`
+    /// (targets x K x 2, K = the `/agents` scenes, each position held from
+    /// the `/targets` scene that last drew it: targets are logged when they
+    /// move or change), `target_priority`, `target_detected_step` and
+    /// `engagements`, as a run gives them; empty without `/targets`.
+    pub fn target_arrays(&self, start_ns: u64, dt_ns: u64) -> Vec<(&'static str, Array)> {
+        let Some(last) = self.targets.last() else {
+            return Vec::new();
+        };
+        let count = last.targets.iter().map(|t| t.0 + 1).max().unwrap_or(0);
+        let k = self.agents.len().max(1);
+        let mut tracks = vec![f64::NAN; count * k * 2];
+        let mut scenes = self.targets.iter().peekable();
+        let mut now: Option<&TargetScene> = None;
+        for step in 0..k {
+            while let Some(s) = scenes.peek() {
+                let at = s
+                    .time
+                    .saturating_sub(start_ns)
+                    .checked_div(dt_ns)
+                    .unwrap_or(0);
+                if at as usize > step {
+                    break;
+                }
+                now = scenes.next();
+            }
+            for (j, t) in now.map_or(&[][..], |s| &s.targets[..]) {
+                let at = (j * k + step) * 2;
+                tracks[at] = t[0];
+                tracks[at + 1] = t[1];
+            }
+        }
+        let mut priority = vec![f64::NAN; count];
+        let mut detected = vec![-1.0; count];
+        for (j, t) in &last.targets {
+            priority[*j] = t[2];
+            detected[*j] = t[3];
+        }
+        let mut engagements: Vec<(usize, [f64; 4])> = last.engagements.clone();
+        engagements.sort_by_key(|e| e.0);
+        vec![
+            (
+                "target_tracks",
+                Array {
+                    shape: vec![count, k, 2],
+                    data: tracks,
+                },
+            ),
+            (
+                "target_priority",
+                Array {
+                    shape: vec![count],
+                    data: priority,
+                },
+            ),
+            (
+                "target_detected_step",
+                Array {
+                    shape: vec![count],
+                    data: detected,
+                },
+            ),
+            (
+                "engagements",
+                Array {
+                    shape: vec![engagements.len(), 4],
+                    data: engagements.iter().flat_map(|e| e.1).collect(),
+                },
+            ),
+        ]
+    }
+}
+
+/// One `/targets` message as a [`TargetScene`].
+fn target_scene(data: &[u8], topic: &str, time: u64) -> Result<TargetScene, LogError> {
+    let scene = scene_of(data, topic)?;
+    let mut out = TargetScene {
+        time,
+        ..TargetScene::default()
+    };
+    let bad = || LogError::NotCoop(format!("bad {topic} message: a target without its numbers"));
+    for e in &scene.entities {
+        if let Some(j) = index_of(&e.id, "target/") {
+            let p = &e.spheres.first().ok_or_else(bad)?.pose.position;
+            let priority = e.number("priority").ok_or_else(bad)?;
+            let reported = e.number("reported_at").unwrap_or(-1.0);
+            out.targets.push((j, [p.x, p.y, priority, reported]));
+        } else if let Some(i) = index_of(&e.id, "engagement/") {
+            let num = |k: &str| e.number(k).ok_or_else(bad);
+            let target = e.number("target").unwrap_or(-1.0);
+            out.engagements
+                .push((i, [num("step")?, num("vehicle")?, num("cell")?, target]));
+        }
+    }
+    Ok(out)
 }
 
 /// The index of an entity `PREFIX{i}` (`vehicle/3`, `member/1`).
@@ -385,6 +515,7 @@ fn decode_one(
             d.swarm.push(drawn);
             d.swarm_times.push(log_time);
         }
+        "targets" => d.targets.push(target_scene(data, topic, log_time)?),
         "search_map" => {
             let (c, cells) = match scan_grid(data) {
                 Some((c, cells)) => (c, cells),
@@ -429,7 +560,7 @@ pub fn read_arrays(
         else {
             return Ok(());
         };
-        if !matches!(suffix, "agents" | "swarm" | "search_map") {
+        if !matches!(suffix, "agents" | "swarm" | "search_map" | "targets") {
             return Ok(());
         }
         let d = match out.get_mut(variant) {

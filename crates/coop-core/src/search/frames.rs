@@ -258,6 +258,7 @@ pub fn targets(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMessag
                 metadata: vec![
                     ("step".into(), e.step.to_string()),
                     ("vehicle".into(), e.vehicle.to_string()),
+                    ("cell".into(), e.cell.to_string()),
                     (
                         "target".into(),
                         e.target.map_or("none".into(), |j| j.to_string()),

@@ -66,7 +66,9 @@ impl TargetMap {
 
     /// One step of diffusion: every cell moves `rate` of the way toward the
     /// mean of its (up to four) neighbours inside the grid, all at once
-    /// (`scratch` holds the old values). `rate` in [0, 1].
+    /// (`scratch` holds the old values). `rate` in [0, 1]. Interior rows run
+    /// without branches (the compiler vectorises them); edge cells average
+    /// the neighbours they have.
     pub fn diffuse(&mut self, g: &GridGeometry, rate: f64, scratch: &mut Vec<f64>) {
         if rate == 0.0 {
             return;
@@ -74,30 +76,53 @@ impl TargetMap {
         scratch.clear();
         scratch.extend_from_slice(&self.p);
         let (cols, rows) = (g.cols, g.rows);
+        let old = &scratch[..];
+        let edge = |r: usize, c: usize| -> f64 {
+            let at = r * cols + c;
+            let (mut sum, mut n) = (0.0, 0u32);
+            if c > 0 {
+                sum += old[at - 1];
+                n += 1;
+            }
+            if c + 1 < cols {
+                sum += old[at + 1];
+                n += 1;
+            }
+            if r > 0 {
+                sum += old[at - cols];
+                n += 1;
+            }
+            if r + 1 < rows {
+                sum += old[at + cols];
+                n += 1;
+            }
+            if n == 0 {
+                old[at]
+            } else {
+                old[at] + rate * (sum / f64::from(n) - old[at])
+            }
+        };
         for r in 0..rows {
-            for c in 0..cols {
-                let at = r * cols + c;
-                let (mut sum, mut n) = (0.0, 0u32);
-                if c > 0 {
-                    sum += scratch[at - 1];
-                    n += 1;
+            let interior_row = r > 0 && r + 1 < rows && cols > 2;
+            if !interior_row {
+                for c in 0..cols {
+                    self.p[r * cols + c] = edge(r, c);
                 }
-                if c + 1 < cols {
-                    sum += scratch[at + 1];
-                    n += 1;
-                }
-                if r > 0 {
-                    sum += scratch[at - cols];
-                    n += 1;
-                }
-                if r + 1 < rows {
-                    sum += scratch[at + cols];
-                    n += 1;
-                }
-                if n > 0 {
-                    let old = scratch[at];
-                    self.p[at] = old + rate * (sum / f64::from(n) - old);
-                }
+                continue;
+            }
+            self.p[r * cols] = edge(r, 0);
+            self.p[r * cols + cols - 1] = edge(r, cols - 1);
+            let row = r * cols;
+            let (up, here, down) = (
+                &old[row - cols + 1..row - 1],
+                &old[row..row + cols],
+                &old[row + cols + 1..row + 2 * cols - 1],
+            );
+            let out = &mut self.p[row + 1..row + cols - 1];
+            for (i, o) in out.iter_mut().enumerate() {
+                let x = here[i + 1];
+                let mean = (here[i] + here[i + 2] + up[i] + down[i]) * 0.25;
+                *o = x + rate * (mean - x);
             }
         }
     }
@@ -165,5 +190,51 @@ mod tests {
         let before = m.clone();
         m.diffuse(&g, 0.0, &mut scratch);
         assert_eq!(m, before);
+    }
+
+    /// Diffusion cell by cell, with every neighbour test spelled out.
+    fn diffuse_naive(p: &[f64], cols: usize, rows: usize, rate: f64) -> Vec<f64> {
+        let mut out = p.to_vec();
+        for r in 0..rows {
+            for c in 0..cols {
+                let at = r * cols + c;
+                let mut n = Vec::new();
+                if c > 0 {
+                    n.push(p[at - 1]);
+                }
+                if c + 1 < cols {
+                    n.push(p[at + 1]);
+                }
+                if r > 0 {
+                    n.push(p[at - cols]);
+                }
+                if r + 1 < rows {
+                    n.push(p[at + cols]);
+                }
+                if !n.is_empty() {
+                    let sum: f64 = n.iter().sum();
+                    out[at] = p[at] + rate * (sum / n.len() as f64 - p[at]);
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_fast_diffusion_is_the_naive_one_bit_for_bit() {
+        let mut rng = crate::rng::Stream::derive(1, "diffuse", 0);
+        let mut scratch = Vec::new();
+        for (cols, rows) in [(7, 5), (1, 4), (4, 1), (2, 2), (3, 3), (1, 1), (16, 9)] {
+            let g = GridGeometry::new(cols as f64, rows as f64, 1.0);
+            let mut m = TargetMap::uniform(cols * rows, 0.0);
+            for v in &mut m.p {
+                *v = rng.uniform();
+            }
+            for _ in 0..3 {
+                let want = diffuse_naive(&m.p, cols, rows, 0.3);
+                m.diffuse(&g, 0.3, &mut scratch);
+                assert_eq!(m.p, want, "{cols} x {rows}");
+            }
+        }
     }
 }

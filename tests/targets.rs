@@ -254,3 +254,39 @@ fn bad_target_input_names_the_key() {
     .unwrap();
     common::assert_refused(&["validate", f.to_str().unwrap()], "targets.p_fa");
 }
+
+#[test]
+fn forty_vehicles_deciding_in_parallel_give_the_same_bytes_on_one_or_two_threads() {
+    // From 32 vehicles decisions run in parallel, each reading its own
+    // target knowledge; looks, fuel and engagements stay in id order.
+    let text = std::fs::read_to_string(common::scenario("search_engage.toml")).unwrap();
+    let starts: Vec<String> = (0..40)
+        .map(|i| format!("[{:.1}, 10.0, 90.0]", 5.0 + 4.5 * f64::from(i)))
+        .collect();
+    let s = Scenario::load(
+        &text,
+        &[
+            ("vehicles.count".into(), "40".into()),
+            ("vehicles.start".into(), format!("[{}]", starts.join(", "))),
+            ("engage.fuel".into(), "120".into()),
+            ("engage.reserve".into(), "60".into()),
+        ],
+    )
+    .unwrap();
+    let run = |threads| {
+        coop_core::run(
+            &s,
+            &RunOptions {
+                seed: Some(3),
+                steps: Some(150),
+                threads,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.summary().to_string(), two.summary().to_string());
+    let last = &one.variants[3].final_metrics;
+    assert!(last["targets_engaged"].as_u64().unwrap() > 0, "{last:?}");
+}

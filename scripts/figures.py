@@ -16,6 +16,9 @@ repository's scenarios, at each scenario's own seed and step count:
   docs/figures/swarm_formation.png   swarm_formation: the mobile V formation
   docs/figures/search_engage.png     search_engage: the E1 variants with and
                                without EC1, paths, targets and engagements
+  docs/figures/robustness.png        robustness: uncertainty against time,
+                               mean of 20 seeds, with and without the losses
+                               and the blackout
 
 Needs the Python package with its plot extra:
 
@@ -120,6 +123,35 @@ def engage(name: str, seed: int) -> "cp.Figure":
     return fig
 
 
+def robustness(name: str, seeds: int) -> "cp.Figure":
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    s = scenario(name)
+    plain = coop.load(str(ROOT / "scenarios" / f"{name}.toml"), {"losses.at": [], "comms.blackouts": []})
+    runs = {"with losses and blackout": s, "without": plain}
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for style, (label, sc) in zip(["-", ":"], runs.items()):
+        curves = {}
+        for seed in range(seeds):
+            r = coop.run(sc, seed=seed)
+            for v in r.variants:
+                curves.setdefault(v, []).append(r[v].series["uncertainty_pct"])
+        for i, (v, cs) in enumerate(curves.items()):
+            mean = np.mean(cs, axis=0)
+            ax.plot(np.arange(len(mean)), mean, style, color=f"C{i}", label=f"{v}, {label}")
+    for step in [500, 1000]:
+        ax.axvline(step, color="0.5", linewidth=0.8)
+    ax.axvspan(1200, 1400, color="0.9", zorder=-1, label="blackout")
+    ax.set_xlabel("step")
+    ax.set_ylabel("uncertainty (%)")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=7)
+    ax.set_title(f"{s.name}: vehicles lost at 500 and 1000 (lines), mean of {seeds} seeds", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 FIGURES = {
     "fig_1_9": lambda: search(
         "high_uncertainty_2", 500, "Fig. 1.9: two vehicles, first 500 steps of the paths"
@@ -136,6 +168,7 @@ FIGURES = {
     "fig_1_13": lambda: swarm("swarm_async", "Fig. 1.13: 10-member asynchronous swarm"),
     "swarm_formation": lambda: swarm("swarm_formation", "Mobile leader, V formation"),
     "search_engage": lambda: engage("search_engage", 1),
+    "robustness": lambda: robustness("robustness", 20),
 }
 
 

@@ -64,6 +64,22 @@ fn shared_knowledge_equals_dense_maps_bit_for_bit() {
     // With a delivery delay, pending visits wait several steps.
     let o = options(&text, &[("comms.delay", "7"), ("comms.period", "3")]);
     assert_same(&o, "cooperative", 5, 80);
+    // Vehicles lost mid-period, with visits not yet sent and a delay: what
+    // they had not sent is lost with them, in both representations.
+    let o = options(
+        &text,
+        &[
+            ("comms.delay", "2"),
+            (
+                "losses.at",
+                "[{ vehicle = 1, step = 33 }, { vehicle = 3, step = 41 }]",
+            ),
+            ("losses.hazard", "0.01"),
+        ],
+    );
+    for variant in ["cooperative", "random"] {
+        assert_same(&o, variant, 7, 120);
+    }
     let text = std::fs::read_to_string(common::scenario("low_uncertainty.toml")).unwrap();
     let o = options(&text, &[]);
     assert_same(&o, "cooperative", 1, 100);

@@ -12,6 +12,7 @@ mod coverage;
 mod determinism;
 mod foxglove_logs;
 mod knowledge;
+mod losses;
 mod policies;
 mod schema;
 mod swarm;

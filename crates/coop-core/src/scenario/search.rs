@@ -103,6 +103,7 @@ impl SearchOptions {
         check_comms(self, c);
         check_targets(self, c, region_ok);
         check_engage(self, c);
+        check_losses(self, c);
         check_record_and_variants(self, c);
     }
 }
@@ -362,6 +363,26 @@ fn check_comms(o: &SearchOptions, c: &mut Checker) {
     if let Some(range) = cm.range {
         c.positive("comms.range", range);
     }
+    for (i, b) in cm.blackouts.iter().enumerate() {
+        if b.to < b.from {
+            c.fail(
+                format!("comms.blackouts[{i}].to"),
+                format!(
+                    "the window ends before it starts (from = {}, to = {})",
+                    b.from, b.to
+                ),
+            );
+        }
+        if let Some(r) = b.region {
+            let finite = r.iter().all(|x| x.is_finite());
+            if !finite || r[0] >= r[2] || r[1] >= r[3] {
+                c.fail(
+                    format!("comms.blackouts[{i}].region"),
+                    format!("must be [x0, y0, x1, y1] with x0 < x1 and y0 < y1 (got {r:?})"),
+                );
+            }
+        }
+    }
     for (key, steps) in [
         ("comms.delay", cm.delay),
         ("comms.delay_jitter", cm.delay_jitter),
@@ -487,6 +508,28 @@ fn check_targets(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
                     o.vehicles.count,
                     values * 8.0 / 1e9
                 ),
+            );
+        }
+    }
+}
+
+fn check_losses(o: &SearchOptions, c: &mut Checker) {
+    let Some(l) = &o.losses else { return };
+    c.within("losses.hazard", l.hazard, 0.0, 1.0);
+    for (i, a) in l.at.iter().enumerate() {
+        if a.vehicle >= o.vehicles.count {
+            c.fail(
+                format!("losses.at[{i}].vehicle"),
+                format!(
+                    "no vehicle {} (vehicle ids are 0..{})",
+                    a.vehicle, o.vehicles.count
+                ),
+            );
+        }
+        if a.step == 0 || a.step > o.steps {
+            c.fail(
+                format!("losses.at[{i}].step"),
+                format!("must be in 1..={} (`steps`) (got {})", o.steps, a.step),
             );
         }
     }

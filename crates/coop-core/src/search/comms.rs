@@ -41,6 +41,7 @@ pub struct Comms<P = Arc<Vec<u32>>> {
     range: Option<f64>,
     loss: f64,
     rng: Stream,
+    blackouts: Vec<super::options::Blackout>,
     in_flight: Vec<Message<P>>,
     /// Messages sent, delivered and dropped so far.
     pub sent: u64,
@@ -65,10 +66,17 @@ impl<P: Clone> Comms<P> {
             range,
             loss,
             rng,
+            blackouts: Vec::new(),
             in_flight: Vec::new(),
             sent: 0,
             dropped: 0,
         }
+    }
+
+    /// With `blackouts`: windows in which messages are lost.
+    pub fn with_blackouts(mut self, blackouts: Vec<super::options::Blackout>) -> Self {
+        self.blackouts = blackouts;
+        self
     }
 
     /// Whether step `k` (just completed) ends with an exchange.
@@ -97,8 +105,9 @@ impl<P: Clone> Comms<P> {
                 0
             };
             let out_of_range = self.range.is_some_and(|r| (other - pos).norm() > r);
+            let blacked_out = self.blackouts.iter().any(|b| b.blocks(now, pos, *other));
             self.sent += 1;
-            if lost || out_of_range {
+            if lost || out_of_range || blacked_out {
                 self.dropped += 1;
                 continue;
             }
@@ -198,5 +207,40 @@ mod tests {
         c.broadcast(5, 0, pos[0], Arc::new(Vec::<u32>::new()), path(), &pos);
         assert_eq!(c.dropped, 2);
         assert!(c.due(100).is_empty());
+    }
+
+    #[test]
+    fn blackouts_drop_what_is_sent_inside_their_window_and_region() {
+        use crate::search::options::Blackout;
+        let pos = [Vec2::zeros(), Vec2::new(10.0, 0.0), Vec2::new(100.0, 0.0)];
+        let windows = vec![
+            Blackout {
+                from: 5,
+                to: 10,
+                region: None,
+            },
+            Blackout {
+                from: 20,
+                to: 20,
+                region: Some([90.0, -5.0, 110.0, 5.0]),
+            },
+        ];
+        let mut c =
+            Comms::new(5, 0, 0, None, 0.0, Stream::derive(0, "c", 0)).with_blackouts(windows);
+        for now in [5, 10] {
+            c.broadcast(now, 0, pos[0], Arc::new(vec![1u32]), path(), &pos);
+        }
+        assert_eq!((c.sent, c.dropped), (4, 4), "everywhere, steps 5 and 10");
+        c.broadcast(11, 0, pos[0], Arc::new(vec![1u32]), path(), &pos);
+        assert_eq!(c.dropped, 4, "after the window");
+        assert_eq!(c.due(11).len(), 2);
+        // Step 20: only what reaches vehicle 2, inside the region, is lost.
+        c.broadcast(20, 0, pos[0], Arc::new(vec![1u32]), path(), &pos);
+        assert_eq!(c.dropped, 5);
+        let d = c.due(20);
+        assert_eq!(d.iter().map(|m| m.receiver).collect::<Vec<_>>(), vec![1]);
+        // From inside the region, nothing gets out.
+        c.broadcast(20, 2, pos[2], Arc::new(vec![1u32]), path(), &pos);
+        assert_eq!(c.dropped, 7);
     }
 }

@@ -317,13 +317,17 @@ impl<M: LearningMap> TeamKnowledge<M> {
         }
     }
 
-    /// Every vehicle broadcasts at step `now`: `senders` gives each one's
-    /// position and plan point, in id order.
-    pub fn broadcast(&mut self, now: u64, senders: &[(Vec2, KnownPath)]) {
+    /// Every vehicle still flying (`flying[i]`) broadcasts at step `now`:
+    /// `senders` gives each one's position and plan point, in id order. A
+    /// lost vehicle sends nothing: what it had not sent is lost with it.
+    pub fn broadcast(&mut self, now: u64, senders: &[(Vec2, KnownPath)], flying: &[bool]) {
         let n = senders.len();
         match self {
             TeamKnowledge::Shared(s) => {
                 for (i, &(_, path)) in senders.iter().enumerate() {
+                    if !flying[i] {
+                        continue;
+                    }
                     let pending = &mut s.pending[i];
                     pending.send();
                     if !s.channel.broadcast(now, i, n, path) {
@@ -336,6 +340,9 @@ impl<M: LearningMap> TeamKnowledge<M> {
             TeamKnowledge::Dense(d) => {
                 let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
                 for (i, own) in d.own.iter_mut().enumerate() {
+                    if !flying[i] {
+                        continue;
+                    }
                     let cells = Arc::new(std::mem::take(&mut own.outbox));
                     let (pos, path) = senders[i];
                     d.comms.broadcast(now, i, pos, cells, path, &positions);

@@ -79,6 +79,10 @@ pub struct SearchOptions {
     /// (omitted: no targets).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub targets: Option<crate::search::targets::TargetsOptions>,
+    /// Vehicles lost during the run, at given steps or by a hazard rate
+    /// (omitted: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub losses: Option<LossOptions>,
     /// Fuel and engagement: the sub-goals E1 and EC1 (needs `[targets]`;
     /// omitted: unlimited fuel, no engagement).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -189,6 +193,45 @@ pub struct CommsOptions {
     /// Probability that one message to one receiver is lost (default: 0).
     #[serde(default)]
     pub loss: f64,
+    /// Windows of steps in which no message gets through, optionally only
+    /// to or from a region: `[{ from = 600, to = 800 }, { from = 900, to =
+    /// 950, region = [x0, y0, x1, y1] }]` (default: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub blackouts: Vec<Blackout>,
+}
+
+/// A communication blackout: a message sent at a step in `from..=to` is
+/// lost, if the blackout has no region or the sender or the receiver is in
+/// it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Blackout {
+    /// First step of the window (steps completed when the message is sent)
+    /// (required).
+    pub from: u64,
+    /// Last step of the window, >= `from` (required).
+    pub to: u64,
+    /// The rectangle `[x0, y0, x1, y1]` it covers; omitted: everywhere.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::fixed::some_array"
+    )]
+    pub region: Option<[f64; 4]>,
+}
+
+impl Blackout {
+    /// Whether a message sent at step `now` from `a` to `b` is lost to it.
+    pub fn blocks(&self, now: u64, a: crate::geom::Vec2, b: crate::geom::Vec2) -> bool {
+        let inside = |p: crate::geom::Vec2, r: &[f64; 4]| {
+            (r[0]..=r[2]).contains(&p.x) && (r[1]..=r[3]).contains(&p.y)
+        };
+        (self.from..=self.to).contains(&now)
+            && self
+                .region
+                .as_ref()
+                .map_or(true, |r| inside(a, r) || inside(b, r))
+    }
 }
 
 impl Default for CommsOptions {
@@ -199,8 +242,35 @@ impl Default for CommsOptions {
             delay_jitter: 0,
             range: None,
             loss: 0.0,
+            blackouts: Vec::new(),
         }
     }
+}
+
+/// Vehicles lost during the run (`[losses]`). A lost vehicle stops: it
+/// senses, decides and sends nothing more; the others carry on with what
+/// they know.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LossOptions {
+    /// Vehicles lost at given steps, `[{ vehicle = 1, step = 500 }, ...]`
+    /// (vehicle ids from 0; lost at the end of that step).
+    #[serde(default)]
+    pub at: Vec<LossAt>,
+    /// Probability that each vehicle still flying is lost in a step, drawn
+    /// with the seed, the same in every variant (default: 0).
+    #[serde(default)]
+    pub hazard: f64,
+}
+
+/// One scheduled loss.
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LossAt {
+    /// The vehicle's id, from 0 (required).
+    pub vehicle: u32,
+    /// The step at whose end it is lost, 1..=steps (required).
+    pub step: u64,
 }
 
 /// What the log records.

@@ -125,6 +125,13 @@ pub struct SearchSim<M = Grid> {
     has_targets: bool,
     /// Discrete targets and the vehicles' target maps (`[targets]`).
     objects: Option<TargetWorld>,
+    /// Per vehicle: whether it still flies (not lost).
+    flying: Vec<bool>,
+    /// Per vehicle: the step at whose end it is lost (`losses.at`).
+    loss_at: Vec<Option<u64>>,
+    /// `losses.hazard`, and one stream per vehicle for it.
+    hazard: f64,
+    hazard_streams: Vec<Stream>,
     first_visitor: Vec<u32>,
     step: u64,
     /// Whether this step's messages are delivered.
@@ -233,7 +240,8 @@ impl<M: LearningMap> SearchSim<M> {
                     c.range,
                     c.loss,
                     Stream::derive(seed, "comms", 0),
-                ),
+                )
+                .with_blackouts(c.blackouts.clone()),
             )
         };
         let vehicles = (0..n)
@@ -326,6 +334,21 @@ impl<M: LearningMap> SearchSim<M> {
             target_total,
             has_targets: o.map.targets.is_some(),
             objects,
+            flying: vec![true; n],
+            loss_at: (0..n)
+                .map(|i| {
+                    o.losses.as_ref().and_then(|l| {
+                        l.at.iter()
+                            .filter(|a| a.vehicle as usize == i)
+                            .map(|a| a.step)
+                            .min()
+                    })
+                })
+                .collect(),
+            hazard: o.losses.as_ref().map_or(0.0, |l| l.hazard),
+            hazard_streams: (0..n)
+                .map(|i| Stream::derive(seed, "losses", i as u64))
+                .collect(),
             step: 0,
             begun: false,
             visits: 0,
@@ -536,10 +559,11 @@ impl<M: LearningMap> SearchSim<M> {
         let geometry = &self.geometry;
         let parallel = self.vehicles.len() >= PARALLEL_FROM;
         let objects = self.objects.as_ref();
+        let flying = &self.flying;
         self.knowledge
             .for_each_slot(&mut self.vehicles, parallel, |v, slot| {
                 let targets = objects.map(|t| t.vehicle(v.id));
-                if targets.is_some_and(|t| !t.active()) {
+                if !flying[v.id] || targets.is_some_and(|t| !t.active()) {
                     // Engaged or lost: it stays where it stopped.
                     v.sensed.clear();
                     v.last_move = (v.pose.pos, v.pose.pos);
@@ -552,8 +576,10 @@ impl<M: LearningMap> SearchSim<M> {
         for v in &mut self.vehicles {
             let id = v.id as u32;
             if let Some(t) = &mut self.objects {
-                t.look(v.id, &v.sensed, k + 1);
-                t.after_move(v.id, v.pose.pos, v.last_turn, k + 1, &self.geometry);
+                if self.flying[v.id] {
+                    t.look(v.id, &v.sensed, k + 1);
+                    t.after_move(v.id, v.pose.pos, v.last_turn, k + 1, &self.geometry);
+                }
             }
             for &c in &v.sensed {
                 let c = c as usize;
@@ -580,6 +606,7 @@ impl<M: LearningMap> SearchSim<M> {
         if let Some(t) = &mut self.objects {
             t.end_step(&self.geometry);
         }
+        self.lose_vehicles(k + 1);
         self.step += 1;
         self.begun = false;
         if self.step % self.params.period == 0 {
@@ -588,10 +615,10 @@ impl<M: LearningMap> SearchSim<M> {
                 .iter()
                 .map(|v| (v.pose.pos, v.plan_point()))
                 .collect();
-            self.knowledge.broadcast(self.step, &senders);
+            self.knowledge.broadcast(self.step, &senders, &self.flying);
             if let Some(t) = &mut self.objects {
                 let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
-                t.broadcast(self.step, &positions);
+                t.broadcast(self.step, &positions, &self.flying);
             }
         }
     }
@@ -635,9 +662,38 @@ impl<M: LearningMap> SearchSim<M> {
         self.objects.as_ref().and_then(|t| t.fuel_left_min())
     }
 
-    /// Vehicles lost, out of fuel (0 without `[engage]`).
+    /// Vehicles lost: at a `losses.at` step, to `losses.hazard`, or out of
+    /// fuel (`[engage]`).
     pub fn vehicles_lost(&self) -> u64 {
-        self.objects.as_ref().map_or(0, |t| t.lost())
+        self.flying.iter().filter(|f| !**f).count() as u64
+    }
+
+    /// Whether vehicle `i` still flies (it is not lost).
+    pub fn is_flying(&self, i: usize) -> bool {
+        self.flying[i]
+    }
+
+    /// The end of step `completed`: vehicles out of fuel, at their loss
+    /// step, or drawn by the hazard are lost, in id order (each vehicle
+    /// still flying draws once a step from its own stream, so the draws are
+    /// the same in every variant).
+    fn lose_vehicles(&mut self, completed: u64) {
+        for i in 0..self.flying.len() {
+            if !self.flying[i] {
+                continue;
+            }
+            let out_of_fuel = self
+                .objects
+                .as_ref()
+                .is_some_and(|t| t.vehicle(i).mode() == super::targets::Mode::Lost);
+            let drawn = self.hazard > 0.0 && self.hazard_streams[i].chance(self.hazard);
+            if out_of_fuel || drawn || self.loss_at[i] == Some(completed) {
+                self.flying[i] = false;
+                if let Some(t) = &mut self.objects {
+                    t.lose(i);
+                }
+            }
+        }
     }
 
     /// The discrete targets and the vehicles' target maps, where the
@@ -678,10 +734,15 @@ impl<M: LearningMap> SearchSim<M> {
 }
 
 /// Whether every vehicle's map is the shared map plus its own pending
-/// visits: an ideal channel (no loss, range limit or jitter) and no decay.
+/// visits: an ideal channel (no loss, range limit, jitter or blackout) and
+/// no decay.
 pub fn shared_knowledge_applies(o: &SearchOptions) -> bool {
     let c = &o.comms;
-    c.loss == 0.0 && c.range.is_none() && c.delay_jitter == 0 && o.map.decay == 0.0
+    c.loss == 0.0
+        && c.range.is_none()
+        && c.delay_jitter == 0
+        && c.blackouts.is_empty()
+        && o.map.decay == 0.0
 }
 
 /// How vehicles store what they know.

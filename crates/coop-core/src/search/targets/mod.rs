@@ -285,7 +285,8 @@ impl TargetWorld {
                 comms.range,
                 comms.loss,
                 Stream::derive(seed, "comms/targets", 0),
-            ),
+            )
+            .with_blackouts(comms.blackouts.clone()),
             engage: engage.map(|e| Engage {
                 burn: e.burn,
                 turn_burn: e.turn_burn,
@@ -388,9 +389,10 @@ impl TargetWorld {
         }
     }
 
-    /// After step `now` (steps completed): every T_c steps each vehicle, at
-    /// `positions[i]`, sends its looks since its last message to the others.
-    pub fn broadcast(&mut self, now: u64, positions: &[Vec2]) {
+    /// After step `now` (steps completed): every T_c steps each vehicle
+    /// still flying (`flying[i]`), at `positions[i]`, sends its looks since
+    /// its last message to the others.
+    pub fn broadcast(&mut self, now: u64, positions: &[Vec2], flying: &[bool]) {
         if self.vehicles.len() < 2 || !self.comms.exchange_after(now) {
             return;
         }
@@ -399,6 +401,9 @@ impl TargetWorld {
             heading: 0.0,
         };
         for (i, pos) in positions.iter().enumerate() {
+            if !flying[i] {
+                continue;
+            }
             let v = &mut self.vehicles[i];
             let m = Arc::new(TargetMessage {
                 looks: std::mem::take(&mut v.pending),
@@ -493,12 +498,22 @@ impl TargetWorld {
         self.engagements.iter().filter(|e| e.duplicate).count() as u64
     }
 
-    /// Vehicles lost (out of fuel).
+    /// Vehicles lost (out of fuel, or lost by [`TargetWorld::lose`]).
     pub fn lost(&self) -> u64 {
         self.vehicles
             .iter()
             .filter(|v| v.mode == Mode::Lost)
             .count() as u64
+    }
+
+    /// Vehicle `i` is lost to something else (a scheduled loss, the
+    /// hazard): it stops, whatever it was doing.
+    pub fn lose(&mut self, i: usize) {
+        let v = &mut self.vehicles[i];
+        if v.active() {
+            v.mode = Mode::Lost;
+            v.goal = None;
+        }
     }
 
     /// The least fuel any vehicle has left, where fuel is set.
@@ -658,10 +673,10 @@ mod tests {
         w.look(0, &[32, 33], 3);
         assert_eq!(w.vehicle(0).reported(), &[(32, 3.0)]);
         // Not an exchange step: nothing sent.
-        w.broadcast(4, &positions);
+        w.broadcast(4, &positions, &[true; 3]);
         assert_eq!(w.message_counts(), (0, 0));
         // Step 5 ends with an exchange; vehicle 2 is out of range.
-        w.broadcast(5, &positions);
+        w.broadcast(5, &positions, &[true; 3]);
         assert_eq!(w.message_counts(), (6, 4), "2 -> 0, 2 -> 1, 0 -> 2, 1 -> 2");
         w.deliver(6);
         assert_eq!(w.map(1).get(32), 0.01, "delivered 2 steps later, not 1");
@@ -672,14 +687,14 @@ mod tests {
         assert_eq!(w.map(2).get(32), 0.01);
         assert!(w.vehicle(2).reported().is_empty());
         // Each look is sent once: the next exchange carries nothing old.
-        w.broadcast(10, &positions);
+        w.broadcast(10, &positions, &[true; 3]);
         w.deliver(12);
         assert_eq!(w.vehicle(1).reported(), &[(32, 3.0)]);
         // Everything lost: nothing arrives.
         comms.loss = 1.0;
         let mut w = world_of(&o, &comms, &g, 3);
         w.look(0, &[32], 1);
-        w.broadcast(5, &positions);
+        w.broadcast(5, &positions, &[true; 3]);
         w.deliver(100);
         assert_eq!(w.map(1).get(32), 0.01);
     }
@@ -770,7 +785,7 @@ mod tests {
         w.after_move(0, far[0], 0.0, 1, &g);
         w.after_move(1, far[1], 0.0, 1, &g);
         assert_eq!(w.vehicle(1).mode(), Mode::Engaging { cell: 32 });
-        w.broadcast(1, &far);
+        w.broadcast(1, &far, &[true; 3]);
         w.deliver(1);
         // Same step: the higher id yields, then commits to what is left.
         assert_eq!(w.vehicle(0).mode(), Mode::Engaging { cell: 32 });

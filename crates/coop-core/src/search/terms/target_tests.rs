@@ -128,14 +128,14 @@ fn ec1_leaves_out_a_target_another_vehicle_committed_to() {
     ];
     // Vehicle 0 broadcasts its looks; vehicle 1, now knowing A and B,
     // reaches its reserve and commits to A (priority 3), and tells 0.
-    w.broadcast(1, &far);
+    w.broadcast(1, &far, &[true; 2]);
     w.deliver(1);
     w.after_move(1, far[1], 0.0, 1, &g);
     assert_eq!(
         w.vehicle(1).mode(),
         crate::search::targets::Mode::Engaging { cell: 25 * 50 + 11 }
     );
-    w.broadcast(2, &far);
+    w.broadcast(2, &far, &[true; 2]);
     w.deliver(2);
     let origin = Pose {
         pos: crate::geom::Vec2::new(10.5, 25.5),

@@ -187,3 +187,23 @@ fn robustness_without_its_losses_and_blackout_is_the_fig_1_10_study() {
         assert!(f["uncertainty_pct"].as_f64() > b["uncertainty_pct"].as_f64());
     }
 }
+
+#[test]
+fn a_driven_run_ignores_the_actions_of_a_lost_vehicle() {
+    let o = options(&[("losses.at", "[{ vehicle = 0, step = 2 }]")]);
+    let mut sim = SearchSim::driven(&o, "cooperative", 0);
+    for _ in 0..2 {
+        sim.observe();
+        sim.step_with(&[1, 1, 1, 1, 1]).unwrap();
+    }
+    assert!(!sim.moves(0) && sim.moves(1));
+    let at = sim.vehicles[0].pose;
+    sim.observe();
+    // Any action for the lost vehicle is ignored, not refused...
+    sim.step_with(&[99, 1, 1, 1, 1]).unwrap();
+    assert_eq!(sim.vehicles[0].pose, at);
+    // ...while the others' are still checked.
+    sim.observe();
+    let e = sim.step_with(&[1, 99, 1, 1, 1]).unwrap_err();
+    assert_eq!(e.vehicle, Some(1));
+}

@@ -458,6 +458,10 @@ impl<M: LearningMap> SearchSim<M> {
                 vehicle: Some(v.id),
                 message,
             };
+            if !self.moves(v.id) {
+                // Lost or engaged: it does not move, whatever it is given.
+                continue;
+            }
             if a < -1 || a >= m as i64 {
                 return Err(fail(format!(
                     "action {a} is not a candidate index in 0..{m} (or -1)"
@@ -666,6 +670,17 @@ impl<M: LearningMap> SearchSim<M> {
     /// fuel (`[engage]`).
     pub fn vehicles_lost(&self) -> u64 {
         self.flying.iter().filter(|f| !**f).count() as u64
+    }
+
+    /// Whether vehicle `i` still moves: it is neither lost nor stopped
+    /// after engaging a target. A driven vehicle that does not move ignores
+    /// its action.
+    pub fn moves(&self, i: usize) -> bool {
+        self.flying[i]
+            && self
+                .objects
+                .as_ref()
+                .map_or(true, |t| t.vehicle(i).active())
     }
 
     /// Whether vehicle `i` still flies (it is not lost).

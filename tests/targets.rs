@@ -290,3 +290,43 @@ fn forty_vehicles_deciding_in_parallel_give_the_same_bytes_on_one_or_two_threads
     let last = &one.variants[3].final_metrics;
     assert!(last["targets_engaged"].as_u64().unwrap() > 0, "{last:?}");
 }
+
+#[test]
+fn the_run_table_leaves_out_metrics_the_scenario_cannot_change_and_json_keeps_them() {
+    let path = common::scenario("low_uncertainty.toml");
+    let p = path.to_str().unwrap();
+    let table = common::coop_run(&["run", p, "--steps", "5"]);
+    assert!(table.status.success());
+    let text = String::from_utf8_lossy(&table.stdout);
+    let header = text.lines().nth(1).unwrap();
+    assert!(
+        header.contains("uncertainty_pct") && header.contains("overlap_pct"),
+        "{header}"
+    );
+    for idle in [
+        "targets_detected",
+        "false_alarms",
+        "fuel_left_min",
+        "vehicles_lost",
+    ] {
+        assert!(!header.contains(idle), "{header}");
+    }
+    let json = common::coop_run(&["run", p, "--steps", "5", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let f = &v["variants"]["cooperative"]["final"];
+    assert_eq!(f["targets_detected"], 0);
+    assert!(f["fuel_left_min"].is_null());
+    // With targets and fuel, the columns are there.
+    let engage = common::scenario("search_engage.toml");
+    let o = common::coop_run(&["run", engage.to_str().unwrap(), "--steps", "5"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    let header = text.lines().nth(1).unwrap();
+    for k in [
+        "targets_detected",
+        "targets_engaged",
+        "fuel_left_min",
+        "vehicles_lost",
+    ] {
+        assert!(header.contains(k), "{header}");
+    }
+}

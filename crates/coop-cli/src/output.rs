@@ -102,12 +102,13 @@ pub fn align(rows: &[Vec<String>]) -> String {
     out
 }
 
-/// The final metrics of every variant, one row each.
-pub fn table(r: &RunResult) -> String {
+/// The final metrics of every variant, one row each, without the columns
+/// `idle` names (metrics the scenario cannot change).
+pub fn table(r: &RunResult, idle: &[&str]) -> String {
     let mut keys: Vec<String> = Vec::new();
     for v in &r.variants {
         for k in v.final_metrics.keys() {
-            if !keys.contains(k) {
+            if !keys.contains(k) && !idle.contains(&k.as_str()) {
                 keys.push(k.clone());
             }
         }

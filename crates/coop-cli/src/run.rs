@@ -170,7 +170,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let text = if args.json {
         format!("{}\n", result.summary())
     } else {
-        output::table(&result)
+        let idle = match &scenario {
+            Scenario::Search(o) => coop_core::search::targets::idle_metrics(o),
+            Scenario::Swarm(_) => Vec::new(),
+        };
+        output::table(&result, &idle)
     };
     output::emit(&text)
 }

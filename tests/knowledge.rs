@@ -80,6 +80,15 @@ fn shared_knowledge_equals_dense_maps_bit_for_bit() {
     for variant in ["cooperative", "random"] {
         assert_same(&o, variant, 7, 120);
     }
+    // Specialised agents: each vehicle at its own T_c.
+    let o = options(
+        &text,
+        &[
+            ("comms.delay", "1"),
+            ("vehicles.comms_period", "[1, 3, 5, 7, 11]"),
+        ],
+    );
+    assert_same(&o, "cooperative", 8, 90);
     let text = std::fs::read_to_string(common::scenario("low_uncertainty.toml")).unwrap();
     let o = options(&text, &[]);
     assert_same(&o, "cooperative", 1, 100);

@@ -207,3 +207,22 @@ fn a_driven_run_ignores_the_actions_of_a_lost_vehicle() {
     let e = sim.step_with(&[1, 99, 1, 1, 1]).unwrap_err();
     assert_eq!(e.vehicle, Some(1));
 }
+
+#[test]
+fn each_vehicle_sends_at_its_own_period() {
+    let o = options(&[("vehicles.comms_period", "[1, 2, 5, 10, 40]")]);
+    let mut sim = SearchSim::new(&o, "cooperative", 0);
+    for _ in 0..40 {
+        sim.step();
+    }
+    // Over 40 steps: 40 + 20 + 8 + 4 + 1 messages, each to 4 receivers.
+    assert_eq!(sim.message_counts().0, (40 + 20 + 8 + 4 + 1) * 4);
+    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
+    for (v, key) in [
+        ("[5, 5, 5]", "vehicles.comms_period"),
+        ("[5, 5, 0, 5, 5]", "vehicles.comms_period[2]"),
+    ] {
+        let e = Scenario::load(&text, &[("vehicles.comms_period".into(), v.into())]).unwrap_err();
+        assert_eq!(e.problems[0].path, key, "{v}: {}", e.problems[0].message);
+    }
+}

@@ -288,6 +288,26 @@ fn check_vehicles(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
             ),
         );
     }
+    if let Some(p) = &v.comms_period {
+        if v.count > 0 && p.len() != v.count as usize {
+            c.fail(
+                "vehicles.comms_period",
+                format!(
+                    "needs one period per vehicle: {} vehicles, {} periods",
+                    v.count,
+                    p.len()
+                ),
+            );
+        }
+        for (i, &k) in p.iter().enumerate() {
+            if k == 0 || k > 1_000_000 {
+                c.fail(
+                    format!("vehicles.comms_period[{i}]"),
+                    format!("must be in 1..=1000000 steps (got {k})"),
+                );
+            }
+        }
+    }
     // Against a region that is itself wrong, every start would fail too.
     for (i, s) in v.start.iter().enumerate() {
         let p = format!("vehicles.start[{i}]");

@@ -137,6 +137,10 @@ pub struct VehicleOptions {
     /// Seeded heading variation: uniform in +- this, degrees (default: 0).
     #[serde(default)]
     pub heading_jitter_deg: f64,
+    /// Specialised agents: each vehicle's own T_c / T_m, steps between its
+    /// messages, one per vehicle (default: `comms.period` for all).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comms_period: Option<Vec<u64>>,
 }
 
 /// The recursive q-step look-ahead planner (section 2.2, eqs. 4-7).

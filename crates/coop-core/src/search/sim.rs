@@ -102,7 +102,8 @@ struct Params {
     rivaling: RivalingForce,
     /// The variant's planner terms and weights (what observations report).
     objective: Objective,
-    period: u64,
+    /// Each vehicle's steps between messages.
+    periods: Vec<u64>,
     /// Moves come from outside.
     driven: bool,
     /// The variant only runs driven.
@@ -319,7 +320,7 @@ impl<M: LearningMap> SearchSim<M> {
                 swath: v.swath,
                 rivaling: RivalingForce::from_options(&o.rivaling),
                 objective,
-                period: c.period,
+                periods: v.comms_period.clone().unwrap_or_else(|| vec![c.period; n]),
                 driven,
                 external: var.strategy == Strategy::External,
             },
@@ -613,16 +614,21 @@ impl<M: LearningMap> SearchSim<M> {
         self.lose_vehicles(k + 1);
         self.step += 1;
         self.begun = false;
-        if self.step % self.params.period == 0 {
+        // Each vehicle still flying sends every `periods[i]` steps.
+        let step = self.step;
+        let due: Vec<bool> = (0..self.vehicles.len())
+            .map(|i| self.flying[i] && step % self.params.periods[i] == 0)
+            .collect();
+        if due.iter().any(|&d| d) {
             let senders: Vec<(Vec2, KnownPath)> = self
                 .vehicles
                 .iter()
                 .map(|v| (v.pose.pos, v.plan_point()))
                 .collect();
-            self.knowledge.broadcast(self.step, &senders, &self.flying);
+            self.knowledge.broadcast(step, &senders, &due);
             if let Some(t) = &mut self.objects {
                 let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
-                t.broadcast(self.step, &positions, &self.flying);
+                t.broadcast(step, &positions, &due);
             }
         }
     }

@@ -411,11 +411,11 @@ impl TargetWorld {
         }
     }
 
-    /// After step `now` (steps completed): every T_c steps each vehicle
-    /// still flying (`flying[i]`), at `positions[i]`, sends its looks since
-    /// its last message to the others.
-    pub fn broadcast(&mut self, now: u64, positions: &[Vec2], flying: &[bool]) {
-        if self.vehicles.len() < 2 || !self.comms.exchange_after(now) {
+    /// After step `now` (steps completed): each vehicle due to send
+    /// (`due[i]`: still flying, and at its T_c), at `positions[i]`, sends
+    /// its looks since its last message to the others.
+    pub fn broadcast(&mut self, now: u64, positions: &[Vec2], due: &[bool]) {
+        if self.vehicles.len() < 2 {
             return;
         }
         let nowhere = KnownPath {
@@ -423,7 +423,7 @@ impl TargetWorld {
             heading: 0.0,
         };
         for (i, pos) in positions.iter().enumerate() {
-            if !flying[i] {
+            if !due[i] {
                 continue;
             }
             let v = &mut self.vehicles[i];
@@ -694,8 +694,8 @@ mod tests {
         let mut w = world_of(&o, &comms, &g, 3);
         w.look(0, &[32, 33], 3);
         assert_eq!(w.vehicle(0).reported(), &[(32, 3.0)]);
-        // Not an exchange step: nothing sent.
-        w.broadcast(4, &positions, &[true; 3]);
+        // Nobody due: nothing sent.
+        w.broadcast(4, &positions, &[false; 3]);
         assert_eq!(w.message_counts(), (0, 0));
         // Step 5 ends with an exchange; vehicle 2 is out of range.
         w.broadcast(5, &positions, &[true; 3]);

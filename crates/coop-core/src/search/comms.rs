@@ -73,15 +73,17 @@ impl<P: Clone> Comms<P> {
         }
     }
 
+    /// The link model a scenario's `[comms]` describes (blackouts
+    /// included), drawing from `rng`.
+    pub fn from_options(c: &super::options::CommsOptions, rng: Stream) -> Self {
+        Self::new(c.period, c.delay, c.delay_jitter, c.range, c.loss, rng)
+            .with_blackouts(c.blackouts.clone())
+    }
+
     /// With `blackouts`: windows in which messages are lost.
     pub fn with_blackouts(mut self, blackouts: Vec<super::options::Blackout>) -> Self {
         self.blackouts = blackouts;
         self
-    }
-
-    /// Whether step `k` (just completed) ends with an exchange.
-    pub fn exchange_after(&self, completed_steps: u64) -> bool {
-        completed_steps % self.period == 0
     }
 
     /// Queues the broadcast of `sender` at position `pos` to all `positions`.

@@ -234,15 +234,7 @@ impl<M: LearningMap> SearchSim<M> {
             TeamKnowledge::dense(
                 n,
                 planning,
-                Comms::new(
-                    c.period,
-                    c.delay,
-                    c.delay_jitter,
-                    c.range,
-                    c.loss,
-                    Stream::derive(seed, "comms", 0),
-                )
-                .with_blackouts(c.blackouts.clone()),
+                Comms::from_options(c, Stream::derive(seed, "comms", 0)),
             )
         };
         let vehicles = (0..n)
@@ -567,8 +559,7 @@ impl<M: LearningMap> SearchSim<M> {
         let flying = &self.flying;
         self.knowledge
             .for_each_slot(&mut self.vehicles, parallel, |v, slot| {
-                let targets = objects.map(|t| t.vehicle(v.id));
-                if !flying[v.id] || targets.is_some_and(|t| !t.active()) {
+                if !still_moves(flying, objects, v.id) {
                     // Engaged or lost: it stays where it stopped.
                     v.sensed.clear();
                     v.last_move = (v.pose.pos, v.pose.pos);
@@ -576,6 +567,7 @@ impl<M: LearningMap> SearchSim<M> {
                     return;
                 }
                 let action = actions.map_or(-1, |a| a[v.id]);
+                let targets = objects.map(|t| t.vehicle(v.id));
                 decide_and_sense(params, geometry, k, action, v, slot, targets);
             });
         for v in &mut self.vehicles {
@@ -682,11 +674,7 @@ impl<M: LearningMap> SearchSim<M> {
     /// after engaging a target. A driven vehicle that does not move ignores
     /// its action.
     pub fn moves(&self, i: usize) -> bool {
-        self.flying[i]
-            && self
-                .objects
-                .as_ref()
-                .map_or(true, |t| t.vehicle(i).active())
+        still_moves(&self.flying, self.objects.as_ref(), i)
     }
 
     /// Whether vehicle `i` still flies (it is not lost).
@@ -752,6 +740,12 @@ impl<M: LearningMap> SearchSim<M> {
     pub fn message_counts(&self) -> (u64, u64) {
         self.knowledge.message_counts()
     }
+}
+
+/// Whether vehicle `i` still moves: it flies (`flying[i]`) and has not
+/// stopped after engaging a target.
+fn still_moves(flying: &[bool], objects: Option<&TargetWorld>, i: usize) -> bool {
+    flying[i] && objects.map_or(true, |t| t.vehicle(i).active())
 }
 
 /// Whether every vehicle's map is the shared map plus its own pending

@@ -300,15 +300,7 @@ impl TargetWorld {
             streams: (0..vehicles)
                 .map(|i| Stream::derive(seed, &format!("detect/{variant}"), i as u64))
                 .collect(),
-            comms: Comms::new(
-                comms.period,
-                comms.delay,
-                comms.delay_jitter,
-                comms.range,
-                comms.loss,
-                Stream::derive(seed, "comms/targets", 0),
-            )
-            .with_blackouts(comms.blackouts.clone()),
+            comms: Comms::from_options(comms, Stream::derive(seed, "comms/targets", 0)),
             engage: engage.map(|e| Engage {
                 burn: e.burn,
                 turn_burn: e.turn_burn,

@@ -111,6 +111,9 @@ pub fn by_max(raw: &[f64], out: &mut [f64]) {
 pub struct Objective {
     terms: Vec<Arc<dyn Term>>,
     weights: Vec<f64>,
+    /// Where E1 stands among the terms, if weighted: the goal a vehicle
+    /// committed to a target follows alone.
+    goal: Option<usize>,
 }
 
 /// One evaluation of an [`Objective`] over the feasible candidates.
@@ -142,7 +145,12 @@ impl Objective {
             terms.push(build(name, o).expect("a known name"));
             ws.push(w);
         }
-        Self { terms, weights: ws }
+        let goal = terms.iter().position(|t| t.name() == "E1");
+        Self {
+            terms,
+            weights: ws,
+            goal,
+        }
     }
 
     /// The terms' names, in the order J sums them.
@@ -175,9 +183,10 @@ impl Objective {
             .zip(e.norm.chunks_exact_mut(n.max(1)));
         // A vehicle committed to a target follows E1 alone (E1: fuel
         // forces the change of goal).
-        let engaging = x.targets.is_some_and(|t| t.goal().is_some());
-        for ((term, &w), (raw, norm)) in self.terms.iter().zip(&self.weights).zip(rows) {
-            let goal = term.name() == "E1";
+        let engaging = self.goal.is_some() && x.targets.is_some_and(|t| t.goal().is_some());
+        let terms = self.terms.iter().zip(&self.weights).zip(rows).enumerate();
+        for (i, ((term, &w), (raw, norm))) in terms {
+            let goal = self.goal == Some(i);
             if all || w != 0.0 || (engaging && goal) {
                 term.raw(x, cands, &mut e.scratch, raw);
                 term.normalise(x, raw, norm);

@@ -5,7 +5,7 @@ use super::*;
 use crate::map::{Grid, GridGeometry};
 use crate::search::options::CommsOptions;
 use crate::search::targets::{
-    EngageOptions, Setting, SubGoals, TargetSpec, TargetWorld, TargetsOptions,
+    EngageOptions, Setting, SubGoals, TargetSpec, TargetWorld, TargetsOptions, VehicleTargets,
 };
 
 const TEXT: &str = "kind = 'search'\nsteps = 1\n[region]\nwidth = 50\nheight = 50\n\
@@ -50,10 +50,46 @@ fn world(g: &GridGeometry, engage: Option<&EngageOptions>, goals: SubGoals) -> T
     w
 }
 
-fn candidates(kin: &Kinematics, origin: Pose) -> Vec<Candidate> {
-    let mut c = Vec::new();
-    kin.candidates(origin, &mut c);
-    c
+/// The decision every case looks at: a vehicle at (10.5, 25.5) heading
+/// east on a 50 x 50 grid, with its three candidates.
+struct Decision {
+    g: GridGeometry,
+    map: Grid,
+    kin: Kinematics,
+    origin: Pose,
+    cands: Vec<Candidate>,
+}
+
+impl Decision {
+    fn new() -> Self {
+        let g = GridGeometry::new(50.0, 50.0, 1.0);
+        let map = Grid::new(g.clone(), vec![0.0; g.len()], 0.5, 0.0);
+        let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 50.0, 50.0);
+        let origin = Pose {
+            pos: crate::geom::Vec2::new(10.5, 25.5),
+            heading: 0.0,
+        };
+        let mut cands = Vec::new();
+        kin.candidates(origin, &mut cands);
+        Self {
+            g,
+            map,
+            kin,
+            origin,
+            cands,
+        }
+    }
+
+    /// What a term sees, knowing `targets` of the targets.
+    fn input<'a>(&'a self, targets: Option<&'a VehicleTargets>) -> TermInput<'a> {
+        TermInput {
+            kin: &self.kin,
+            map: &self.map,
+            origin: self.origin,
+            force: crate::geom::Vec2::zeros(),
+            targets,
+        }
+    }
 }
 
 /// Right (-15 degrees), straight, left (+15), by turn.
@@ -70,58 +106,40 @@ fn by_turn(cands: &[Candidate], values: &[f64]) -> [f64; 3] {
 #[test]
 fn se1_counts_priority_times_probability_of_the_detected_targets_in_reach() {
     let o = options();
-    let g = GridGeometry::new(50.0, 50.0, 1.0);
-    let map = Grid::new(g.clone(), vec![0.0; g.len()], 0.5, 0.0);
-    let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 50.0, 50.0);
-    let w = world(&g, None, SubGoals::default());
-    let origin = Pose {
-        pos: crate::geom::Vec2::new(10.5, 25.5),
-        heading: 0.0,
-    };
-    let cands = candidates(&kin, origin);
-    let x = TermInput {
-        kin: &kin,
-        map: &map,
-        origin,
-        force: crate::geom::Vec2::zeros(),
-        targets: Some(w.vehicle(0)),
-    };
+    let d = Decision::new();
+    let cands = &d.cands;
+    let w = world(&d.g, None, SubGoals::default());
+    let x = d.input(Some(w.vehicle(0)));
     let mut s = TermScratch::default();
     let mut raw = vec![0.0; 3];
     let mut norm = vec![0.0; 3];
     let se1 = SE1::new(&o);
-    se1.raw(&x, &cands, &mut s, &mut raw);
+    se1.raw(&x, cands, &mut s, &mut raw);
     // A (3 x 1) is in every sweep rectangle. B (2 x 1) is 26.6 degrees off
     // the straight candidate's axis and 11.4 off the left one's, inside
     // their 30-degree triangles (19.8 ahead of the left apex, within 20),
     // and 44 degrees off the right one's: 3, 5, 5.
-    assert_eq!(by_turn(&cands, &raw), [3.0, 5.0, 5.0]);
+    assert_eq!(by_turn(cands, &raw), [3.0, 5.0, 5.0]);
     se1.normalise(&x, &raw, &mut norm);
-    assert_eq!(by_turn(&cands, &norm), [0.6, 1.0, 1.0]);
+    assert_eq!(by_turn(cands, &norm), [0.6, 1.0, 1.0]);
     // Vehicle 1 has no reports: zero everywhere, as without targets.
-    let y = TermInput {
-        targets: Some(w.vehicle(1)),
-        ..x
-    };
-    se1.raw(&y, &cands, &mut s, &mut raw);
+    se1.raw(&d.input(Some(w.vehicle(1))), cands, &mut s, &mut raw);
     assert_eq!(raw, [0.0; 3]);
-    let z = TermInput { targets: None, ..x };
-    se1.raw(&z, &cands, &mut s, &mut raw);
+    se1.raw(&d.input(None), cands, &mut s, &mut raw);
     assert_eq!(raw, [0.0; 3]);
 }
 
 #[test]
 fn ec1_leaves_out_a_target_another_vehicle_committed_to() {
     let o = options();
-    let g = GridGeometry::new(50.0, 50.0, 1.0);
-    let map = Grid::new(g.clone(), vec![0.0; g.len()], 0.5, 0.0);
-    let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 50.0, 50.0);
+    let d = Decision::new();
+    let g = &d.g;
     let engage: EngageOptions = toml::from_str("fuel = 10\nreserve = 9").unwrap();
     let goals = SubGoals {
         e1: true,
         ec1: true,
     };
-    let mut w = world(&g, Some(&engage), goals);
+    let mut w = world(g, Some(&engage), goals);
     let far = [
         crate::geom::Vec2::new(40.0, 40.0),
         crate::geom::Vec2::new(40.0, 40.0),
@@ -130,53 +148,36 @@ fn ec1_leaves_out_a_target_another_vehicle_committed_to() {
     // reaches its reserve and commits to A (priority 3), and tells 0.
     w.broadcast(1, &far, &[true; 2]);
     w.deliver(1);
-    w.after_move(1, far[1], 0.0, 1, &g);
+    w.after_move(1, far[1], 0.0, 1, g);
     assert_eq!(
         w.vehicle(1).mode(),
         crate::search::targets::Mode::Engaging { cell: 25 * 50 + 11 }
     );
     w.broadcast(2, &far, &[true; 2]);
     w.deliver(2);
-    let origin = Pose {
-        pos: crate::geom::Vec2::new(10.5, 25.5),
-        heading: 0.0,
-    };
-    let cands = candidates(&kin, origin);
-    let x = TermInput {
-        kin: &kin,
-        map: &map,
-        origin,
-        force: crate::geom::Vec2::zeros(),
-        targets: Some(w.vehicle(0)),
-    };
+    let x = d.input(Some(w.vehicle(0)));
     let mut s = TermScratch::default();
     let mut raw = vec![0.0; 3];
-    EC1::new(&o).raw(&x, &cands, &mut s, &mut raw);
+    EC1::new(&o).raw(&x, &d.cands, &mut s, &mut raw);
     // A is left to vehicle 1: only B counts, where it is in reach.
-    assert_eq!(by_turn(&cands, &raw), [0.0, 2.0, 2.0]);
-    SE1::new(&o).raw(&x, &cands, &mut s, &mut raw);
-    assert_eq!(by_turn(&cands, &raw), [3.0, 5.0, 5.0]);
+    assert_eq!(by_turn(&d.cands, &raw), [0.0, 2.0, 2.0]);
+    SE1::new(&o).raw(&x, &d.cands, &mut s, &mut raw);
+    assert_eq!(by_turn(&d.cands, &raw), [3.0, 5.0, 5.0]);
 }
 
 #[test]
 fn e1_is_the_goal_alone_once_committed() {
-    let g = GridGeometry::new(50.0, 50.0, 1.0);
-    let map = Grid::new(g.clone(), vec![0.0; g.len()], 0.5, 0.0);
-    let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 50.0, 50.0);
+    let d = Decision::new();
+    let (g, cands) = (&d.g, &d.cands);
     let engage: EngageOptions = toml::from_str("fuel = 10\nreserve = 9").unwrap();
     let mut w = world(
-        &g,
+        g,
         Some(&engage),
         SubGoals {
             e1: true,
             ec1: false,
         },
     );
-    let origin = Pose {
-        pos: crate::geom::Vec2::new(10.5, 25.5),
-        heading: 0.0,
-    };
-    let cands = candidates(&kin, origin);
     let o = options();
     let weights = Weights::named([("S1", 0.5), ("SE1", 0.3), ("E1", 0.2)]);
     let obj = Objective::new(&o, &weights);
@@ -184,38 +185,24 @@ fn e1_is_the_goal_alone_once_committed() {
     let mut e = Evaluation::default();
     {
         // Searching: E1 is zero and J the weighted sum of S1 and SE1.
-        let x = TermInput {
-            kin: &kin,
-            map: &map,
-            origin,
-            force: crate::geom::Vec2::zeros(),
-            targets: Some(w.vehicle(0)),
-        };
-        obj.evaluate(&x, &cands, true, &mut e);
+        obj.evaluate(&d.input(Some(w.vehicle(0))), cands, true, &mut e);
         for j in 0..3 {
             assert_eq!(e.norm[2 * 3 + j], 0.0);
             assert_eq!(e.scores[j], 0.5 * e.norm[j] + 0.3 * e.norm[3 + j]);
         }
     }
     // At its reserve vehicle 0 commits to A, the higher priority.
-    w.after_move(0, origin.pos, 0.0, 1, &g);
+    w.after_move(0, d.origin.pos, 0.0, 1, g);
     assert_eq!(w.vehicle(0).goal(), Some(g.center(25 * 50 + 11)));
-    let x = TermInput {
-        kin: &kin,
-        map: &map,
-        origin,
-        force: crate::geom::Vec2::zeros(),
-        targets: Some(w.vehicle(0)),
-    };
-    obj.evaluate(&x, &cands, false, &mut e);
+    obj.evaluate(&d.input(Some(w.vehicle(0))), cands, false, &mut e);
     // A is 1 ahead: the straight candidate (at 12.5) passes 1 from it, the
     // turning ones 0.93 beyond and 0.52 off it: straight is closest (1),
     // the two turns equally far (0); J is E1 alone.
-    let d: Vec<f64> = cands
+    let dist: Vec<f64> = cands
         .iter()
         .map(|c| (c.pose.pos - g.center(25 * 50 + 11)).norm())
         .collect();
-    let [r, s, l] = by_turn(&cands, &d);
+    let [r, s, l] = by_turn(cands, &dist);
     assert!((r - l).abs() < 1e-12 && s < r);
-    assert_eq!(by_turn(&cands, &e.scores), [0.0, 1.0, 0.0]);
+    assert_eq!(by_turn(cands, &e.scores), [0.0, 1.0, 0.0]);
 }

@@ -2,6 +2,7 @@
 //! pattern covers the region in one pass, leaving unsensed only what its
 //! turn zones can miss, and the lawnmower flies the same lanes in order.
 
+use coop_core::map::SearchMap;
 use coop_core::search::SearchSim;
 use coop_core::Scenario;
 

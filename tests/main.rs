@@ -13,6 +13,7 @@ mod determinism;
 mod foxglove_logs;
 mod knowledge;
 mod losses;
+mod maps;
 mod policies;
 mod schema;
 mod swarm;

@@ -3,6 +3,7 @@
 
 use crate::common;
 
+use coop_core::map::SearchMap;
 use coop_core::search::cost::j_s1;
 use coop_core::search::{SearchOptions, SearchSim};
 use coop_core::Scenario;

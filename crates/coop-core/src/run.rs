@@ -169,6 +169,8 @@ fn check_memory(
         .unwrap_or_default();
     let advice = if driver.starts_with("`steps`") {
         "lower `steps`, run fewer variants, or split the run"
+    } else if driver.starts_with("`map.rbf.spacing`") {
+        "raise `map.rbf.spacing` (fewer weights), or run fewer variants at once (--threads)"
     } else {
         "lower the key named, or run fewer variants at once (--threads)"
     };
@@ -283,15 +285,32 @@ pub fn memory_parts(
                 format!("`region` of {cols} x {rows} cells: the team's map, its prior and sums"),
                 per_cell * cells * at_once,
             ));
+            let plans = o.variants.values().any(|v| v.strategy.reads_map());
+            let rbf = o.map.kind == crate::map::MapKind::Rbf;
             if !crate::search::sim::shared_knowledge_applies(o) {
-                let plans = o.variants.values().any(|v| v.strategy.reads_map());
                 let per = if plans { 16.0 } else { 8.0 };
                 parts.push((
                     format!(
                         "`vehicles.count` = {n} maps of {cells} cells: each vehicle's own \
-                         (a lossy, ranged, jittered or decaying `comms`, or a decaying `map`)"
+                         (a lossy, ranged, jittered or decaying `comms`, a decaying `map`, \
+                         or an RBF map)"
                     ),
                     per * cells * n * at_once,
+                ));
+            }
+            if rbf {
+                // Every vehicle's network and the team's: 8 B a weight.
+                let rb = o.map.rbf();
+                let (px, py) = (
+                    rb.points_along(r.width, r.cell_size) as f64,
+                    rb.points_along(r.height, r.cell_size) as f64,
+                );
+                parts.push((
+                    format!(
+                        "`map.rbf.spacing`: {n} + 1 RBF networks of {px} x {py} weights \
+                         (one per vehicle and the team's)"
+                    ),
+                    8.0 * px * py * (n + 1.0) * at_once,
                 ));
             }
             if let Some(t) = &o.targets {

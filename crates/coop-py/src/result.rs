@@ -3,6 +3,7 @@
 
 use std::sync::Arc;
 
+use coop_core::map::SearchMap;
 use coop_core::record::decode::Grids;
 use coop_core::record::mcap::ChannelInfo;
 use coop_core::record::{Column, RunResult, VariantResult};

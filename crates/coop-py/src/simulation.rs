@@ -6,6 +6,7 @@ use std::ops::Deref;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
+use coop_core::map::SearchMap;
 use coop_core::scenario::swarm::SwarmOptions;
 use coop_core::search::options::Strategy;
 use coop_core::search::SearchSim;

@@ -330,6 +330,20 @@ impl Grid {
         self.lambda
     }
 
+    /// Sets the certainties from cell `start` on to `values` (the cache of
+    /// a map kind that computes them, [`super::RbfMap`]).
+    pub(super) fn set_span(&mut self, start: usize, values: &[f64]) {
+        if values.is_empty() {
+            return;
+        }
+        self.theta[start..start + values.len()].copy_from_slice(values);
+        if let Some(p) = &mut self.prefix {
+            let cols = self.geometry.cols;
+            let (row, a) = (start / cols, start % cols);
+            p.mark(row, a, a + values.len());
+        }
+    }
+
     /// Applies one visit to each cell `a..b` of row `row`.
     #[inline]
     pub fn visit_span(&mut self, row: usize, a: u32, b: u32) {

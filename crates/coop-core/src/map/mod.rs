@@ -2,18 +2,24 @@
 //! that a vehicle knows the environment at each point of the region.
 //!
 //! [`SearchMap`] is the interface the planner and the metrics read,
-//! [`LearningMap`] the one sensing and communication write; [`Grid`]
+//! [`LearningMap`] the one sensing and communication write. [`Grid`]
 //! is the chapter's piecewise-constant map with the learning update
-//! theta <- (1 - lambda) theta + lambda on each visit.
+//! theta <- (1 - lambda) theta + lambda on each visit; [`RbfMap`] the
+//! other family the chapter names, a radial-basis-function network learnt
+//! by the gradient rule. [`AnyMap`] is either, as `map.kind` says.
 
+mod any;
 mod grid;
 mod options;
 pub mod prior;
+mod rbf;
 mod spans;
 
+pub use any::AnyMap;
 pub(crate) use grid::centre_range;
 pub use grid::{Grid, GridGeometry};
-pub use options::{MapOptions, PolygonOptions, TargetOptions};
+pub use options::{MapKind, MapOptions, PolygonOptions, TargetOptions};
+pub use rbf::{RbfMap, RbfOptions};
 pub use spans::Spans;
 
 /// Fractional bits of the fixed-point uncertainty sums.

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::RbfOptions;
+
 fn d_learning_rate() -> f64 {
     0.5
 }
@@ -14,7 +16,16 @@ fn d_sigma() -> f64 {
 #[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapOptions {
-    /// lambda in theta <- (1 - lambda) theta + lambda on each visit (default: 0.5).
+    /// The map's kind: `"grid"`, the chapter's piecewise-constant blocks, or
+    /// `"rbf"`, Gaussian radial basis functions on a lattice (`[map.rbf]`)
+    /// learnt by the gradient rule (default: "grid").
+    #[serde(default, skip_serializing_if = "MapKind::is_grid")]
+    pub kind: MapKind,
+    /// The RBF lattice, for `kind = "rbf"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rbf: Option<RbfOptions>,
+    /// lambda in theta <- (1 - lambda) theta + lambda on each visit; on an RBF
+    /// map, the gradient rule's step (default: 0.5).
     #[serde(default = "d_learning_rate")]
     pub learning_rate: f64,
     /// Per-step decay toward uncertainty, theta <- (1 - decay) theta (default: 0).
@@ -34,12 +45,40 @@ pub struct MapOptions {
 impl Default for MapOptions {
     fn default() -> Self {
         Self {
+            kind: MapKind::Grid,
+            rbf: None,
             learning_rate: d_learning_rate(),
             decay: 0.0,
             initial_certainty: 0.0,
             polygons: Vec::new(),
             targets: None,
         }
+    }
+}
+
+/// The kind of search map (section 2.1 names both).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum MapKind {
+    /// Piecewise-constant blocks, one per cell (the chapter's studies).
+    #[default]
+    Grid,
+    /// A normalised Gaussian RBF network on a lattice.
+    Rbf,
+}
+
+impl MapKind {
+    fn is_grid(&self) -> bool {
+        *self == MapKind::Grid
+    }
+}
+
+impl MapOptions {
+    /// The RBF lattice's options (the defaults where `[map.rbf]` is absent).
+    pub fn rbf(&self) -> RbfOptions {
+        self.rbf.clone().unwrap_or_default()
     }
 }
 

@@ -6,7 +6,7 @@
 use super::error::Checker;
 use crate::geom::{polygon_area2, Vec2};
 
-pub use crate::map::{MapOptions, PolygonOptions, TargetOptions};
+pub use crate::map::{MapKind, MapOptions, PolygonOptions, RbfOptions, TargetOptions};
 pub use crate::search::options::*;
 pub use crate::search::rivaling::RivalingOptions;
 
@@ -160,7 +160,7 @@ fn check_region(o: &SearchOptions, c: &mut Checker) -> bool {
                 c.fail(
                     "vehicles.count",
                     format!(
-                        "{} vehicles each keep their own {cells}-cell map{} (a lossy, ranged, jittered or decaying run): more than {MAX_MAP_VALUES} map values in all",
+                        "{} vehicles each keep their own {cells}-cell map{} (a lossy, ranged, jittered or decaying run, or an RBF map): more than {MAX_MAP_VALUES} map values in all",
                         o.vehicles.count,
                         if plans { " and its prefix sums" } else { "" }
                     ),
@@ -222,6 +222,7 @@ fn check_map(o: &SearchOptions, c: &mut Checker) {
             }
         }
     }
+    check_rbf(o, c);
     if let Some(t) = &m.targets {
         if t.centers.is_empty() {
             c.fail("map.targets.centers", "needs at least one centre");
@@ -232,6 +233,63 @@ fn check_map(o: &SearchOptions, c: &mut Checker) {
             }
         }
         c.positive("map.targets.sigma", t.sigma);
+    }
+}
+
+/// `[map.rbf]`: only with `map.kind = "rbf"`; a spacing that gives a
+/// lattice the map limit allows, a width that reaches every cell.
+fn check_rbf(o: &SearchOptions, c: &mut Checker) {
+    let m = &o.map;
+    if m.kind != MapKind::Rbf {
+        if m.rbf.is_some() {
+            c.fail(
+                "map.rbf",
+                "is for `map.kind = \"rbf\"` (the map is a grid): set the kind, or remove the table",
+            );
+        }
+        return;
+    }
+    let r = m.rbf();
+    let cell = o.region.cell_size;
+    let mut sound = true;
+    if let Some(h) = r.spacing {
+        sound &= c.finite("map.rbf.spacing", h);
+        if h.is_finite() && h <= 0.0 {
+            c.fail("map.rbf.spacing", format!("must be > 0 (got {h})"));
+            sound = false;
+        }
+    }
+    if let Some(w) = r.width {
+        sound &= c.finite("map.rbf.width", w);
+    }
+    sound &= c.within("map.rbf.support", r.support, 1.0, 4.0);
+    if !(sound && cell > 0.0 && cell.is_finite()) {
+        return;
+    }
+    let (h, w) = (r.spacing_for(cell), r.width_for(cell));
+    if !(w >= h / 4.0 && w <= 4.0 * h) {
+        c.fail(
+            if r.width.is_some() { "map.rbf.width" } else { "map.rbf.spacing" },
+            format!(
+                "the Gaussian width must be from a quarter of the lattice spacing to four times it \
+                 (got width {w}, spacing {h}): narrower leaves cells no basis function, wider costs \
+                 (width / spacing)^2 products a cell"
+            ),
+        );
+        return;
+    }
+    let points =
+        r.points_along(o.region.width, cell) as f64 * r.points_along(o.region.height, cell) as f64;
+    if points > MAX_CELLS as f64 {
+        c.fail(
+            "map.rbf.spacing",
+            format!(
+                "gives a lattice of {points:.3e} weights per map (about {} for each of the {} \
+                 vehicles' maps and the team's); at most {MAX_CELLS} are supported: use a larger spacing",
+                crate::run::human_bytes((8.0 * points) as u64),
+                o.vehicles.count
+            ),
+        );
     }
 }
 

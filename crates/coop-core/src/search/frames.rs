@@ -8,6 +8,7 @@
 //! they are the bulk of a log, and building `serde_json::Value` trees for
 //! them dominated logged runs.
 
+use crate::map::LearningMap;
 use crate::record::foxglove::{self as fx, LINE_LOOP, LINE_STRIP, PALETTE};
 use crate::record::json::{push_point, JsonOut};
 use crate::record::{LogMessage, Topic};
@@ -60,7 +61,12 @@ impl Trails {
 const TRAIL_Z: &str = "0.2";
 
 /// The foxglove.SceneUpdate of every vehicle at time `t`.
-pub fn agents(sim: &SearchSim, t: u64, trails: &mut Trails, log: &mut Vec<LogMessage>) {
+pub fn agents<M: LearningMap>(
+    sim: &SearchSim<M>,
+    t: u64,
+    trails: &mut Trails,
+    log: &mut Vec<LogMessage>,
+) {
     let k = sim.step_index() as usize;
     let mut j = JsonOut::with_capacity(2048 * sim.vehicles.len());
     j.raw(r#"{"deletions":[],"entities":["#);
@@ -129,7 +135,7 @@ pub fn agents(sim: &SearchSim, t: u64, trails: &mut Trails, log: &mut Vec<LogMes
 }
 
 /// The `/VARIANT/metrics` message at time `t`.
-pub fn metrics(sim: &SearchSim, t: u64, log: &mut Vec<LogMessage>) {
+pub fn metrics<M: LearningMap>(sim: &SearchSim<M>, t: u64, log: &mut Vec<LogMessage>) {
     let mut j = JsonOut::with_capacity(128);
     j.raw(r#"{"step":"#).int(sim.step_index());
     j.raw(r#","uncertainty_pct":"#).num(sim.uncertainty_pct());
@@ -161,7 +167,12 @@ pub fn metrics(sim: &SearchSim, t: u64, log: &mut Vec<LogMessage>) {
 }
 
 /// The foxglove.Grid of the team's combined certainty at time `t`.
-pub fn search_map(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMessage>) {
+pub fn search_map<M: LearningMap>(
+    sim: &SearchSim<M>,
+    t: u64,
+    trails: &Trails,
+    log: &mut Vec<LogMessage>,
+) {
     let g = sim.geometry();
     log.push(LogMessage {
         topic: Topic::SearchMap,
@@ -172,7 +183,7 @@ pub fn search_map(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMes
             g.cols,
             g.cell,
             "certainty",
-            sim.team_map().values(),
+            &sim.team_map().values(),
         ),
     });
 }
@@ -191,7 +202,12 @@ fn priority_color(p: f64, top: f64) -> serde_json::Value {
 /// coloured by priority, with its priority, whether it has been reported,
 /// and who engaged it) and of the engagements so far (a ring where each
 /// happened), when the scenario has targets.
-pub fn targets(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMessage>) {
+pub fn targets<M: LearningMap>(
+    sim: &SearchSim<M>,
+    t: u64,
+    trails: &Trails,
+    log: &mut Vec<LogMessage>,
+) {
     let Some(w) = sim.targets() else { return };
     let top = w
         .truth()
@@ -280,7 +296,12 @@ pub fn targets(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMessag
 
 /// The foxglove.Grid of the team's target map at time `t`: per cell the
 /// highest probability any vehicle holds, when the scenario has targets.
-pub fn target_map(sim: &SearchSim, t: u64, trails: &Trails, log: &mut Vec<LogMessage>) {
+pub fn target_map<M: LearningMap>(
+    sim: &SearchSim<M>,
+    t: u64,
+    trails: &Trails,
+    log: &mut Vec<LogMessage>,
+) {
     let Some(w) = sim.targets() else { return };
     let g = sim.geometry();
     let mut team = vec![0.0f64; g.len()];

@@ -21,7 +21,7 @@ use indexmap::IndexMap;
 use serde_json::{json, Value};
 
 use crate::geom::Vec2;
-use crate::map::{prior, Grid, GridGeometry, LearningMap, Spans};
+use crate::map::{prior, AnyMap, Grid, GridGeometry, LearningMap, MapKind, RbfMap, Spans};
 use crate::record::{Array, Column, VariantResult};
 use crate::rng::Stream;
 use crate::Control;
@@ -110,9 +110,10 @@ struct Params {
     external: bool,
 }
 
-/// A search variant in progress, generic over the map kind.
+/// A search variant in progress, generic over the map kind (by default the
+/// one `map.kind` names).
 #[derive(Debug)]
-pub struct SearchSim<M = Grid> {
+pub struct SearchSim<M = AnyMap> {
     params: Params,
     geometry: GridGeometry,
     /// The vehicles, by id.
@@ -142,8 +143,8 @@ pub struct SearchSim<M = Grid> {
     gain: f64,
 }
 
-impl SearchSim<Grid> {
-    /// The variant `variant` of `o` under master seed `seed`.
+impl SearchSim<AnyMap> {
+    /// The variant `variant` of `o` under master seed `seed`, on the map kind it names.
     pub fn new(o: &SearchOptions, variant: &str, seed: u64) -> Self {
         Self::build(o, variant, seed, Knowledge::Auto, false)
     }
@@ -283,7 +284,8 @@ impl<M: LearningMap> SearchSim<M> {
             })
             .collect();
         stop()?;
-        let uncertainty_sum = theta0.iter().map(|t| 1.0 - t).sum();
+        // The map's own values: an RBF network's fit of the prior is smooth.
+        let uncertainty_sum = team.values().iter().map(|t| 1.0 - t).sum();
         let target_total: f64 = target_p.iter().sum();
         let objects = o.targets.as_ref().map(|t| {
             let prior: &[f64] = if o.map.targets.is_some() {
@@ -749,11 +751,12 @@ fn still_moves(flying: &[bool], objects: Option<&TargetWorld>, i: usize) -> bool
 }
 
 /// Whether every vehicle's map is the shared map plus its own pending
-/// visits: an ideal channel (no loss, range limit, jitter or blackout) and
-/// no decay.
+/// visits: an ideal channel (no loss, range limit, jitter or blackout), no
+/// decay and a grid map (an RBF visit changes the cells around it too).
 pub fn shared_knowledge_applies(o: &SearchOptions) -> bool {
     let c = &o.comms;
-    c.loss == 0.0
+    o.map.kind == MapKind::Grid
+        && c.loss == 0.0
         && c.range.is_none()
         && c.delay_jitter == 0
         && c.blackouts.is_empty()
@@ -873,7 +876,22 @@ pub fn run_variant_with(
     if policy.is_none() && o.variants[variant].strategy == Strategy::External {
         return Err(crate::RunError::External(variant.to_owned()));
     }
-    let mut sim: SearchSim = SearchSim::build_with(
+    match o.map.kind {
+        MapKind::Grid => run_on::<Grid>(o, variant, seed, steps, ctl, policy),
+        MapKind::Rbf => run_on::<RbfMap>(o, variant, seed, steps, ctl, policy),
+    }
+}
+
+/// [`run_variant_with`] on maps of kind `M`.
+fn run_on<M: LearningMap>(
+    o: &SearchOptions,
+    variant: &str,
+    seed: u64,
+    steps: u64,
+    ctl: &Control<'_>,
+    policy: Option<&dyn Decider>,
+) -> Result<VariantResult, crate::RunError> {
+    let mut sim: SearchSim<M> = SearchSim::build_with(
         o,
         variant,
         seed,
@@ -907,7 +925,7 @@ pub fn run_variant_with(
     let mut log = Vec::new();
     let mut trails = frames::Trails::new(n, variant);
     let mut last_state = None;
-    let mut record = |sim: &SearchSim, log: &mut Vec<_>, trails: &mut frames::Trails| {
+    let mut record = |sim: &SearchSim<M>, log: &mut Vec<_>, trails: &mut frames::Trails| {
         let k = sim.step_index();
         step_col.push(k);
         unc.push(Some(sim.uncertainty_pct()));

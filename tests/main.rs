@@ -16,5 +16,6 @@ mod losses;
 mod maps;
 mod policies;
 mod schema;
+mod specialised;
 mod swarm;
 mod targets;

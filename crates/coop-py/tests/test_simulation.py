@@ -28,6 +28,25 @@ def test_search_simulation_matches_run():
         assert sim.metrics() == v.final
 
 
+def test_an_rbf_map_simulation_matches_run_and_is_its_own_map():
+    # map.kind = "rbf": the Simulation holds the kind the scenario names.
+    s = coop.load(scenario_path("high_uncertainty_5"), {"map.kind": "rbf"})
+    grid = coop.run(coop.load(scenario_path("high_uncertainty_5")), seed=2, steps=40)
+    result = coop.run(s, seed=2, steps=40)
+    for name in s.variants:
+        sim = coop.Simulation(s, name, seed=2)
+        sim.step(40)
+        v = result[name]
+        assert (sim.team_map == v.final_map).all()
+        assert (sim.positions == v.trajectories[:, -1]).all()
+        assert sim.metrics() == v.final
+        m = sim.team_map
+        assert m.min() >= 0.0 and m.max() <= 1.0
+        # The network spreads certainty: not the grid's map, even on the
+        # same paths.
+        assert not np.array_equal(m, grid[name].final_map)
+
+
 def test_step_n_equals_n_steps():
     s = coop.load(scenario_path("high_uncertainty_2"))
     a = coop.Simulation(s, "cooperative", seed=1)

@@ -186,41 +186,7 @@ fn check_map(o: &SearchOptions, c: &mut Checker) {
     }
     c.within("map.initial_certainty", m.initial_certainty, 0.0, 1.0);
     for (i, p) in m.polygons.iter().enumerate() {
-        let base = format!("map.polygons[{i}]");
-        c.within(&format!("{base}.certainty"), p.certainty, 0.0, 1.0);
-        if p.vertices.len() < 3 {
-            c.fail(
-                format!("{base}.vertices"),
-                format!(
-                    "a polygon needs at least 3 vertices (got {})",
-                    p.vertices.len()
-                ),
-            );
-            continue;
-        }
-        if p.vertices.len() > MAX_POLYGON_VERTICES {
-            // Filling tests every cell of the box against every edge.
-            c.fail(
-                format!("{base}.vertices"),
-                format!(
-                    "a polygon may have at most {MAX_POLYGON_VERTICES} vertices (got {})",
-                    p.vertices.len()
-                ),
-            );
-            continue;
-        }
-        let mut finite = true;
-        for (j, v) in p.vertices.iter().enumerate() {
-            for (k, x) in v.iter().enumerate() {
-                finite &= c.finite(&format!("{base}.vertices[{j}][{k}]"), *x);
-            }
-        }
-        if finite {
-            let poly: Vec<Vec2> = p.vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect();
-            if polygon_area2(&poly).abs() < 1e-12 {
-                c.fail(format!("{base}.vertices"), "the polygon has zero area");
-            }
-        }
+        check_polygon(&format!("map.polygons[{i}]"), p, c);
     }
     check_rbf(o, c);
     if let Some(t) = &m.targets {
@@ -293,6 +259,44 @@ fn check_rbf(o: &SearchOptions, c: &mut Checker) {
     }
 }
 
+/// One polygon of a priori knowledge at key path `base`.
+fn check_polygon(base: &str, p: &PolygonOptions, c: &mut Checker) {
+    c.within(&format!("{base}.certainty"), p.certainty, 0.0, 1.0);
+    if p.vertices.len() < 3 {
+        c.fail(
+            format!("{base}.vertices"),
+            format!(
+                "a polygon needs at least 3 vertices (got {})",
+                p.vertices.len()
+            ),
+        );
+        return;
+    }
+    if p.vertices.len() > MAX_POLYGON_VERTICES {
+        // Filling tests every cell of the box against every edge.
+        c.fail(
+            format!("{base}.vertices"),
+            format!(
+                "a polygon may have at most {MAX_POLYGON_VERTICES} vertices (got {})",
+                p.vertices.len()
+            ),
+        );
+        return;
+    }
+    let mut finite = true;
+    for (j, v) in p.vertices.iter().enumerate() {
+        for (k, x) in v.iter().enumerate() {
+            finite &= c.finite(&format!("{base}.vertices[{j}][{k}]"), *x);
+        }
+    }
+    if finite {
+        let poly: Vec<Vec2> = p.vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect();
+        if polygon_area2(&poly).abs() < 1e-12 {
+            c.fail(format!("{base}.vertices"), "the polygon has zero area");
+        }
+    }
+}
+
 fn check_vehicles(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
     let v = &o.vehicles;
     let r = &o.region;
@@ -315,18 +319,27 @@ fn check_vehicles(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
         );
     }
     c.positive("vehicles.swath", v.swath);
-    if region_ok && v.swath > 0.0 && v.swath.is_finite() {
-        // The zamboni pattern keeps one lane per swath across the region.
-        let least = r.width / MAX_LANES;
-        if v.swath < least {
-            c.fail(
-                "vehicles.swath",
-                format!(
-                    "must be at least region.width / {MAX_LANES} = {least} \
-                     (at most {MAX_LANES} sensor lanes across the region; got {:?})",
-                    v.swath
-                ),
-            );
+    let swaths: Vec<(String, f64)> = match &v.swaths {
+        Some(list) => list
+            .iter()
+            .enumerate()
+            .map(|(i, &w)| (format!("vehicles.swaths[{i}]"), w))
+            .collect(),
+        None => vec![("vehicles.swath".to_owned(), v.swath)],
+    };
+    for (key, w) in swaths {
+        if region_ok && w > 0.0 && w.is_finite() {
+            // The zamboni pattern keeps one lane per swath across the region.
+            let least = r.width / MAX_LANES;
+            if w < least {
+                c.fail(
+                    key,
+                    format!(
+                        "must be at least region.width / {MAX_LANES} = {least} \
+                         (at most {MAX_LANES} sensor lanes across the region; got {w:?})"
+                    ),
+                );
+            }
         }
     }
     c.non_negative("vehicles.start_jitter", v.start_jitter);
@@ -364,6 +377,46 @@ fn check_vehicles(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
                     format!("must be in 1..=1000000 steps (got {k})"),
                 );
             }
+        }
+    }
+    for (key, list) in [
+        ("vehicles.speeds", &v.speeds),
+        ("vehicles.swaths", &v.swaths),
+    ] {
+        let Some(list) = list else { continue };
+        if v.count > 0 && list.len() != v.count as usize {
+            c.fail(
+                key,
+                format!(
+                    "needs one value per vehicle: {} vehicles, {} values",
+                    v.count,
+                    list.len()
+                ),
+            );
+        }
+        for (i, &x) in list.iter().enumerate() {
+            c.positive(&format!("{key}[{i}]"), x);
+        }
+    }
+    if v.decision_period == 0 || v.decision_period > 1_000_000 {
+        c.fail(
+            "vehicles.decision_period",
+            format!("must be in 1..=1000000 steps (got {})", v.decision_period),
+        );
+    }
+    for (i, p) in v.priors.iter().enumerate() {
+        let base = format!("vehicles.priors[{i}]");
+        if p.vehicle >= v.count {
+            c.fail(
+                format!("{base}.vehicle"),
+                format!(
+                    "is not a vehicle: vehicles are 0..{} (got {})",
+                    v.count, p.vehicle
+                ),
+            );
+        }
+        for (j, poly) in p.polygons.iter().enumerate() {
+            check_polygon(&format!("{base}.polygons[{j}]"), poly, c);
         }
     }
     // Against a region that is itself wrong, every start would fail too.

@@ -90,7 +90,7 @@ pub fn agents<M: LearningMap>(
         let plan = std::iter::once((p.x, p.y)).chain(v.plan.iter().map(|q| (q.pos.x, q.pos.y)));
         j.line(LINE_STRIP, plan, 0.5, 0.6, color).raw(",");
         let (a, b) = v.last_move;
-        let corners = sweep_corners(a, b, sim.swath());
+        let corners = sweep_corners(a, b, sim.swath_of(v.id));
         j.line(
             LINE_LOOP,
             corners.iter().map(|q| (q.x, q.y)),

@@ -232,6 +232,23 @@ impl<M: LearningMap> TeamKnowledge<M> {
         })
     }
 
+    /// The dense representation, vehicle i starting from `priors[i]`
+    /// (specialised agents' own a priori maps).
+    pub fn dense_each(priors: Vec<M>, comms: Comms) -> Self {
+        let n = priors.len();
+        TeamKnowledge::Dense(Dense {
+            own: priors
+                .into_iter()
+                .map(|map| Own {
+                    map,
+                    known: vec![None; n],
+                    outbox: Vec::new(),
+                })
+                .collect(),
+            comms,
+        })
+    }
+
     /// Whether the team shares one map.
     pub fn is_shared(&self) -> bool {
         matches!(self, TeamKnowledge::Shared(_))

@@ -141,6 +141,60 @@ pub struct VehicleOptions {
     /// messages, one per vehicle (default: `comms.period` for all).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub comms_period: Option<Vec<u64>>,
+    /// Specialised agents: each vehicle's own speed mu, one per vehicle
+    /// (default: `speed` for all).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speeds: Option<Vec<f64>>,
+    /// Specialised agents: each vehicle's own sensor swath W, one per
+    /// vehicle (default: `swath` for all).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swaths: Option<Vec<f64>>,
+    /// Decision sampling time T_d / T_m, steps (section 2.2): a vehicle
+    /// evaluates J and chooses every this many steps, and holds its last
+    /// choice's turn in between (default: 1, T_d = T_m).
+    #[serde(default = "d_decision_period", skip_serializing_if = "is_one")]
+    pub decision_period: u64,
+    /// Specialised agents: a vehicle's own a priori knowledge, polygons
+    /// drawn over the common map for its map only (section 2.1: "agents
+    /// specialized to search in certain regions").
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub priors: Vec<VehiclePrior>,
+}
+
+fn d_decision_period() -> u64 {
+    1
+}
+
+fn is_one(k: &u64) -> bool {
+    *k == 1
+}
+
+/// One vehicle's own a priori knowledge (`[[vehicles.priors]]`).
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct VehiclePrior {
+    /// The vehicle's index, 0-based (required).
+    pub vehicle: u32,
+    /// Polygons with a certainty, drawn in order over the common prior,
+    /// for this vehicle's map only (required).
+    pub polygons: Vec<crate::map::PolygonOptions>,
+}
+
+impl VehicleOptions {
+    /// Vehicle `i`'s speed.
+    pub fn speed_of(&self, i: usize) -> f64 {
+        self.speeds.as_ref().map_or(self.speed, |s| s[i])
+    }
+
+    /// Vehicle `i`'s swath.
+    pub fn swath_of(&self, i: usize) -> f64 {
+        self.swaths.as_ref().map_or(self.swath, |s| s[i])
+    }
+
+    /// Whether vehicles differ in speed or swath.
+    pub fn differ(&self) -> bool {
+        self.speeds.is_some() || self.swaths.is_some()
+    }
 }
 
 /// The recursive q-step look-ahead planner (section 2.2, eqs. 4-7).

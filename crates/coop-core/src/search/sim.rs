@@ -76,6 +76,17 @@ pub struct Vehicle {
     cands: Vec<Candidate>,
     near: Vec<u32>,
     others: Vec<KnownPath>,
+    /// The last decision, held between decisions (T_d > T_m).
+    held: Option<Held>,
+}
+
+/// A decision a vehicle holds until its next one.
+#[derive(Clone, Copy, Debug)]
+enum Held {
+    /// The same candidate (the same turn offset).
+    Candidate(usize),
+    /// The same turn, for a policy that gives poses.
+    Turn(f64),
 }
 
 impl Vehicle {
@@ -97,8 +108,15 @@ impl Vehicle {
 /// Shared, read-only parameters of a variant.
 #[derive(Clone, Debug)]
 struct Params {
-    kin: Kinematics,
-    swath: f64,
+    /// One per vehicle where vehicles differ in speed (`vehicles.speeds`),
+    /// else one for all; see [`Params::kin`].
+    kins: Vec<Kinematics>,
+    /// Likewise for `vehicles.swaths`.
+    swaths: Vec<f64>,
+    /// Likewise: each vehicle's terms, built with its own swath.
+    objectives: Vec<Objective>,
+    /// T_d / T_m: steps between decisions.
+    decision_period: u64,
     rivaling: RivalingForce,
     /// The variant's planner terms and weights (what observations report).
     objective: Objective,
@@ -108,6 +126,26 @@ struct Params {
     driven: bool,
     /// The variant only runs driven.
     external: bool,
+}
+
+impl Params {
+    /// Vehicle `i`'s kinematics.
+    #[inline]
+    fn kin(&self, i: usize) -> &Kinematics {
+        &self.kins[if self.kins.len() == 1 { 0 } else { i }]
+    }
+
+    /// Vehicle `i`'s sensor swath.
+    #[inline]
+    fn swath(&self, i: usize) -> f64 {
+        self.swaths[if self.swaths.len() == 1 { 0 } else { i }]
+    }
+
+    /// Vehicle `i`'s terms (the variant's, with its own swath).
+    #[inline]
+    fn objective_of(&self, i: usize) -> &Objective {
+        &self.objectives[if self.objectives.len() == 1 { 0 } else { i }]
+    }
 }
 
 /// A search variant in progress, generic over the map kind (by default the
@@ -195,24 +233,52 @@ impl<M: LearningMap> SearchSim<M> {
             _ => Ok(()),
         };
         let v = &o.vehicles;
+        let n = v.count as usize;
         let turn_limit = v.turn_limit_deg.to_radians();
-        let kin = Kinematics::new(
-            v.speed,
-            v.dt,
-            turn_limit,
-            v.headings as usize,
-            o.region.width,
-            o.region.height,
-        );
+        let kin_at = |speed: f64| {
+            Kinematics::new(
+                speed,
+                v.dt,
+                turn_limit,
+                v.headings as usize,
+                o.region.width,
+                o.region.height,
+            )
+        };
+        // Specialised agents: vehicle i sees the scenario with its own speed
+        // and swath (its kinematics, its terms, its coverage lanes).
+        let own_options = |i: usize| {
+            let mut oi = o.clone();
+            oi.vehicles.speed = v.speed_of(i);
+            oi.vehicles.swath = v.swath_of(i);
+            oi
+        };
+        let each = if v.differ() { n } else { 1 };
         let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
         let target_p = prior::target_field(&geometry, &o.map, cancel)?;
         let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
         let var = &o.variants[variant];
-        let objective = Objective::new(o, var.weights.as_ref().unwrap_or(&o.planner.weights));
+        let weights = var.weights.as_ref().unwrap_or(&o.planner.weights);
+        let objective = Objective::new(o, weights);
+        let (kins, swaths, objectives): (Vec<_>, Vec<_>, Vec<_>) = if each == 1 {
+            (
+                vec![kin_at(v.speed)],
+                vec![v.swath],
+                vec![objective.clone()],
+            )
+        } else {
+            let mut parts = (Vec::new(), Vec::new(), Vec::new());
+            for i in 0..n {
+                let oi = own_options(i);
+                parts.0.push(kin_at(oi.vehicles.speed));
+                parts.1.push(oi.vehicles.swath);
+                parts.2.push(Objective::new(&oi, weights));
+            }
+            parts
+        };
         let prior_map = M::from_prior(geometry.clone(), theta0.clone(), &o.map);
         stop()?;
         let team = prior_map.clone();
-        let n = v.count as usize;
         let c = &o.comms;
         let reads_map = driven || var.strategy.reads_map();
         let planning = if reads_map {
@@ -232,11 +298,32 @@ impl<M: LearningMap> SearchSim<M> {
                 c.delay,
             )
         } else {
-            TeamKnowledge::dense(
-                n,
-                planning,
-                Comms::from_options(c, Stream::derive(seed, "comms", 0)),
-            )
+            let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
+            if v.priors.is_empty() {
+                TeamKnowledge::dense(n, planning, comms)
+            } else {
+                // Specialised agents: a vehicle with its own polygons starts
+                // from the common prior with them drawn over it.
+                let mut maps = Vec::with_capacity(n);
+                for i in 0..n {
+                    let mut own = v
+                        .priors
+                        .iter()
+                        .filter(|p| p.vehicle as usize == i)
+                        .peekable();
+                    if own.peek().is_none() {
+                        maps.push(planning.clone());
+                        continue;
+                    }
+                    let mut mo = o.map.clone();
+                    mo.polygons
+                        .extend(own.flat_map(|p| p.polygons.iter().cloned()));
+                    let theta = prior::initial_certainty(&geometry, &mo, &target_p, cancel)?;
+                    let m = M::from_prior(geometry.clone(), theta, &o.map);
+                    maps.push(if reads_map { m.for_planning() } else { m });
+                }
+                TeamKnowledge::dense_each(maps, comms)
+            }
         };
         let vehicles = (0..n)
             .map(|i| {
@@ -256,7 +343,13 @@ impl<M: LearningMap> SearchSim<M> {
                     pos,
                     heading: crate::geom::wrap_angle((s[2] + dh).to_radians()),
                 };
-                let policy = policy::build(var.strategy, o, &objective, &kin, i);
+                let k = if each == 1 { 0 } else { i };
+                let (kin, objective) = (&kins[k], &objectives[k]);
+                let policy = if each == 1 {
+                    policy::build(var.strategy, o, objective, kin, i)
+                } else {
+                    policy::build(var.strategy, &own_options(i), objective, kin, i)
+                };
                 let q = if driven {
                     o.planner.lookahead as usize
                 } else {
@@ -267,7 +360,7 @@ impl<M: LearningMap> SearchSim<M> {
                     id: i,
                     reads_force,
                     pose,
-                    plan: initial_plan(&kin, pose, q).into(),
+                    plan: initial_plan(kin, pose, q).into(),
                     plan_sweeps: std::iter::repeat_with(|| None).take(q).collect(),
                     spare: Vec::new(),
                     force: Vec2::zeros(),
@@ -280,6 +373,7 @@ impl<M: LearningMap> SearchSim<M> {
                     cands: Vec::new(),
                     near: Vec::new(),
                     others: Vec::new(),
+                    held: None,
                 }
             })
             .collect();
@@ -310,8 +404,10 @@ impl<M: LearningMap> SearchSim<M> {
         });
         Ok(Self {
             params: Params {
-                kin,
-                swath: v.swath,
+                kins,
+                swaths,
+                objectives,
+                decision_period: v.decision_period,
                 rivaling: RivalingForce::from_options(&o.rivaling),
                 objective,
                 periods: v.comms_period.clone().unwrap_or_else(|| vec![c.period; n]),
@@ -367,9 +463,14 @@ impl<M: LearningMap> SearchSim<M> {
         &self.team
     }
 
-    /// Sensor swath width.
+    /// Sensor swath width (vehicle 0's where `vehicles.swaths` gives each its own).
     pub fn swath(&self) -> f64 {
-        self.params.swath
+        self.params.swath(0)
+    }
+
+    /// Vehicle `i`'s sensor swath width.
+    pub fn swath_of(&self, i: usize) -> f64 {
+        self.params.swath(i)
     }
 
     /// Whether moves come from outside ([`SearchSim::step_with`]).
@@ -445,7 +546,7 @@ impl<M: LearningMap> SearchSim<M> {
                 ),
             });
         }
-        let m = self.params.kin.m();
+        let m = self.params.kin(0).m();
         let mut cands = Vec::new();
         for (v, &a) in self.vehicles.iter().zip(actions) {
             let fail = |message: String| ActionError {
@@ -462,7 +563,7 @@ impl<M: LearningMap> SearchSim<M> {
                     "action {a} is not a candidate index in 0..{m} (or -1)"
                 )));
             }
-            self.params.kin.candidates(v.origin(), &mut cands);
+            self.params.kin(v.id).candidates(v.origin(), &mut cands);
             let any = cands.iter().any(|c| c.feasible);
             if a >= 0 && !cands[a as usize].feasible {
                 return Err(fail(format!(
@@ -493,7 +594,7 @@ impl<M: LearningMap> SearchSim<M> {
         let n = self.vehicles.len();
         let names = self.params.objective.names();
         let t = names.len();
-        let m = self.params.kin.m();
+        let m = self.params.kin(0).m();
         let mut o = Observation {
             step: self.step,
             m,
@@ -513,7 +614,8 @@ impl<M: LearningMap> SearchSim<M> {
         let mut feasible = Vec::new();
         for (i, v) in self.vehicles.iter_mut().enumerate() {
             let origin = v.origin();
-            p.kin.candidates(origin, &mut v.cands);
+            let kin = p.kin(v.id);
+            kin.candidates(origin, &mut v.cands);
             self.knowledge
                 .others(v.id, origin.pos, &mut v.near, &mut v.others);
             let force = p.rivaling.total(origin.pos, origin.heading, &v.others);
@@ -524,12 +626,13 @@ impl<M: LearningMap> SearchSim<M> {
             if !feasible.is_empty() {
                 let x = TermInput {
                     targets,
-                    kin: &p.kin,
+                    kin,
                     map: &map,
                     origin,
                     force,
                 };
-                p.objective.evaluate(&x, &feasible, true, &mut eval);
+                p.objective_of(v.id)
+                    .evaluate(&x, &feasible, true, &mut eval);
                 for (j, c) in feasible.iter().enumerate() {
                     for k in 0..t {
                         let at = (i * m + c.index) * t + k;
@@ -752,10 +855,12 @@ fn still_moves(flying: &[bool], objects: Option<&TargetWorld>, i: usize) -> bool
 
 /// Whether every vehicle's map is the shared map plus its own pending
 /// visits: an ideal channel (no loss, range limit, jitter or blackout), no
-/// decay and a grid map (an RBF visit changes the cells around it too).
+/// decay, a grid map (an RBF visit changes the cells around it too) and one
+/// prior for all (no `vehicles.priors`).
 pub fn shared_knowledge_applies(o: &SearchOptions) -> bool {
     let c = &o.comms;
     o.map.kind == MapKind::Grid
+        && o.vehicles.priors.is_empty()
         && c.loss == 0.0
         && c.range.is_none()
         && c.delay_jitter == 0
@@ -783,8 +888,28 @@ fn decide_and_sense<M: LearningMap>(
 ) {
     slot.refresh();
     let origin = v.origin();
-    p.kin.candidates(origin, &mut v.cands);
+    let kin = p.kin(v.id);
+    kin.candidates(origin, &mut v.cands);
     let own = action < 0;
+    // Between decisions (T_d > T_m) the vehicle holds its last choice's
+    // turn, where that is still feasible; otherwise it decides now.
+    let held = if own && step % p.decision_period != 0 {
+        match v.held {
+            Some(Held::Candidate(i)) if v.cands[i].feasible => Some(Move::Candidate(i)),
+            Some(Held::Turn(turn)) => {
+                let heading = crate::geom::wrap_angle(origin.heading + turn);
+                let pose = Pose {
+                    pos: origin.pos + crate::geom::unit(heading) * kin.step,
+                    heading,
+                };
+                kin.feasible(pose).then_some(Move::Pose(pose))
+            }
+            _ => None,
+        }
+    } else {
+        None
+    };
+    let decides = own && held.is_none();
     let force = if v.reads_force {
         slot.others(v.id, origin.pos, &mut v.near, &mut v.others);
         p.rivaling.total(origin.pos, origin.heading, &v.others)
@@ -792,11 +917,13 @@ fn decide_and_sense<M: LearningMap>(
         v.others.clear();
         Vec2::zeros()
     };
-    let chosen = if own {
+    let chosen = if let Some(m) = held {
+        m
+    } else if own {
         let map = slot.map();
         let mut ctx = Context {
             targets,
-            kin: &p.kin,
+            kin,
             vehicle: v.id,
             step,
             pose: origin,
@@ -806,7 +933,12 @@ fn decide_and_sense<M: LearningMap>(
             force,
             rng: &mut v.rng,
         };
-        v.policy.decide(&mut ctx)
+        let m = v.policy.decide(&mut ctx);
+        v.held = Some(match m {
+            Move::Candidate(i) => Held::Candidate(i),
+            Move::Pose(pose) => Held::Turn(crate::geom::wrap_angle(pose.heading - origin.heading)),
+        });
+        m
     } else {
         Move::Candidate(action as usize)
     };
@@ -818,7 +950,7 @@ fn decide_and_sense<M: LearningMap>(
         Move::Pose(pose) => pose,
     };
     let mut sweep = v.spare.pop().unwrap_or_default();
-    if own && v.policy.take_sweep(&mut sweep) {
+    if decides && v.policy.take_sweep(&mut sweep) {
         v.plan_sweeps.push_back(Some(sweep));
     } else {
         v.spare.push(sweep);
@@ -834,13 +966,13 @@ fn decide_and_sense<M: LearningMap>(
         Some(s) => {
             debug_assert_eq!(s, {
                 let mut check = Spans::default();
-                sweep_spans(geometry, from, next.pos, p.swath, &mut check);
+                sweep_spans(geometry, from, next.pos, p.swath(v.id), &mut check);
                 check
             });
             let old = std::mem::replace(&mut v.footprint, s);
             v.spare.push(old);
         }
-        None => sweep_spans(geometry, from, next.pos, p.swath, &mut v.footprint),
+        None => sweep_spans(geometry, from, next.pos, p.swath(v.id), &mut v.footprint),
     }
     v.sensed.clear();
     let sensed = &mut v.sensed;

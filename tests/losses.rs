@@ -8,15 +8,7 @@ use coop_core::search::SearchSim;
 use coop_core::Scenario;
 
 fn options(overrides: &[(&str, &str)]) -> coop_core::scenario::SearchOptions {
-    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
-    let o: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    match Scenario::load(&text, &o).unwrap() {
-        Scenario::Search(o) => o,
-        Scenario::Swarm(_) => unreachable!(),
-    }
+    common::search_options("high_uncertainty_5.toml", overrides)
 }
 
 #[test]

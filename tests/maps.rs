@@ -9,12 +9,7 @@ use coop_core::{RunOptions, Scenario};
 use serde_json::Value;
 
 fn load(name: &str, overrides: &[(&str, &str)]) -> Scenario {
-    let text = std::fs::read_to_string(common::scenario(name)).unwrap();
-    let o: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    Scenario::load(&text, &o).unwrap()
+    common::load_with(name, overrides)
 }
 
 fn run(s: &Scenario, steps: u64, threads: usize) -> coop_core::record::RunResult {

@@ -5,27 +5,14 @@ use crate::common;
 
 use coop_core::map::SearchMap;
 use coop_core::search::SearchSim;
-use coop_core::{RunOptions, Scenario};
+use coop_core::RunOptions;
 
 fn options(overrides: &[(&str, &str)]) -> coop_core::scenario::SearchOptions {
-    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
-    let o: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    match Scenario::load(&text, &o).unwrap() {
-        Scenario::Search(o) => o,
-        Scenario::Swarm(_) => unreachable!(),
-    }
+    common::search_options("high_uncertainty_5.toml", overrides)
 }
 
 fn summary(overrides: &[(&str, &str)], steps: u64) -> serde_json::Value {
-    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
-    let o: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    let s = Scenario::load(&text, &o).unwrap();
+    let s = common::load_with("high_uncertainty_5.toml", overrides);
     let r = coop_core::run(
         &s,
         &RunOptions {

@@ -93,3 +93,24 @@ strategy = "zamboni"
 [variants.random]
 strategy = "random"
 "#;
+
+/// A shipped scenario loaded with `--set`-style overrides.
+pub fn load_with(name: &str, overrides: &[(&str, &str)]) -> coop_core::Scenario {
+    let text = std::fs::read_to_string(scenario(name)).expect("shipped scenario");
+    let o: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    coop_core::Scenario::load(&text, &o).expect("the scenario loads")
+}
+
+/// A shipped search scenario's options, with overrides.
+pub fn search_options(
+    name: &str,
+    overrides: &[(&str, &str)],
+) -> coop_core::scenario::SearchOptions {
+    match load_with(name, overrides) {
+        coop_core::Scenario::Search(o) => o,
+        coop_core::Scenario::Swarm(_) => panic!("{name} is a swarm scenario"),
+    }
+}

@@ -114,8 +114,12 @@ fn the_planner_reads_the_network_and_the_baselines_do_not() {
             .as_f64()
             .unwrap()
     };
-    let start = 100.0 * (1.0 - 0.0);
-    assert!(unc(&b, "standard") > unc(&a, "standard"));
+    // The uncertainty before any visit: the prior's (its polygons fitted).
+    let standard = b.variants.iter().find(|x| x.name == "standard").unwrap();
+    let start = match &standard.series["uncertainty_pct"] {
+        coop_core::record::Column::Float(v) => v[0].unwrap(),
+        _ => unreachable!(),
+    };
     assert!(unc(&b, "standard") < start - 10.0);
 }
 

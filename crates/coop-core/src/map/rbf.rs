@@ -321,30 +321,26 @@ impl RbfMap {
         }
     }
 
-    /// The weight steps of one visit to (`col`, `row`) at certainty `s`:
-    /// `f(j, new theta_j, M_j)` for each weight it reaches.
+    /// The weights one visit to (`col`, `row`) steps, a lattice row at a
+    /// time: `f(first, e phi_y / M_y, phi_x / M_x, M_x, M_y)` with the row's
+    /// first weight index and, along x, the K coefficients and masses. The
+    /// step of weight `first + t` is `e_y * c_x[t]`, capped at 1.
     #[inline]
-    fn steps(&self, col: usize, row: usize, s: f64, mut f: impl FnMut(usize, f64, f64)) {
-        let e = self.lambda * (1.0 - s);
-        if e <= 0.0 {
-            return;
-        }
-        let (a0, k) = (self.x.first[col] as usize, self.x.k);
-        let (b0, ky) = (self.y.first[row] as usize, self.y.k);
-        let cx = &self.x.w_over_m[col * k..(col + 1) * k];
-        let cy = &self.y.w_over_m[row * ky..(row + 1) * ky];
-        for (kb, &yb) in cy.iter().enumerate() {
-            if yb == 0.0 {
-                continue;
-            }
-            let my = self.y.mass[b0 + kb];
-            for (ka, &xa) in cx.iter().enumerate() {
-                if xa == 0.0 {
-                    continue;
-                }
-                let j = (b0 + kb) * self.points_x + a0 + ka;
-                let t = (self.theta[j] + e * yb * xa).min(1.0);
-                f(j, t, self.x.mass[a0 + ka] * my);
+    fn for_each_step_row(
+        x: &Axis,
+        y: &Axis,
+        points_x: usize,
+        (col, row): (usize, usize),
+        e: f64,
+        mut f: impl FnMut(usize, f64, &[f64], &[f64], f64),
+    ) {
+        let (a0, k) = (x.first[col] as usize, x.k);
+        let (b0, ky) = (y.first[row] as usize, y.k);
+        let cx = &x.w_over_m[col * k..(col + 1) * k];
+        let mx = &x.mass[a0..a0 + k];
+        for (kb, &yb) in y.w_over_m[row * ky..(row + 1) * ky].iter().enumerate() {
+            if yb != 0.0 {
+                f((b0 + kb) * points_x + a0, e * yb, cx, mx, y.mass[b0 + kb]);
             }
         }
     }
@@ -386,11 +382,24 @@ impl SearchMap for RbfMap {
     /// 1, as on the grid, and less where the projection holds one back.
     fn visit_gain(&self, cell: usize) -> f64 {
         let cols = self.geometry.cols;
-        let (col, row) = (cell % cols, cell / cols);
+        let at = (cell % cols, cell / cols);
+        let e = self.lambda * (1.0 - self.at(at.0, at.1));
         let mut g = 0.0;
-        self.steps(col, row, self.at(col, row), |j, t, m| {
-            g += (t - self.theta[j]) * m
-        });
+        if e > 0.0 {
+            Self::for_each_step_row(
+                &self.x,
+                &self.y,
+                self.points_x,
+                at,
+                e,
+                |j, ey, cx, mx, my| {
+                    let theta = &self.theta[j..j + cx.len()];
+                    for ((&t, &xa), &m) in theta.iter().zip(cx).zip(mx) {
+                        g += ((t + ey * xa).min(1.0) - t) * (m * my);
+                    }
+                },
+            );
+        }
         g
     }
 
@@ -479,23 +488,22 @@ impl LearningMap for RbfMap {
             return;
         }
         // Every step reads S before the visit (above) and its own weight.
-        let (a0, k) = (self.x.first[col] as usize, self.x.k);
-        let (b0, ky) = (self.y.first[row] as usize, self.y.k);
-        let cx = &self.x.w_over_m[col * k..(col + 1) * k];
-        let cy = &self.y.w_over_m[row * ky..(row + 1) * ky];
         let mut changed = false;
-        for (kb, &yb) in cy.iter().enumerate() {
-            if yb == 0.0 {
-                continue;
-            }
-            let base = (b0 + kb) * self.points_x + a0;
-            let ey = e * yb;
-            for (t, &xa) in self.theta[base..base + k].iter_mut().zip(cx) {
-                let new = (*t + ey * xa).min(1.0);
-                changed |= new != *t;
-                *t = new;
-            }
-        }
+        let theta = &mut self.theta;
+        Self::for_each_step_row(
+            &self.x,
+            &self.y,
+            self.points_x,
+            (col, row),
+            e,
+            |j, ey, cx, _, _| {
+                for (t, &xa) in theta[j..j + cx.len()].iter_mut().zip(cx) {
+                    let new = (*t + ey * xa).min(1.0);
+                    changed |= new != *t;
+                    *t = new;
+                }
+            },
+        );
         if changed {
             self.mark(col, row);
         }
@@ -654,6 +662,12 @@ mod tests {
     #[test]
     fn certainty_after_is_the_certainty_visits_give() {
         let mut m = map(16.0, 16.0, 0.3, &RbfOptions::default());
+        assert_eq!(m.certainty_after(40, 0), m.certainty(40));
+        let after: Vec<f64> = (1..6).map(|k| m.certainty_after(40, k)).collect();
+        assert!(
+            after.windows(2).all(|w| w[0] < w[1] && w[1] <= 1.0),
+            "{after:?}"
+        );
         let want = m.certainty_after(40, 3);
         for _ in 0..3 {
             m.visit(40);

@@ -108,18 +108,12 @@ impl Vehicle {
 /// Shared, read-only parameters of a variant.
 #[derive(Clone, Debug)]
 struct Params {
-    /// One per vehicle where vehicles differ in speed (`vehicles.speeds`),
-    /// else one for all; see [`Params::kin`].
-    kins: Vec<Kinematics>,
-    /// Likewise for `vehicles.swaths`.
-    swaths: Vec<f64>,
-    /// Likewise: each vehicle's terms, built with its own swath.
-    objectives: Vec<Objective>,
+    /// One per vehicle where `vehicles.speeds` or `vehicles.swaths`
+    /// specialise them, else one for all; see [`Params::spec`].
+    specs: Vec<Spec>,
     /// T_d / T_m: steps between decisions.
     decision_period: u64,
     rivaling: RivalingForce,
-    /// The variant's planner terms and weights (what observations report).
-    objective: Objective,
     /// Each vehicle's steps between messages.
     periods: Vec<u64>,
     /// Moves come from outside.
@@ -128,23 +122,21 @@ struct Params {
     external: bool,
 }
 
+/// What a specialised vehicle has of its own.
+#[derive(Clone, Debug)]
+struct Spec {
+    kin: Kinematics,
+    swath: f64,
+    /// The variant's terms and weights, built with the vehicle's swath (the
+    /// names and weights are the same for every vehicle).
+    objective: Objective,
+}
+
 impl Params {
-    /// Vehicle `i`'s kinematics.
+    /// Vehicle `i`'s kinematics, swath and terms.
     #[inline]
-    fn kin(&self, i: usize) -> &Kinematics {
-        &self.kins[if self.kins.len() == 1 { 0 } else { i }]
-    }
-
-    /// Vehicle `i`'s sensor swath.
-    #[inline]
-    fn swath(&self, i: usize) -> f64 {
-        self.swaths[if self.swaths.len() == 1 { 0 } else { i }]
-    }
-
-    /// Vehicle `i`'s terms (the variant's, with its own swath).
-    #[inline]
-    fn objective_of(&self, i: usize) -> &Objective {
-        &self.objectives[if self.objectives.len() == 1 { 0 } else { i }]
+    fn spec(&self, i: usize) -> &Spec {
+        &self.specs[if self.specs.len() == 1 { 0 } else { i }]
     }
 }
 
@@ -247,34 +239,32 @@ impl<M: LearningMap> SearchSim<M> {
         };
         // Specialised agents: vehicle i sees the scenario with its own speed
         // and swath (its kinematics, its terms, its coverage lanes).
-        let own_options = |i: usize| {
-            let mut oi = o.clone();
-            oi.vehicles.speed = v.speed_of(i);
-            oi.vehicles.swath = v.swath_of(i);
-            oi
+        let own: Vec<SearchOptions> = if v.differ() {
+            (0..n)
+                .map(|i| {
+                    let mut oi = o.clone();
+                    oi.vehicles.speed = v.speed_of(i);
+                    oi.vehicles.swath = v.swath_of(i);
+                    oi
+                })
+                .collect()
+        } else {
+            Vec::new()
         };
-        let each = if v.differ() { n } else { 1 };
         let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
         let target_p = prior::target_field(&geometry, &o.map, cancel)?;
         let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
         let var = &o.variants[variant];
         let weights = var.weights.as_ref().unwrap_or(&o.planner.weights);
-        let objective = Objective::new(o, weights);
-        let (kins, swaths, objectives): (Vec<_>, Vec<_>, Vec<_>) = if each == 1 {
-            (
-                vec![kin_at(v.speed)],
-                vec![v.swath],
-                vec![objective.clone()],
-            )
+        let spec_of = |oi: &SearchOptions| Spec {
+            kin: kin_at(oi.vehicles.speed),
+            swath: oi.vehicles.swath,
+            objective: Objective::new(oi, weights),
+        };
+        let specs: Vec<Spec> = if own.is_empty() {
+            vec![spec_of(o)]
         } else {
-            let mut parts = (Vec::new(), Vec::new(), Vec::new());
-            for i in 0..n {
-                let oi = own_options(i);
-                parts.0.push(kin_at(oi.vehicles.speed));
-                parts.1.push(oi.vehicles.swath);
-                parts.2.push(Objective::new(&oi, weights));
-            }
-            parts
+            own.iter().map(spec_of).collect()
         };
         let prior_map = M::from_prior(geometry.clone(), theta0.clone(), &o.map);
         stop()?;
@@ -343,13 +333,9 @@ impl<M: LearningMap> SearchSim<M> {
                     pos,
                     heading: crate::geom::wrap_angle((s[2] + dh).to_radians()),
                 };
-                let k = if each == 1 { 0 } else { i };
-                let (kin, objective) = (&kins[k], &objectives[k]);
-                let policy = if each == 1 {
-                    policy::build(var.strategy, o, objective, kin, i)
-                } else {
-                    policy::build(var.strategy, &own_options(i), objective, kin, i)
-                };
+                let spec = &specs[if own.is_empty() { 0 } else { i }];
+                let (kin, oi) = (&spec.kin, own.get(i).unwrap_or(o));
+                let policy = policy::build(var.strategy, oi, &spec.objective, kin, i);
                 let q = if driven {
                     o.planner.lookahead as usize
                 } else {
@@ -387,7 +373,7 @@ impl<M: LearningMap> SearchSim<M> {
             } else {
                 &[]
             };
-            let names = objective.names();
+            let names = specs[0].objective.names();
             // Only a policy that follows J can follow E1's goal.
             let follows_j =
                 matches!(var.strategy, Strategy::Planner | Strategy::External) || driven;
@@ -404,12 +390,9 @@ impl<M: LearningMap> SearchSim<M> {
         });
         Ok(Self {
             params: Params {
-                kins,
-                swaths,
-                objectives,
+                specs,
                 decision_period: v.decision_period,
                 rivaling: RivalingForce::from_options(&o.rivaling),
-                objective,
                 periods: v.comms_period.clone().unwrap_or_else(|| vec![c.period; n]),
                 driven,
                 external: var.strategy == Strategy::External,
@@ -465,12 +448,12 @@ impl<M: LearningMap> SearchSim<M> {
 
     /// Sensor swath width (vehicle 0's where `vehicles.swaths` gives each its own).
     pub fn swath(&self) -> f64 {
-        self.params.swath(0)
+        self.params.spec(0).swath
     }
 
     /// Vehicle `i`'s sensor swath width.
     pub fn swath_of(&self, i: usize) -> f64 {
-        self.params.swath(i)
+        self.params.spec(i).swath
     }
 
     /// Whether moves come from outside ([`SearchSim::step_with`]).
@@ -485,7 +468,7 @@ impl<M: LearningMap> SearchSim<M> {
 
     /// The variant's planner terms and weights.
     pub fn objective(&self) -> &Objective {
-        &self.params.objective
+        &self.params.spec(0).objective
     }
 
     /// Percentage of uncertainty over the region, on the team's combined map (section 4.2).
@@ -546,7 +529,7 @@ impl<M: LearningMap> SearchSim<M> {
                 ),
             });
         }
-        let m = self.params.kin(0).m();
+        let m = self.params.spec(0).kin.m();
         let mut cands = Vec::new();
         for (v, &a) in self.vehicles.iter().zip(actions) {
             let fail = |message: String| ActionError {
@@ -563,7 +546,10 @@ impl<M: LearningMap> SearchSim<M> {
                     "action {a} is not a candidate index in 0..{m} (or -1)"
                 )));
             }
-            self.params.kin(v.id).candidates(v.origin(), &mut cands);
+            self.params
+                .spec(v.id)
+                .kin
+                .candidates(v.origin(), &mut cands);
             let any = cands.iter().any(|c| c.feasible);
             if a >= 0 && !cands[a as usize].feasible {
                 return Err(fail(format!(
@@ -592,9 +578,9 @@ impl<M: LearningMap> SearchSim<M> {
     pub fn observe(&mut self) -> Observation {
         self.begin();
         let n = self.vehicles.len();
-        let names = self.params.objective.names();
+        let names = self.params.spec(0).objective.names();
         let t = names.len();
-        let m = self.params.kin(0).m();
+        let m = self.params.spec(0).kin.m();
         let mut o = Observation {
             step: self.step,
             m,
@@ -614,7 +600,8 @@ impl<M: LearningMap> SearchSim<M> {
         let mut feasible = Vec::new();
         for (i, v) in self.vehicles.iter_mut().enumerate() {
             let origin = v.origin();
-            let kin = p.kin(v.id);
+            let spec = p.spec(v.id);
+            let kin = &spec.kin;
             kin.candidates(origin, &mut v.cands);
             self.knowledge
                 .others(v.id, origin.pos, &mut v.near, &mut v.others);
@@ -631,8 +618,7 @@ impl<M: LearningMap> SearchSim<M> {
                     origin,
                     force,
                 };
-                p.objective_of(v.id)
-                    .evaluate(&x, &feasible, true, &mut eval);
+                spec.objective.evaluate(&x, &feasible, true, &mut eval);
                 for (j, c) in feasible.iter().enumerate() {
                     for k in 0..t {
                         let at = (i * m + c.index) * t + k;
@@ -648,7 +634,7 @@ impl<M: LearningMap> SearchSim<M> {
                 o.turn.push(c.turn);
                 o.feasible.push(c.feasible);
             }
-            o.weights.extend_from_slice(p.objective.weights());
+            o.weights.extend_from_slice(spec.objective.weights());
             o.force.push([force.x, force.y]);
         }
         o
@@ -888,7 +874,8 @@ fn decide_and_sense<M: LearningMap>(
 ) {
     slot.refresh();
     let origin = v.origin();
-    let kin = p.kin(v.id);
+    let spec = p.spec(v.id);
+    let kin = &spec.kin;
     kin.candidates(origin, &mut v.cands);
     let own = action < 0;
     // Between decisions (T_d > T_m) the vehicle holds its last choice's
@@ -966,13 +953,13 @@ fn decide_and_sense<M: LearningMap>(
         Some(s) => {
             debug_assert_eq!(s, {
                 let mut check = Spans::default();
-                sweep_spans(geometry, from, next.pos, p.swath(v.id), &mut check);
+                sweep_spans(geometry, from, next.pos, spec.swath, &mut check);
                 check
             });
             let old = std::mem::replace(&mut v.footprint, s);
             v.spare.push(old);
         }
-        None => sweep_spans(geometry, from, next.pos, p.swath(v.id), &mut v.footprint),
+        None => sweep_spans(geometry, from, next.pos, spec.swath, &mut v.footprint),
     }
     v.sensed.clear();
     let sensed = &mut v.sensed;

@@ -110,6 +110,8 @@ fn impossible_values_name_their_keys_and_lines() {
             "map.learning_rate",
         ),
         ("loss = 0.2", "loss = 1.5", "comms.loss"),
+        ("loss = 0.2", "loss = 0.2\nrelay = 17", "comms.relay"),
+        ("loss = 0.2", "loss = 0.2\nresync = 2000000", "comms.resync"),
         // Too many numbers are an error, not cut short.
         (
             "[10.0, 30.0, 0.0]",
@@ -180,13 +182,15 @@ fn one_bad_value_gives_one_message() {
 
 #[test]
 fn dense_maps_beyond_the_memory_cap_are_refused_naming_the_count() {
-    // 8000 x 6000 cells, three vehicles with their own maps (lossy channel):
-    // with prefix sums for the planner, 7 values per cell exceed 2^28.
+    // 8000 x 6000 cells, three vehicles with their own maps (a decaying map
+    // on a lossy channel): with prefix sums for the planner, 7 values per
+    // cell exceed 2^28.
     let o = |extra: &[(&str, &str)]| {
         let v: Vec<(String, String)> = [
             ("region.width", "8000"),
             ("region.height", "6000"),
             ("comms.loss", "0.1"),
+            ("map.decay", "0.001"),
         ]
         .iter()
         .chain(extra)
@@ -204,18 +208,12 @@ fn dense_maps_beyond_the_memory_cap_are_refused_naming_the_count() {
     // Without a planner variant the same maps fit (4 values per cell).
     let baselines = o(&[("variants.cooperative.strategy", "\"zamboni\"")]);
     Scenario::load(common::SMALL_SEARCH, &baselines).expect("within the cap without prefix sums");
-    // A range limit, however large, still keeps per-vehicle maps (only its
-    // absence, with no loss or jitter, shares one map), so the cap applies.
-    let ranged: Vec<(String, String)> = [
-        ("region.width", "8000"),
-        ("region.height", "6000"),
-        ("comms.loss", "0.0"),
-        ("comms.delay_jitter", "0"),
-        ("comms.range", "1e9"),
-    ]
-    .iter()
-    .map(|(k, v)| (k.to_string(), v.to_string()))
-    .collect();
+    // Without decay the ledger holds the lossy run's knowledge: no cap.
+    Scenario::load(common::SMALL_SEARCH, &o(&[("map.decay", "0.0")]))
+        .expect("the ledger needs no map per vehicle");
+    // A range limit, however large, still keeps per-vehicle maps of a
+    // decaying map (only its absence, with no loss or jitter, shares one).
+    let ranged = o(&[("comms.loss", "0.0"), ("comms.range", "1e9")]);
     assert!(
         Scenario::load(common::SMALL_SEARCH, &ranged).is_err(),
         "a range limit keeps per-vehicle maps"
@@ -379,4 +377,52 @@ fn overrides_say_they_came_from_set_and_suggest_the_key_meant() {
         &["validate", s, "--set", "vehicles.start.5=[1, 2, 0]"],
         "has 5 entries",
     );
+}
+
+#[test]
+fn start_layouts_are_checked_key_by_key() {
+    let base = common::SMALL_SEARCH.replace(
+        "start = [[10.0, 30.0, 0.0], [20.0, 25.0, 90.0], [30.0, 40.0, 180.0]]",
+        "start = []",
+    );
+    let key_of = |layout: &str, start: &str| {
+        let t = base.replace("start = []", &format!("start = {start}\nlayout = {layout}"));
+        let e = Scenario::load(&t, &[]).expect_err(layout);
+        let paths: Vec<String> = e.problems.iter().map(|p| p.path.clone()).collect();
+        paths
+    };
+    let line = "{ kind = \"line\", from = [0, 0], to = [10, 0], heading_deg = 0 }";
+    assert_eq!(key_of(line, "[[1.0, 1.0, 0.0]]"), ["vehicles.layout"]);
+    assert_eq!(
+        key_of(
+            "{ kind = \"line\", from = [0, 0], to = [100, 0], heading_deg = 0 }",
+            "[]"
+        ),
+        ["vehicles.layout.to"]
+    );
+    assert_eq!(
+        key_of("{ kind = \"random\", polygon = [[0, 0], [5, 5]] }", "[]"),
+        ["vehicles.layout.polygon"]
+    );
+    assert_eq!(
+        key_of(
+            "{ kind = \"random\", polygon = [[0, 0], [5, 5], [10, 10]] }",
+            "[]"
+        ),
+        ["vehicles.layout.polygon"],
+        "no area"
+    );
+    assert_eq!(
+        key_of(
+            "{ kind = \"grid\", region = [10, 10, 5, 20], heading_deg = 0 }",
+            "[]"
+        ),
+        ["vehicles.layout.region"]
+    );
+    let spiral = key_of("{ kind = \"spiral\" }", "[]");
+    assert_eq!(spiral.len(), 1);
+    assert!(spiral[0].starts_with("vehicles.layout"), "{spiral:?}");
+    // Neither listed nor generated.
+    let e = Scenario::load(&base, &[]).expect_err("no starts");
+    assert_eq!(e.problems[0].path, "vehicles.start");
 }

@@ -82,6 +82,15 @@ fn parallel_vehicle_decisions_do_not_change_results() {
         .replace("steps = 60", "steps = 25");
     let s = Scenario::load(&text, &[]).unwrap();
     assert_eq!(log_bytes(&s, 11, 1), log_bytes(&s, 11, 2));
+    // The ledger's windows, relaying and resynchronisation in parallel too.
+    let set = [
+        ("comms.range", "60"),
+        ("comms.relay", "2"),
+        ("comms.resync", "3"),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()));
+    let s = Scenario::load(&text, &set).unwrap();
+    assert_eq!(log_bytes(&s, 12, 1), log_bytes(&s, 12, 2));
 }
 
 #[test]

@@ -43,7 +43,25 @@ fn every_shipped_scenario_runs_and_its_log_is_foxglove_ready() {
     assert!(scenarios.len() >= 3);
     for s in &scenarios {
         let out = dir.path().join("log.mcap");
-        let o = common::coop_run(&["run", s.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        // A team of hundreds (large_team.toml) runs its first 40 steps
+        // here (its whole run is a benchmark, docs/performance.md), every
+        // other scenario in full.
+        let text = std::fs::read_to_string(s).unwrap();
+        let big = text
+            .parse::<toml::Table>()
+            .unwrap()
+            .get("vehicles")
+            .and_then(|v| v.get("count"))
+            .and_then(|c| c.as_integer())
+            .is_some_and(|n| n >= 100);
+        let steps: &[&str] = if big { &["--steps", "40"] } else { &[] };
+        let run = |extra: &[&str]| {
+            let mut args = vec!["run", s.to_str().unwrap()];
+            args.extend_from_slice(steps);
+            args.extend_from_slice(extra);
+            common::coop_run(&args)
+        };
+        let o = run(&["-o", out.to_str().unwrap()]);
         assert!(
             o.status.success(),
             "{}: {}",
@@ -74,7 +92,7 @@ fn every_shipped_scenario_runs_and_its_log_is_foxglove_ready() {
         frames_are_per_variant(&log, s);
         layout_fits(&log, s);
         // The stored summary is what --json prints.
-        let j = common::coop_run(&["run", s.to_str().unwrap(), "--json"]);
+        let j = run(&["--json"]);
         let printed: serde_json::Value = serde_json::from_slice(&j.stdout).unwrap();
         assert_eq!(log.summary().unwrap(), printed, "{}", s.display());
     }

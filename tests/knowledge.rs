@@ -1,7 +1,9 @@
-//! The shared-knowledge representation is exact: with an ideal channel and
-//! no decay, a shared map of delivered visits plus each vehicle's pending
-//! visits gives bit-for-bit the maps, decisions and metrics of one dense map
-//! per vehicle. Any other channel keeps dense maps.
+//! The team's knowledge representations are exact. With an ideal channel
+//! and no decay, a shared map of delivered visits plus each vehicle's
+//! pending visits; on any other channel, where visits commute, the ledger
+//! of heard batches with each vehicle's map materialised around it: both
+//! give bit-for-bit the maps, decisions, metrics, message and byte counts of
+//! one dense map per vehicle. Decaying and RBF maps keep dense maps.
 
 use crate::common;
 
@@ -20,38 +22,7 @@ fn options(text: &str, overrides: &[(&str, &str)]) -> coop_core::scenario::Searc
 }
 
 fn assert_same(o: &coop_core::scenario::SearchOptions, variant: &str, seed: u64, steps: u64) {
-    let mut shared = SearchSim::new(o, variant, seed);
-    let mut dense = SearchSim::with_knowledge(o, variant, seed, Knowledge::Dense);
-    assert!(
-        shared.shares_knowledge(),
-        "an ideal channel shares knowledge"
-    );
-    assert!(!dense.shares_knowledge());
-    for k in 0..steps {
-        shared.step();
-        dense.step();
-        for i in 0..shared.vehicles.len() {
-            assert_eq!(
-                shared.vehicles[i].pose, dense.vehicles[i].pose,
-                "{variant}: vehicle {i} at step {k}"
-            );
-            assert_eq!(
-                shared.known_paths(i),
-                dense.known_paths(i),
-                "{variant}: plans known to {i} at step {k}"
-            );
-        }
-        if k % 7 == 0 || k + 1 == steps {
-            for i in 0..shared.vehicles.len() {
-                assert_eq!(
-                    shared.known_map(i).to_vec(),
-                    dense.known_map(i).to_vec(),
-                    "{variant}: map of {i} at step {k}"
-                );
-            }
-        }
-        assert_eq!(shared.metrics(), dense.metrics());
-    }
+    assert_same_as_dense(o, variant, seed, steps, "shared");
 }
 
 #[test]
@@ -109,7 +80,7 @@ fn shared_knowledge_equals_dense_maps_bit_for_bit() {
 }
 
 #[test]
-fn lossy_ranged_jittered_or_decaying_runs_keep_dense_maps() {
+fn lossy_ranged_jittered_or_decaying_runs_do_not_share_one_map() {
     let text = std::fs::read_to_string(common::scenario("high_uncertainty_2.toml")).unwrap();
     for (k, v) in [
         ("comms.loss", "0.1"),
@@ -123,4 +94,183 @@ fn lossy_ranged_jittered_or_decaying_runs_keep_dense_maps() {
             "{k}"
         );
     }
+}
+
+/// Runs `o` with the knowledge `auto` picks (expected to be `expect`) and
+/// with dense maps, asserting identical poses, known plans, maps, metrics,
+/// message and byte counts at every step.
+fn assert_same_as_dense(
+    o: &coop_core::scenario::SearchOptions,
+    variant: &str,
+    seed: u64,
+    steps: u64,
+    expect: &str,
+) {
+    let mut auto = SearchSim::new(o, variant, seed);
+    let mut dense = SearchSim::with_knowledge(o, variant, seed, Knowledge::Dense);
+    assert_eq!(auto.knowledge_representation(), expect);
+    assert_eq!(dense.knowledge_representation(), "dense");
+    for k in 0..steps {
+        auto.step();
+        dense.step();
+        for i in 0..auto.vehicles.len() {
+            assert_eq!(
+                auto.vehicles[i].pose, dense.vehicles[i].pose,
+                "{variant}: vehicle {i} at step {k}"
+            );
+            assert_eq!(
+                auto.known_paths(i),
+                dense.known_paths(i),
+                "{variant}: plans known to {i} at step {k}"
+            );
+        }
+        if k % 9 == 0 || k + 1 == steps {
+            for i in 0..auto.vehicles.len() {
+                let (a, d) = (auto.known_map(i).to_vec(), dense.known_map(i).to_vec());
+                let first = a
+                    .iter()
+                    .zip(&d)
+                    .position(|(x, y)| x.to_bits() != y.to_bits());
+                assert_eq!(
+                    first, None,
+                    "{variant}: first cell that differs, map of {i} at step {k}"
+                );
+            }
+        }
+        assert_eq!(auto.metrics(), dense.metrics(), "{variant}: step {k}");
+        assert_eq!(auto.message_counts(), dense.message_counts());
+        assert_eq!(auto.bytes_sent(), dense.bytes_sent());
+    }
+    assert!(auto.bytes_sent() > 0);
+}
+
+#[test]
+fn the_ledger_equals_dense_maps_bit_for_bit_on_every_channel() {
+    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
+    let cases: &[&[(&str, &str)]] = &[
+        &[("comms.loss", "0.3")],
+        &[("comms.delay", "2"), ("comms.delay_jitter", "3")],
+        &[("comms.range", "60")],
+        &[
+            ("comms.range", "50"),
+            ("comms.relay", "2"),
+            ("comms.loss", "0.2"),
+        ],
+        &[
+            ("comms.loss", "0.5"),
+            ("comms.resync", "3"),
+            ("comms.delay", "1"),
+        ],
+        &[
+            ("comms.range", "70"),
+            ("comms.relay", "1"),
+            ("comms.resync", "2"),
+            ("comms.delay_jitter", "2"),
+        ],
+        &[("comms.blackouts", "[{ from = 20, to = 60 }]")],
+        &[
+            ("comms.loss", "0.2"),
+            ("vehicles.comms_period", "[1, 3, 5, 7, 11]"),
+            ("losses.at", "[{ vehicle = 1, step = 33 }]"),
+        ],
+    ];
+    for (k, set) in cases.iter().enumerate() {
+        let o = options(&text, set);
+        assert_same_as_dense(&o, "cooperative", 11 + k as u64, 150, "ledger");
+    }
+    let o = options(&text, &[("comms.loss", "0.2"), ("comms.relay", "1")]);
+    for variant in ["random", "standard"] {
+        assert_same_as_dense(&o, variant, 4, 100, "ledger");
+    }
+    // lambda = 1 and a Gaussian prior.
+    let text = std::fs::read_to_string(common::scenario("low_uncertainty.toml")).unwrap();
+    let o = options(
+        &text,
+        &[("comms.loss", "0.25"), ("comms.delay_jitter", "1")],
+    );
+    assert_same_as_dense(&o, "cooperative", 1, 120, "ledger");
+    // 40 vehicles deciding in parallel, ranged and relaying on a small
+    // cell size, so windows cross many tiles.
+    let starts: Vec<String> = (0..40)
+        .map(|i| format!("[{}, {}, {}]", 60 + (i % 8) * 10, 60 + (i / 8) * 10, i * 9))
+        .collect();
+    let o = options(
+        &text,
+        &[
+            ("vehicles.count", "40"),
+            ("vehicles.start", &format!("[{}]", starts.join(", "))),
+            ("comms.range", "30"),
+            ("comms.relay", "3"),
+            ("comms.loss", "0.1"),
+        ],
+    );
+    assert_same_as_dense(&o, "cooperative", 2, 60, "ledger");
+}
+
+#[test]
+fn decay_rbf_and_own_priors_keep_dense_maps() {
+    let text = std::fs::read_to_string(common::scenario("high_uncertainty_2.toml")).unwrap();
+    let o = options(&text, &[("comms.loss", "0.1"), ("map.decay", "0.001")]);
+    assert_same_as_dense(&o, "cooperative", 0, 40, "dense");
+    let o = options(&text, &[("comms.loss", "0.1"), ("map.kind", "\"rbf\"")]);
+    let sim = coop_core::search::SearchSim::<coop_core::map::AnyMap>::new(&o, "cooperative", 0);
+    assert_eq!(sim.knowledge_representation(), "dense");
+}
+
+/// The certainty vehicle `i` holds in all, summed over its map.
+fn known_total(s: &SearchSim, i: usize) -> f64 {
+    s.known_map(i).to_vec().iter().sum()
+}
+
+#[test]
+fn relaying_and_resynchronisation_spread_what_the_team_sensed() {
+    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
+    let run = |set: &[(&str, &str)]| {
+        let o = options(&text, set);
+        let mut s = SearchSim::new(&o, "cooperative", 5);
+        for _ in 0..200 {
+            s.step();
+        }
+        let known: f64 = (0..5).map(|i| known_total(&s, i)).sum();
+        (known, s.bytes_sent(), s.metrics())
+    };
+    // A range of 40 splits the team: relaying carries batches across it.
+    let (alone, b0, _) = run(&[("comms.range", "40")]);
+    let (relayed, b1, _) = run(&[("comms.range", "40"), ("comms.relay", "3")]);
+    assert!(relayed > alone, "relayed {relayed} vs {alone}");
+    assert!(b1 > b0, "forwarding costs bytes: {b1} vs {b0}");
+    // Half the messages lost: resynchronising every 2 messages repairs.
+    let (lossy, b2, _) = run(&[("comms.loss", "0.5")]);
+    let (repaired, b3, _) = run(&[("comms.loss", "0.5"), ("comms.resync", "2")]);
+    assert!(repaired > lossy, "repaired {repaired} vs {lossy}");
+    assert!(b3 > b2);
+    // Nothing to repair on an ideal channel: resynchronising only costs.
+    let (ideal, b4, m4) = run(&[]);
+    let (ideal_resync, b5, m5) = run(&[("comms.resync", "2")]);
+    assert_eq!(ideal, ideal_resync);
+    assert_eq!(m4, m5, "the same decisions");
+    assert!(b5 > b4);
+}
+
+#[test]
+fn bytes_sent_counts_each_broadcast_in_the_wire_format() {
+    use coop_core::search::gossip::message_bytes;
+    // Ideal channel, shared map: every 5 steps each of 5 vehicles sends one
+    // batch of the visits it sensed since its last message.
+    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
+    let o = options(&text, &[]);
+    let mut s = SearchSim::new(&o, "cooperative", 2);
+    assert_eq!(s.knowledge_representation(), "shared");
+    for _ in 0..50 {
+        s.step();
+    }
+    // 10 exchanges of 5 messages, each one batch: every visit sent once.
+    assert_eq!(s.bytes_sent(), 50 * message_bytes(1, 0) + 4 * s.visits());
+    // The same on dense maps and on the ledger (a lossy channel).
+    let o = options(&text, &[("comms.loss", "0.3")]);
+    let mut s = SearchSim::new(&o, "cooperative", 2);
+    for _ in 0..50 {
+        s.step();
+    }
+    assert_eq!(s.bytes_sent(), 50 * message_bytes(1, 0) + 4 * s.visits());
 }

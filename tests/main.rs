@@ -12,6 +12,7 @@ mod coverage;
 mod determinism;
 mod foxglove_logs;
 mod knowledge;
+mod layouts;
 mod losses;
 mod maps;
 mod policies;

@@ -287,16 +287,44 @@ pub fn memory_parts(
             ));
             let plans = o.variants.values().any(|v| v.strategy.reads_map());
             let rbf = o.map.kind == crate::map::MapKind::Rbf;
-            if !crate::search::sim::shared_knowledge_applies(o) {
-                let per = if plans { 16.0 } else { 8.0 };
-                parts.push((
-                    format!(
-                        "`vehicles.count` = {n} maps of {cells} cells: each vehicle's own \
-                         (a lossy, ranged, jittered or decaying `comms`, a decaying `map`, \
-                         or an RBF map)"
-                    ),
-                    per * cells * n * at_once,
-                ));
+            match crate::search::sim::knowledge_for(o) {
+                "dense" => {
+                    let per = if plans { 16.0 } else { 8.0 };
+                    parts.push((
+                        format!(
+                            "`vehicles.count` = {n} maps of {cells} cells: each vehicle's own \
+                             (a decaying `map`, an RBF map or `vehicles.priors`, on a channel \
+                             that is not ideal)"
+                        ),
+                        per * cells * n * at_once,
+                    ));
+                }
+                "ledger" => {
+                    // Each vehicle's window of 32 x 32 tiles (20 B a cell)
+                    // and its known plan points; every batch (12 B a visit)
+                    // and one bit per batch per vehicle, all run long.
+                    let reach =
+                        ((f64::from(o.planner.lookahead) + 1.0) * o.vehicles.speed * o.vehicles.dt
+                            + o.planner.ahead_length
+                            + o.vehicles.swath)
+                            / r.cell_size
+                            + 2.0;
+                    let w = (2.0 * reach / 32.0).ceil() + 1.0;
+                    let visits = o.vehicles.speed * o.vehicles.dt * o.vehicles.swath
+                        / (r.cell_size * r.cell_size);
+                    let period = o.comms.period.max(1) as f64;
+                    let per_step = n * visits * 12.0 + n * n / (8.0 * period) + 40.0 * n / period;
+                    parts.push((
+                        format!(
+                            "`vehicles.count` = {n} and `steps`: the ledger of {:.0} sensed \
+                             batches and who heard each, and each vehicle's map around it",
+                            n * steps / period
+                        ),
+                        (w * w * 1024.0 * 20.0 * n + 32.0 * n * n + per_step * steps + 8.0 * cells)
+                            * at_once,
+                    ));
+                }
+                _ => {}
             }
             if rbf {
                 // Every vehicle's network and the team's: 8 B a weight.
@@ -554,10 +582,17 @@ mod tests {
             memory_estimate(&big, 10, false, 8),
             memory_estimate(&big, 10, false, 3)
         );
-        // A lossy channel gives each vehicle its own map.
+        // A lossy channel keeps the ledger: a copy of the prior and what
+        // each vehicle heard, not a map per vehicle; with a decaying map
+        // each vehicle has its own.
         let shared = memory_estimate(&search(2, 4000.0, ""), 10, false, 1);
-        let lossy = search(2, 4000.0, "[comms]\nloss = 0.1");
-        assert!(memory_estimate(&lossy, 10, false, 1) > shared * 3 / 2);
+        let lossy = memory_estimate(&search(2, 4000.0, "[comms]\nloss = 0.1"), 10, false, 1);
+        assert!(
+            lossy > shared && lossy < shared * 3 / 2,
+            "{lossy} vs {shared}"
+        );
+        let decaying = search(2, 4000.0, "[comms]\nloss = 0.1\n[map]\ndecay = 0.01");
+        assert!(memory_estimate(&decaying, 10, false, 1) > shared * 3 / 2);
         // Crowds: each vehicle holds what it knows of its neighbours.
         let crowd = search(20_000, 1000.0, "");
         let parts = memory_parts(&crowd, 10, false, 1);

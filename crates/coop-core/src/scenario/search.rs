@@ -152,7 +152,7 @@ fn check_region(o: &SearchOptions, c: &mut Checker) -> bool {
                 "region.cell_size",
                 format!("gives {cells} map cells; at most {MAX_CELLS} are supported"),
             );
-        } else if !crate::search::sim::shared_knowledge_applies(o) {
+        } else if crate::search::sim::knowledge_for(o) == "dense" {
             // A planner's map also keeps one prefix sum per cell.
             let plans = o.variants.values().any(|v| v.strategy.reads_map());
             let per_map = if plans { 2.0 } else { 1.0 };
@@ -160,7 +160,7 @@ fn check_region(o: &SearchOptions, c: &mut Checker) -> bool {
                 c.fail(
                     "vehicles.count",
                     format!(
-                        "{} vehicles each keep their own {cells}-cell map{} (a lossy, ranged, jittered or decaying run, or an RBF map): more than {MAX_MAP_VALUES} map values in all",
+                        "{} vehicles each keep their own {cells}-cell map{} (a decaying map, an RBF map or vehicles' own priors, on a channel that is not ideal): more than {MAX_MAP_VALUES} map values in all",
                         o.vehicles.count,
                         if plans { " and its prefix sums" } else { "" }
                     ),
@@ -169,6 +169,82 @@ fn check_region(o: &SearchOptions, c: &mut Checker) -> bool {
         }
     }
     region_ok
+}
+
+/// A start layout's points, each finite and inside the region.
+fn check_layout(
+    l: &crate::search::options::StartLayout,
+    r: &crate::search::options::RegionOptions,
+    region_ok: bool,
+    c: &mut Checker,
+) {
+    use crate::search::options::StartLayout;
+    let inside = |x: f64, y: f64| (0.0..=r.width).contains(&x) && (0.0..=r.height).contains(&y);
+    let point = |key: &str, p: [f64; 2], c: &mut Checker| {
+        if !p.iter().all(|x| x.is_finite()) {
+            c.fail(key, format!("must be finite numbers (got {p:?})"));
+        } else if region_ok && !inside(p[0], p[1]) {
+            c.fail(
+                key,
+                format!(
+                    "lies outside the region [0, {}] x [0, {}] (got ({}, {}))",
+                    r.width, r.height, p[0], p[1]
+                ),
+            );
+        }
+    };
+    match l {
+        StartLayout::Line {
+            from,
+            to,
+            heading_deg,
+        } => {
+            point("vehicles.layout.from", *from, c);
+            point("vehicles.layout.to", *to, c);
+            c.finite("vehicles.layout.heading_deg", *heading_deg);
+        }
+        StartLayout::Grid {
+            region: [x0, y0, x1, y1],
+            heading_deg,
+        } => {
+            point("vehicles.layout.region", [*x0, *y0], c);
+            point("vehicles.layout.region", [*x1, *y1], c);
+            if !(x1 > x0 && y1 > y0) {
+                c.fail(
+                    "vehicles.layout.region",
+                    format!("needs x0 < x1 and y0 < y1 (got [{x0}, {y0}, {x1}, {y1}])"),
+                );
+            }
+            c.finite("vehicles.layout.heading_deg", *heading_deg);
+        }
+        StartLayout::Random {
+            polygon,
+            heading_deg,
+        } => {
+            if polygon.len() < 3 {
+                c.fail(
+                    "vehicles.layout.polygon",
+                    format!("needs at least 3 vertices (got {})", polygon.len()),
+                );
+            }
+            for (i, p) in polygon.iter().enumerate() {
+                point(&format!("vehicles.layout.polygon[{i}]"), *p, c);
+            }
+            let area: f64 = (0..polygon.len())
+                .map(|i| {
+                    let (a, b) = (polygon[i], polygon[(i + 1) % polygon.len()]);
+                    a[0] * b[1] - b[0] * a[1]
+                })
+                .sum::<f64>()
+                / 2.0;
+            if polygon.len() >= 3 && (area.abs() <= 1e-9 || area.is_nan()) {
+                c.fail("vehicles.layout.polygon", "encloses no area");
+            }
+            if let Some(h) = heading_deg {
+                c.finite("vehicles.layout.heading_deg", *h);
+            }
+        }
+    }
 }
 
 fn check_map(o: &SearchOptions, c: &mut Checker) {
@@ -349,7 +425,15 @@ fn check_vehicles(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
         0.0,
         180.0,
     );
-    if v.count > 0 && v.start.len() != v.count as usize {
+    if let Some(layout) = &v.layout {
+        if !v.start.is_empty() {
+            c.fail(
+                "vehicles.layout",
+                "generates the starts: leave out `vehicles.start`, or this",
+            );
+        }
+        check_layout(layout, r, region_ok, c);
+    } else if v.count > 0 && v.start.len() != v.count as usize {
         c.fail(
             "vehicles.start",
             format!(
@@ -513,6 +597,18 @@ fn check_comms(o: &SearchOptions, c: &mut Checker) {
                 );
             }
         }
+    }
+    if cm.relay > 16 {
+        c.fail(
+            "comms.relay",
+            format!("must be in 0..=16 hops (got {})", cm.relay),
+        );
+    }
+    if cm.resync > 1_000_000 {
+        c.fail(
+            "comms.resync",
+            format!("must be in 0..=1000000 messages (got {})", cm.resync),
+        );
     }
     for (key, steps) in [
         ("comms.delay", cm.delay),

@@ -22,14 +22,14 @@
 
 use std::collections::VecDeque;
 
-use std::sync::Arc;
-
 use crate::geom::Vec2;
 use crate::map::{to_fixed, GridGeometry, LearningMap, SearchMap, Spans};
 
-use super::comms::{Comms, IdealChannel};
+use super::comms::IdealChannel;
+use super::gossip::{message_bytes, Gossip, Heard};
 use super::path_index::PathIndex;
 use super::rivaling::KnownPath;
+use super::window::{TileIndex, Window};
 
 /// One vehicle's visits not yet delivered to the others: the footprint of
 /// each step (its row spans), oldest first. A footprint is usually a few
@@ -170,6 +170,9 @@ pub enum TeamKnowledge<M> {
     /// One shared map of delivered visits plus each vehicle's pending ones,
     /// over an ideal channel.
     Shared(Shared<M>),
+    /// Every vehicle's map as the batches it heard, materialised only
+    /// around it, over any channel, for maps whose visits commute.
+    Ledger(Ledger<M>),
     /// A dense map per vehicle, over any channel.
     Dense(Dense<M>),
 }
@@ -186,13 +189,39 @@ pub struct Shared<M> {
     /// The index of `known`, so a vehicle looks only at near ones.
     index: PathIndex,
     channel: IdealChannel,
+    /// Bytes transmitted so far.
+    bytes: u64,
+}
+
+/// The ledger representation (`super::window`): the batches and who heard
+/// them, and each vehicle's map materialised around it.
+#[derive(Clone, Debug)]
+pub struct Ledger<M> {
+    /// The a priori map every vehicle starts from.
+    prior: M,
+    index: TileIndex,
+    gossip: Gossip,
+    own: Vec<LedgerOwn>,
+    /// The rivaling force's reach (mu_bar): the known plan points a vehicle
+    /// looks at.
+    radius: f64,
+}
+
+/// One vehicle's part of the ledger.
+#[derive(Clone, Debug)]
+pub struct LedgerOwn {
+    window: Window,
+    /// The last plan point received from each other vehicle.
+    known: Vec<Option<KnownPath>>,
+    /// Cells sensed since the last message, one entry per visit.
+    unsent: Vec<u32>,
 }
 
 /// The dense representation.
 #[derive(Clone, Debug)]
 pub struct Dense<M> {
     own: Vec<Own<M>>,
-    comms: Comms,
+    gossip: Gossip,
 }
 
 /// One vehicle's dense knowledge.
@@ -215,11 +244,35 @@ impl<M: LearningMap> TeamKnowledge<M> {
             known: vec![None; n],
             index,
             channel: IdealChannel::new(delay),
+            bytes: 0,
+        })
+    }
+
+    /// The ledger representation for `n` vehicles starting from `prior`
+    /// (whose visits must commute), each materialising its map `reach`
+    /// cells around it, looking at known plan points within `radius`.
+    /// With `reach` `None` (a strategy that does not read the map) nothing
+    /// is materialised.
+    pub fn ledger(n: usize, prior: M, gossip: Gossip, reach: Option<f64>, radius: f64) -> Self {
+        debug_assert!(prior.visits_commute());
+        let index = TileIndex::new(prior.geometry());
+        TeamKnowledge::Ledger(Ledger {
+            prior,
+            index,
+            gossip,
+            own: (0..n)
+                .map(|_| LedgerOwn {
+                    window: reach.map_or_else(Window::none, Window::new),
+                    known: vec![None; n],
+                    unsent: Vec::new(),
+                })
+                .collect(),
+            radius,
         })
     }
 
     /// The dense representation for `n` vehicles, each starting from `prior`.
-    pub fn dense(n: usize, prior: M, comms: Comms) -> Self {
+    pub fn dense(n: usize, prior: M, gossip: Gossip) -> Self {
         TeamKnowledge::Dense(Dense {
             own: (0..n)
                 .map(|_| Own {
@@ -228,13 +281,13 @@ impl<M: LearningMap> TeamKnowledge<M> {
                     outbox: Vec::new(),
                 })
                 .collect(),
-            comms,
+            gossip,
         })
     }
 
     /// The dense representation, vehicle i starting from `priors[i]`
     /// (specialised agents' own a priori maps).
-    pub fn dense_each(priors: Vec<M>, comms: Comms) -> Self {
+    pub fn dense_each(priors: Vec<M>, gossip: Gossip) -> Self {
         let n = priors.len();
         TeamKnowledge::Dense(Dense {
             own: priors
@@ -245,7 +298,7 @@ impl<M: LearningMap> TeamKnowledge<M> {
                     outbox: Vec::new(),
                 })
                 .collect(),
-            comms,
+            gossip,
         })
     }
 
@@ -266,14 +319,70 @@ impl<M: LearningMap> TeamKnowledge<M> {
                 s.base.refresh();
                 s.index.rebuild(&s.known);
             }
-            TeamKnowledge::Dense(d) => {
-                for m in d.comms.due(now) {
-                    let own = &mut d.own[m.receiver];
-                    for &c in m.cells.iter() {
-                        own.map.visit(c as usize);
+            TeamKnowledge::Ledger(l) => {
+                let (own, index, prior) = (&mut l.own, &l.index, &l.prior);
+                l.gossip.deliver(now, |h| match h {
+                    Heard::Batch {
+                        receiver,
+                        id,
+                        batch,
+                    } => {
+                        let w = &mut own[receiver].window;
+                        if w.meets(index.box_of(id)) {
+                            w.visit_cells(prior, index, &batch.cells);
+                        }
                     }
-                    own.known[m.sender] = Some(m.path);
-                }
+                    Heard::Path {
+                        receiver,
+                        sender,
+                        path,
+                    } => own[receiver].known[sender] = Some(path),
+                });
+            }
+            TeamKnowledge::Dense(d) => {
+                let own = &mut d.own;
+                d.gossip.deliver(now, |h| match h {
+                    Heard::Batch {
+                        receiver, batch, ..
+                    } => {
+                        let map = &mut own[receiver].map;
+                        for &c in &batch.cells {
+                            map.visit(c as usize);
+                        }
+                    }
+                    Heard::Path {
+                        receiver,
+                        sender,
+                        path,
+                    } => own[receiver].known[sender] = Some(path),
+                });
+            }
+        }
+    }
+
+    /// Brings each vehicle's materialised map (the ledger's windows) to
+    /// the tiles around its position `positions[i]` (a no-op for the other
+    /// representations).
+    pub fn prepare(&mut self, positions: &[Vec2], parallel: bool) {
+        use rayon::prelude::*;
+        if let TeamKnowledge::Ledger(l) = self {
+            let (prior, index, gossip) = (&l.prior, &l.index, &l.gossip);
+            let cell = prior.geometry().cell;
+            let f = |(i, o): (usize, &mut LedgerOwn)| {
+                let p = positions[i];
+                o.window.ensure(
+                    p.y / cell,
+                    p.x / cell,
+                    prior,
+                    index,
+                    |b| gossip.has_heard(i, b),
+                    &o.unsent,
+                );
+            };
+            if parallel {
+                l.own.par_iter_mut().enumerate().for_each(f);
+            } else {
+                l.own.iter_mut().enumerate().for_each(f);
             }
         }
     }
@@ -306,6 +415,32 @@ impl<M: LearningMap> TeamKnowledge<M> {
                         .iter_mut()
                         .zip(s.pending.iter_mut())
                         .for_each(|(v, p)| f(v, slot(p)));
+                }
+            }
+            TeamKnowledge::Ledger(l) => {
+                let (prior, index, gossip, radius) = (&l.prior, &l.index, &l.gossip, l.radius);
+                let slot = |id, own| {
+                    Slot::Ledger(LedgerSlot {
+                        id,
+                        own,
+                        prior,
+                        index,
+                        gossip,
+                        radius,
+                    })
+                };
+                if parallel {
+                    items
+                        .par_iter_mut()
+                        .zip(l.own.par_iter_mut())
+                        .enumerate()
+                        .for_each(|(id, (v, o))| f(v, slot(id, o)));
+                } else {
+                    items
+                        .iter_mut()
+                        .zip(l.own.iter_mut())
+                        .enumerate()
+                        .for_each(|(id, (v, o))| f(v, slot(id, o)));
                 }
             }
             TeamKnowledge::Dense(d) => {
@@ -346,6 +481,14 @@ impl<M: LearningMap> TeamKnowledge<M> {
                         continue;
                     }
                     let pending = &mut s.pending[i];
+                    let visits: usize = pending
+                        .steps
+                        .iter()
+                        .rev()
+                        .take(pending.unsent)
+                        .map(Spans::cell_count)
+                        .sum();
+                    s.bytes += message_bytes(1, visits);
                     pending.send();
                     if !s.channel.broadcast(now, i, n, path) {
                         // Nobody to tell: the lone vehicle's view is the same
@@ -354,15 +497,25 @@ impl<M: LearningMap> TeamKnowledge<M> {
                     }
                 }
             }
+            TeamKnowledge::Ledger(l) => {
+                let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
+                for (i, own) in l.own.iter_mut().enumerate() {
+                    if !flying[i] {
+                        continue;
+                    }
+                    let cells = std::mem::take(&mut own.unsent);
+                    let id = l.gossip.broadcast(now, i, cells, senders[i].1, &positions);
+                    l.index.add(id, &l.gossip.batches()[id as usize].cells);
+                }
+            }
             TeamKnowledge::Dense(d) => {
                 let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
                 for (i, own) in d.own.iter_mut().enumerate() {
                     if !flying[i] {
                         continue;
                     }
-                    let cells = Arc::new(std::mem::take(&mut own.outbox));
-                    let (pos, path) = senders[i];
-                    d.comms.broadcast(now, i, pos, cells, path, &positions);
+                    let cells = std::mem::take(&mut own.outbox);
+                    d.gossip.broadcast(now, i, cells, senders[i].1, &positions);
                 }
             }
         }
@@ -375,6 +528,13 @@ impl<M: LearningMap> TeamKnowledge<M> {
                 base: &s.base,
                 pending: &s.pending[i],
             },
+            TeamKnowledge::Ledger(l) => KnownMap::Ledger(LedgerView {
+                id: i,
+                own: &l.own[i],
+                prior: &l.prior,
+                index: &l.index,
+                gossip: &l.gossip,
+            }),
             TeamKnowledge::Dense(d) => KnownMap::Dense(&d.own[i].map),
         }
     }
@@ -382,6 +542,7 @@ impl<M: LearningMap> TeamKnowledge<M> {
     /// The plan points vehicle `i` knows of the others, in vehicle order.
     pub fn known_paths(&self, i: usize) -> Vec<KnownPath> {
         let known = match self {
+            TeamKnowledge::Ledger(l) => &l.own[i].known,
             TeamKnowledge::Shared(s) => &s.known,
             TeamKnowledge::Dense(d) => &d.own[i].known,
         };
@@ -399,6 +560,7 @@ impl<M: LearningMap> TeamKnowledge<M> {
         out.clear();
         match self {
             TeamKnowledge::Shared(s) => near_known(&s.known, &s.index, id, at, near, out),
+            TeamKnowledge::Ledger(l) => within(&l.own[id].known, at, l.radius, out),
             TeamKnowledge::Dense(d) => out.extend(d.own[id].known.iter().filter_map(|k| *k)),
         }
     }
@@ -407,9 +569,39 @@ impl<M: LearningMap> TeamKnowledge<M> {
     pub fn message_counts(&self) -> (u64, u64) {
         match self {
             TeamKnowledge::Shared(s) => (s.channel.sent, 0),
-            TeamKnowledge::Dense(d) => (d.comms.sent, d.comms.dropped),
+            TeamKnowledge::Ledger(l) => l.gossip.message_counts(),
+            TeamKnowledge::Dense(d) => d.gossip.message_counts(),
         }
     }
+
+    /// Bytes the vehicles have transmitted so far (one broadcast counted
+    /// once, in the wire format of [`super::gossip::message_bytes`]).
+    pub fn bytes_sent(&self) -> u64 {
+        match self {
+            TeamKnowledge::Shared(s) => s.bytes,
+            TeamKnowledge::Ledger(l) => l.gossip.bytes,
+            TeamKnowledge::Dense(d) => d.gossip.bytes,
+        }
+    }
+
+    /// Which representation holds the team's knowledge.
+    pub fn representation(&self) -> &'static str {
+        match self {
+            TeamKnowledge::Shared(_) => "shared",
+            TeamKnowledge::Ledger(_) => "ledger",
+            TeamKnowledge::Dense(_) => "dense",
+        }
+    }
+}
+
+/// The known plan points within `radius` of `at` (condition 1's test, so
+/// exactly those the rivaling force can count), in vehicle order.
+fn within(known: &[Option<KnownPath>], at: Vec2, radius: f64, out: &mut Vec<KnownPath>) {
+    out.extend(known.iter().filter_map(|k| *k).filter(|k| {
+        // Kept unless condition 1 rejects it for its distance.
+        let d = (k.point - at).norm();
+        d <= radius || d.is_nan()
+    }));
 }
 
 /// The known plan points near `at` (all of them for a small team), in
@@ -439,15 +631,41 @@ pub enum Slot<'a, M> {
         /// Their index.
         index: &'a PathIndex,
     },
+    /// In the ledger representation.
+    Ledger(LedgerSlot<'a, M>),
     /// In the dense representation.
     Dense(&'a mut Own<M>),
 }
 
+/// One vehicle's part of the ledger during a decision.
+pub struct LedgerSlot<'a, M> {
+    id: usize,
+    own: &'a mut LedgerOwn,
+    prior: &'a M,
+    index: &'a TileIndex,
+    gossip: &'a Gossip,
+    radius: f64,
+}
+
 impl<M: LearningMap> Slot<'_, M> {
-    /// Brings the vehicle's own planning sums up to date.
-    pub fn refresh(&mut self) {
-        if let Slot::Dense(o) = self {
-            o.map.refresh();
+    /// Brings the vehicle's own planning sums up to date, for a vehicle at
+    /// `at`.
+    pub fn refresh(&mut self, at: Vec2) {
+        match self {
+            Slot::Dense(o) => o.map.refresh(),
+            Slot::Ledger(l) => {
+                let cell = l.prior.geometry().cell;
+                let (id, gossip) = (l.id, l.gossip);
+                l.own.window.ensure(
+                    at.y / cell,
+                    at.x / cell,
+                    l.prior,
+                    l.index,
+                    |b| gossip.has_heard(id, b),
+                    &l.own.unsent,
+                );
+            }
+            Slot::Shared { .. } => {}
         }
     }
 
@@ -455,6 +673,13 @@ impl<M: LearningMap> Slot<'_, M> {
     pub fn map(&self) -> KnownMap<'_, M> {
         match self {
             Slot::Shared { base, pending, .. } => KnownMap::Shared { base, pending },
+            Slot::Ledger(l) => KnownMap::Ledger(LedgerView {
+                id: l.id,
+                own: l.own,
+                prior: l.prior,
+                index: l.index,
+                gossip: l.gossip,
+            }),
             Slot::Dense(o) => KnownMap::Dense(&o.map),
         }
     }
@@ -465,6 +690,7 @@ impl<M: LearningMap> Slot<'_, M> {
         out.clear();
         match self {
             Slot::Shared { known, index, .. } => near_known(known, index, id, at, near, out),
+            Slot::Ledger(l) => within(&l.own.known, at, l.radius, out),
             Slot::Dense(o) => out.extend(o.known.iter().filter_map(|k| *k)),
         }
     }
@@ -473,6 +699,10 @@ impl<M: LearningMap> Slot<'_, M> {
     pub fn sense(&mut self, footprint: &Spans, sensed: &[u32]) {
         match self {
             Slot::Shared { pending, .. } => pending.sense(footprint),
+            Slot::Ledger(l) => {
+                l.own.window.visit_cells(l.prior, l.index, sensed);
+                l.own.unsent.extend_from_slice(sensed);
+            }
             Slot::Dense(o) => {
                 for (r, a, b) in footprint.iter() {
                     o.map.visit_span(r, a, b);
@@ -488,6 +718,8 @@ impl<M: LearningMap> Slot<'_, M> {
 pub enum KnownMap<'a, M> {
     /// Its own dense map.
     Dense(&'a M),
+    /// The batches it heard, materialised around it.
+    Ledger(LedgerView<'a, M>),
     /// The shared map with its pending visits on top.
     Shared {
         /// Every delivered visit applied.
@@ -505,9 +737,84 @@ impl<M> Clone for KnownMap<'_, M> {
 
 impl<M> Copy for KnownMap<'_, M> {}
 
+/// A vehicle's map in the ledger representation.
+#[derive(Debug)]
+pub struct LedgerView<'a, M> {
+    id: usize,
+    own: &'a LedgerOwn,
+    prior: &'a M,
+    index: &'a TileIndex,
+    gossip: &'a Gossip,
+}
+
+impl<M> Clone for LedgerView<'_, M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for LedgerView<'_, M> {}
+
+impl<M: LearningMap> LedgerView<'_, M> {
+    /// The visits the vehicle knows of at `cell`, and its certainty there.
+    #[inline]
+    fn known(&self, cell: usize) -> (usize, f64) {
+        let cols = self.prior.geometry().cols;
+        let (row, col) = (cell / cols, cell % cols);
+        if let Some((theta, k)) = self.own.window.certainty(self.index, row, col) {
+            return (k as usize, theta);
+        }
+        let (id, gossip) = (self.id, self.gossip);
+        let k = self.index.count(cell as u32, |b| gossip.has_heard(id, b))
+            + self
+                .own
+                .unsent
+                .iter()
+                .filter(|&&c| c as usize == cell)
+                .count();
+        (k, self.prior.certainty_after(cell, k))
+    }
+
+    /// The whole map, row-major, a tile at a time.
+    fn whole(self) -> Vec<f64> {
+        let g = self.prior.geometry();
+        let mut out = vec![0.0; g.len()];
+        let mut counts = Vec::new();
+        let (id, gossip) = (self.id, self.gossip);
+        for t in 0..self.index.nx * self.index.ny {
+            let (r0, c0, rows, cols) = self.index.tile_rect(t);
+            if let Some(v) = self.own.window.tile_values(t, self.index.nx) {
+                for r in 0..rows {
+                    let at = (r0 + r) * g.cols + c0;
+                    out[at..at + cols].copy_from_slice(&v[r * cols..(r + 1) * cols]);
+                }
+                continue;
+            }
+            counts.clear();
+            counts.resize(rows * cols, 0u32);
+            self.index
+                .count_tile(t, |b| gossip.has_heard(id, b), &mut counts);
+            for &c in &self.own.unsent {
+                let (r, col) = (c as usize / g.cols, c as usize % g.cols);
+                if (r0..r0 + rows).contains(&r) && (c0..c0 + cols).contains(&col) {
+                    counts[(r - r0) * cols + col - c0] += 1;
+                }
+            }
+            for (j, &k) in counts.iter().enumerate() {
+                let cell = (r0 + j / cols) * g.cols + c0 + j % cols;
+                out[cell] = self.prior.certainty_after(cell, k as usize);
+            }
+        }
+        out
+    }
+}
+
 impl<M: LearningMap> KnownMap<'_, M> {
     /// The whole map, row-major.
     pub fn to_vec(&self) -> Vec<f64> {
+        if let KnownMap::Ledger(l) = self {
+            return l.whole();
+        }
         (0..self.geometry().len())
             .map(|c| self.certainty(c))
             .collect()
@@ -518,6 +825,7 @@ impl<M: LearningMap> SearchMap for KnownMap<'_, M> {
     fn geometry(&self) -> &GridGeometry {
         match self {
             KnownMap::Dense(g) => g.geometry(),
+            KnownMap::Ledger(l) => l.prior.geometry(),
             KnownMap::Shared { base, .. } => base.geometry(),
         }
     }
@@ -526,6 +834,7 @@ impl<M: LearningMap> SearchMap for KnownMap<'_, M> {
     fn certainty(&self, cell: usize) -> f64 {
         match self {
             KnownMap::Dense(g) => g.certainty(cell),
+            KnownMap::Ledger(l) => l.known(cell).1,
             KnownMap::Shared { base, pending } => {
                 let cols = base.geometry().cols;
                 base.certainty_after(cell, pending.count(cell / cols, (cell % cols) as u32))
@@ -537,6 +846,7 @@ impl<M: LearningMap> SearchMap for KnownMap<'_, M> {
     fn visit_gain(&self, cell: usize) -> f64 {
         match self {
             KnownMap::Dense(g) => g.visit_gain(cell),
+            KnownMap::Ledger(l) => l.prior.gain_after(cell, l.known(cell).0),
             KnownMap::Shared { base, pending } => {
                 let cols = base.geometry().cols;
                 base.gain_after(cell, pending.count(cell / cols, (cell % cols) as u32))
@@ -547,6 +857,20 @@ impl<M: LearningMap> SearchMap for KnownMap<'_, M> {
     fn uncertainty_fixed(&self, region: &Spans) -> i64 {
         match self {
             KnownMap::Dense(g) => g.uncertainty_fixed(region),
+            KnownMap::Ledger(l) => {
+                let cols = l.prior.geometry().cols;
+                let mut s = 0;
+                for (r, a, b) in region.iter() {
+                    let (a, b) = (a as usize, b as usize);
+                    s += match l.own.window.row_sum(l.index, r, a, b) {
+                        Some(v) => v,
+                        None => (a..b)
+                            .map(|c| to_fixed(1.0 - l.known(r * cols + c).1))
+                            .sum(),
+                    };
+                }
+                s
+            }
             KnownMap::Shared { base, pending } => {
                 base.uncertainty_fixed(region) - pending.correction(*base, region)
             }
@@ -554,17 +878,17 @@ impl<M: LearningMap> SearchMap for KnownMap<'_, M> {
     }
 
     fn gain_sum(&self, region: &Spans) -> f64 {
-        match self {
-            KnownMap::Dense(g) => g.gain_sum(region),
-            KnownMap::Shared { base, .. } => {
-                match base.gain_from_uncertainty(self.uncertainty_sum(region)) {
-                    Some(g) => g,
-                    None => {
-                        let mut s = 0.0;
-                        region.for_each_cell(base.geometry().cols, |c| s += self.visit_gain(c));
-                        s
-                    }
-                }
+        let base = match self {
+            KnownMap::Dense(g) => return g.gain_sum(region),
+            KnownMap::Ledger(l) => l.prior,
+            KnownMap::Shared { base, .. } => *base,
+        };
+        match base.gain_from_uncertainty(self.uncertainty_sum(region)) {
+            Some(g) => g,
+            None => {
+                let mut s = 0.0;
+                region.for_each_cell(base.geometry().cols, |c| s += self.visit_gain(c));
+                s
             }
         }
     }

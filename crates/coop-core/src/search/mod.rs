@@ -9,6 +9,7 @@ pub mod comms;
 pub mod cost;
 pub mod coverage;
 mod frames;
+pub mod gossip;
 pub mod greedy;
 pub mod knowledge;
 pub mod observe;
@@ -23,6 +24,7 @@ pub mod targets;
 pub mod terms;
 pub mod vehicle;
 pub mod weights;
+pub mod window;
 
 pub use observe::{ActionError, Decider, Observation};
 pub use options::SearchOptions;

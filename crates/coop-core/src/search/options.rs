@@ -128,9 +128,23 @@ pub struct VehicleOptions {
     /// Sensor swath width W, region units (default: 8).
     #[serde(default = "d_swath")]
     pub swath: f64,
-    /// Start poses `[[x, y, heading_deg], ...]`, one per vehicle (required).
-    #[serde(deserialize_with = "crate::fixed::rows")]
+    /// Start poses `[[x, y, heading_deg], ...]`, one per vehicle (required
+    /// unless `layout` generates them).
+    #[serde(
+        default,
+        deserialize_with = "crate::fixed::rows",
+        skip_serializing_if = "Vec::is_empty"
+    )]
     pub start: Vec<[f64; 3]>,
+    /// Start poses generated instead of listed (`start` left out): `{ kind =
+    /// "line", from = [x, y], to = [x, y], heading_deg = 90 }` (evenly
+    /// along a segment), `{ kind = "grid", region = [x0, y0, x1, y1],
+    /// heading_deg = 90 }` (a lattice filling a rectangle) or `{ kind =
+    /// "random", polygon = [[x, y], ...] }` (uniform inside a polygon, and
+    /// the heading uniform unless `heading_deg` is given, drawn from the
+    /// seed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout: Option<StartLayout>,
     /// Seeded start variation: each start moves uniformly within this radius (default: 0).
     #[serde(default)]
     pub start_jitter: f64,
@@ -180,7 +194,136 @@ pub struct VehiclePrior {
     pub polygons: Vec<crate::map::PolygonOptions>,
 }
 
+/// Generated start poses (`vehicles.layout`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum StartLayout {
+    /// Evenly along the segment from `from` to `to`, ends included.
+    Line {
+        /// One end `[x, y]` (required).
+        #[serde(deserialize_with = "crate::fixed::array")]
+        from: [f64; 2],
+        /// The other end `[x, y]` (required).
+        #[serde(deserialize_with = "crate::fixed::array")]
+        to: [f64; 2],
+        /// Every vehicle's heading, degrees (required).
+        heading_deg: f64,
+    },
+    /// On the most nearly square lattice of at least `count` points filling
+    /// the rectangle (points at the centres of equal cells), row by row.
+    Grid {
+        /// The rectangle `[x0, y0, x1, y1]` (required).
+        #[serde(deserialize_with = "crate::fixed::array")]
+        region: [f64; 4],
+        /// Every vehicle's heading, degrees (required).
+        heading_deg: f64,
+    },
+    /// Uniformly inside a polygon, drawn from the seed.
+    Random {
+        /// The polygon's vertices `[[x, y], ...]`, at least 3 (required).
+        #[serde(deserialize_with = "crate::fixed::rows")]
+        polygon: Vec<[f64; 2]>,
+        /// Every vehicle's heading, degrees; omitted: uniform.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        heading_deg: Option<f64>,
+    },
+}
+
+impl StartLayout {
+    /// The `n` start poses `[x, y, heading_deg]`, drawn (for `random`)
+    /// from the run's `seed`; `None` where a random layout's polygon holds
+    /// no point after many draws (a degenerate polygon; checked before).
+    pub fn poses(&self, n: usize, seed: u64) -> Option<Vec<[f64; 3]>> {
+        match self {
+            StartLayout::Line {
+                from,
+                to,
+                heading_deg,
+            } => Some(
+                (0..n)
+                    .map(|i| {
+                        let t = if n > 1 {
+                            i as f64 / (n - 1) as f64
+                        } else {
+                            0.5
+                        };
+                        [
+                            from[0] + t * (to[0] - from[0]),
+                            from[1] + t * (to[1] - from[1]),
+                            *heading_deg,
+                        ]
+                    })
+                    .collect(),
+            ),
+            StartLayout::Grid {
+                region: [x0, y0, x1, y1],
+                heading_deg,
+            } => {
+                let (w, h) = (x1 - x0, y1 - y0);
+                // Columns in proportion to the sides, rows to hold the rest.
+                let cols =
+                    ((n as f64 * w / h.max(1e-12)).sqrt().round() as usize).clamp(1, n.max(1));
+                let rows = n.div_ceil(cols).max(1);
+                Some(
+                    (0..n)
+                        .map(|i| {
+                            let (c, r) = (i % cols, i / cols);
+                            [
+                                x0 + w * (c as f64 + 0.5) / cols as f64,
+                                y0 + h * (r as f64 + 0.5) / rows as f64,
+                                *heading_deg,
+                            ]
+                        })
+                        .collect(),
+                )
+            }
+            StartLayout::Random {
+                polygon,
+                heading_deg,
+            } => {
+                let poly: Vec<crate::geom::Vec2> = polygon
+                    .iter()
+                    .map(|p| crate::geom::Vec2::new(p[0], p[1]))
+                    .collect();
+                let (mut lo, mut hi) = (poly[0], poly[0]);
+                for p in &poly {
+                    lo = lo.inf(p);
+                    hi = hi.sup(p);
+                }
+                let mut out = Vec::with_capacity(n);
+                for i in 0..n {
+                    let mut rng = crate::rng::Stream::derive(seed, "layout", i as u64);
+                    let mut tries = 0;
+                    let p = loop {
+                        let p =
+                            crate::geom::Vec2::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y));
+                        if crate::geom::point_in_polygon(p, &poly) {
+                            break p;
+                        }
+                        tries += 1;
+                        if tries > 100_000 {
+                            return None;
+                        }
+                    };
+                    let h = heading_deg.unwrap_or_else(|| rng.range(-180.0, 180.0));
+                    out.push([p.x, p.y, h]);
+                }
+                Some(out)
+            }
+        }
+    }
+}
+
 impl VehicleOptions {
+    /// The start poses for the run with master `seed`: `start`, or those
+    /// `layout` generates (empty if the layout cannot place them).
+    pub fn starts(&self, seed: u64) -> Vec<[f64; 3]> {
+        match &self.layout {
+            Some(l) => l.poses(self.count as usize, seed).unwrap_or_default(),
+            None => self.start.clone(),
+        }
+    }
+
     /// Vehicle `i`'s speed.
     pub fn speed_of(&self, i: usize) -> f64 {
         self.speeds.as_ref().map_or(self.speed, |s| s[i])
@@ -256,6 +399,26 @@ pub struct CommsOptions {
     /// 950, region = [x0, y0, x1, y1] }]` (default: none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub blackouts: Vec<Blackout>,
+    /// Relaying: a vehicle forwards, with its next message, each map batch
+    /// it hears within this many hops of the vehicle that sensed it, so
+    /// information crosses a range-limited team in hops; 0 forwards
+    /// nothing (default: 0).
+    #[serde(default, skip_serializing_if = "is_zero_u32")]
+    pub relay: u32,
+    /// Periodic resynchronisation: every `resync` messages, a vehicle's
+    /// message also carries every map batch it learnt (sensed or heard)
+    /// since its previous resynchronisation, repairing what was lost; 0
+    /// never (default: 0).
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    pub resync: u64,
+}
+
+fn is_zero_u32(v: &u32) -> bool {
+    *v == 0
+}
+
+fn is_zero_u64(v: &u64) -> bool {
+    *v == 0
 }
 
 /// A communication blackout: a message sent at a step in `from..=to` is
@@ -301,6 +464,8 @@ impl Default for CommsOptions {
             range: None,
             loss: 0.0,
             blackouts: Vec::new(),
+            relay: 0,
+            resync: 0,
         }
     }
 }

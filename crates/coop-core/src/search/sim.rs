@@ -28,6 +28,7 @@ use crate::Control;
 
 use super::comms::Comms;
 use super::frames;
+use super::gossip::Gossip;
 use super::knowledge::{KnownMap, Slot, TeamKnowledge};
 use super::observe::{ActionError, Decider, Observation};
 use super::options::{SearchOptions, Strategy};
@@ -269,6 +270,15 @@ impl<M: LearningMap> SearchSim<M> {
         let prior_map = M::from_prior(geometry.clone(), theta0.clone(), &o.map);
         stop()?;
         let team = prior_map.clone();
+        let use_shared = knowledge == Knowledge::Auto
+            && shared_knowledge_applies(o)
+            && prior_map.visits_commute();
+        let use_ledger = !use_shared
+            && knowledge != Knowledge::Dense
+            && v.priors.is_empty()
+            && prior_map.visits_commute();
+        // The ledger reads the prior without planning sums.
+        let ledger_prior = use_ledger.then(|| prior_map.clone());
         let c = &o.comms;
         let reads_map = driven || var.strategy.reads_map();
         let planning = if reads_map {
@@ -277,9 +287,6 @@ impl<M: LearningMap> SearchSim<M> {
             prior_map
         };
         stop()?;
-        let use_shared = knowledge == Knowledge::Auto
-            && shared_knowledge_applies(o)
-            && planning.visits_commute();
         let knowledge = if use_shared {
             TeamKnowledge::shared(
                 n,
@@ -287,8 +294,18 @@ impl<M: LearningMap> SearchSim<M> {
                 PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
                 c.delay,
             )
+        } else if let Some(prior) = ledger_prior {
+            let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
+            TeamKnowledge::ledger(
+                n,
+                prior,
+                Gossip::new(n, comms, c),
+                reads_map.then(|| map_reach(o, &specs)),
+                o.rivaling.max_distance,
+            )
         } else {
             let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
+            let comms = Gossip::new(n, comms, c);
             if v.priors.is_empty() {
                 TeamKnowledge::dense(n, planning, comms)
             } else {
@@ -315,9 +332,10 @@ impl<M: LearningMap> SearchSim<M> {
                 TeamKnowledge::dense_each(maps, comms)
             }
         };
+        let starts = v.starts(seed);
         let vehicles = (0..n)
             .map(|i| {
-                let s = v.start[i];
+                let s = starts[i];
                 let mut jitter = Stream::derive(seed, "start", i as u64);
                 let (dx, dy) = jitter.in_disc(v.start_jitter);
                 let dh = if v.heading_jitter_deg > 0.0 {
@@ -494,6 +512,9 @@ impl<M: LearningMap> SearchSim<M> {
     fn begin(&mut self) {
         if !self.begun {
             self.knowledge.deliver(self.step);
+            let positions: Vec<Vec2> = self.vehicles.iter().map(|v| v.origin().pos).collect();
+            self.knowledge
+                .prepare(&positions, self.vehicles.len() >= PARALLEL_FROM);
             if let Some(t) = &mut self.objects {
                 t.deliver(self.step);
             }
@@ -831,6 +852,24 @@ impl<M: LearningMap> SearchSim<M> {
     pub fn message_counts(&self) -> (u64, u64) {
         self.knowledge.message_counts()
     }
+
+    /// Cell visits sensed so far, by every vehicle.
+    pub fn visits(&self) -> u64 {
+        self.visits
+    }
+
+    /// Bytes the vehicles have transmitted so far (`bytes_sent` is this per
+    /// vehicle-step).
+    pub fn bytes_sent(&self) -> u64 {
+        self.knowledge.bytes_sent()
+    }
+
+    /// How the team's knowledge is held: `"shared"` (one map, an ideal
+    /// channel), `"ledger"` (the batches each vehicle heard, materialised
+    /// around it) or `"dense"` (a map per vehicle).
+    pub fn knowledge_representation(&self) -> &'static str {
+        self.knowledge.representation()
+    }
 }
 
 /// Whether vehicle `i` still moves: it flies (`flying[i]`) and has not
@@ -851,7 +890,34 @@ pub fn shared_knowledge_applies(o: &SearchOptions) -> bool {
         && c.range.is_none()
         && c.delay_jitter == 0
         && c.blackouts.is_empty()
+        && c.relay == 0
+        && c.resync == 0
         && o.map.decay == 0.0
+}
+
+/// How a run of `o` holds the team's knowledge (`Knowledge::Auto`): one
+/// shared map where [`shared_knowledge_applies`]; otherwise the ledger
+/// where visits commute (a grid map without decay) and every vehicle has
+/// the same prior; otherwise a dense map per vehicle.
+pub fn knowledge_for(o: &SearchOptions) -> &'static str {
+    if shared_knowledge_applies(o) {
+        "shared"
+    } else if o.map.kind == MapKind::Grid && o.map.decay == 0.0 && o.vehicles.priors.is_empty() {
+        "ledger"
+    } else {
+        "dense"
+    }
+}
+
+/// How far around a vehicle, in cells, its decisions read its map: the
+/// planner's look-ahead of q + 1 moves, then the S2 triangle ahead and a
+/// swath, with two cells to spare. The ledger materialises each vehicle's
+/// map this far (`super::window`); a read beyond is exact too, only slower.
+fn map_reach(o: &SearchOptions, specs: &[Spec]) -> f64 {
+    let step = specs.iter().map(|s| s.kin.step).fold(0.0, f64::max);
+    let swath = specs.iter().map(|s| s.swath).fold(0.0, f64::max);
+    let q = f64::from(o.planner.lookahead) + 1.0;
+    (q * step + o.planner.ahead_length + swath) / o.region.cell_size + 2.0
 }
 
 /// How vehicles store what they know.
@@ -872,8 +938,8 @@ fn decide_and_sense<M: LearningMap>(
     mut slot: Slot<'_, M>,
     targets: Option<&super::targets::VehicleTargets>,
 ) {
-    slot.refresh();
     let origin = v.origin();
+    slot.refresh(origin.pos);
     let spec = p.spec(v.id);
     let kin = &spec.kin;
     kin.candidates(origin, &mut v.cands);
@@ -1114,6 +1180,11 @@ fn run_on<M: LearningMap>(
     let (sent, dropped) = sim.message_counts();
     final_metrics.insert("messages_sent".into(), json!(sent));
     final_metrics.insert("messages_dropped".into(), json!(dropped));
+    let vehicle_steps = (n as f64 * sim.step as f64).max(1.0);
+    final_metrics.insert(
+        "bytes_sent".into(),
+        json!(sim.knowledge.bytes_sent() as f64 / vehicle_steps),
+    );
     let mut traj = vec![0.0; n * len * 2];
     let mut headings = vec![0.0; n * len];
     for (at, p) in poses.iter().enumerate() {

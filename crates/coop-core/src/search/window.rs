@@ -1,0 +1,558 @@
+//! The pieces of the *ledger* representation of the team's knowledge
+//! (`super::knowledge`): where visits commute (a grid map without decay),
+//! a vehicle's certainty of a cell is the prior's after as many visits as
+//! it has heard of there, so its map is fixed by the batches it has heard
+//! ([`super::gossip`]) and its own unsent visits. Nobody keeps it whole:
+//!
+//! - [`TileIndex`] lists, per tile of [`TILE`] x [`TILE`] cells, the
+//!   batches with visits in it (and each batch's cells sorted by tile), so a
+//!   vehicle's count of a cell, or of a whole tile, is found from the
+//!   batches it heard;
+//! - each vehicle keeps a [`Window`]: its map, materialised, over the tiles
+//!   its decisions can read (around its position, as far as the planner's
+//!   regions reach), with exact per-row prefix sums of the fixed-point
+//!   uncertainty ([`crate::map::FIXED_BITS`]), kept up to date as it senses
+//!   and hears.
+//!
+//! Memory is the batches (every visit once), one bit per batch per vehicle,
+//! and a few tiles per vehicle: not one map per vehicle.
+
+use crate::map::{to_fixed, GridGeometry, LearningMap};
+
+/// Side of a tile, cells.
+pub const TILE: usize = 32;
+const SHIFT: usize = 5;
+
+/// The batches with visits in each tile.
+#[derive(Clone, Debug)]
+pub struct TileIndex {
+    cols: usize,
+    rows: usize,
+    /// Tiles along x and along y.
+    pub nx: usize,
+    /// Tiles along y.
+    pub ny: usize,
+    /// Per tile: (batch, start, end) into that batch's `sorted` cells.
+    per_tile: Vec<Vec<(u32, u32, u32)>>,
+    /// Per batch: its cells sorted by (tile, cell).
+    sorted: Vec<Vec<u32>>,
+    /// Per batch: the box of its cells, (row0, row1, col0, col1), ends exclusive.
+    boxes: Vec<(u32, u32, u32, u32)>,
+}
+
+impl TileIndex {
+    /// An empty index over `g`.
+    pub fn new(g: &GridGeometry) -> Self {
+        let (nx, ny) = (g.cols.div_ceil(TILE), g.rows.div_ceil(TILE));
+        Self {
+            cols: g.cols,
+            rows: g.rows,
+            nx,
+            ny,
+            per_tile: vec![Vec::new(); nx * ny],
+            sorted: Vec::new(),
+            boxes: Vec::new(),
+        }
+    }
+
+    /// The tile of `cell`.
+    #[inline]
+    pub fn tile_of(&self, cell: u32) -> usize {
+        let (r, c) = (cell as usize / self.cols, cell as usize % self.cols);
+        (r >> SHIFT) * self.nx + (c >> SHIFT)
+    }
+
+    /// Adds batch `id` (ids come in order) with `cells`.
+    pub fn add(&mut self, id: u32, cells: &[u32]) {
+        debug_assert_eq!(id as usize, self.sorted.len());
+        let mut s: Vec<(u32, u32)> = cells.iter().map(|&c| (self.tile_of(c) as u32, c)).collect();
+        s.sort_unstable();
+        let mut bx = (u32::MAX, 0, u32::MAX, 0);
+        for &(_, c) in &s {
+            let (r, col) = (
+                (c as usize / self.cols) as u32,
+                (c as usize % self.cols) as u32,
+            );
+            bx = (
+                bx.0.min(r),
+                bx.1.max(r + 1),
+                bx.2.min(col),
+                bx.3.max(col + 1),
+            );
+        }
+        let mut start = 0;
+        while start < s.len() {
+            let t = s[start].0;
+            let end = start + s[start..].iter().take_while(|e| e.0 == t).count();
+            self.per_tile[t as usize].push((id, start as u32, end as u32));
+            start = end;
+        }
+        self.sorted.push(s.into_iter().map(|e| e.1).collect());
+        self.boxes.push(bx);
+    }
+
+    /// Batch `id`'s box: rows `.0..1`, columns `.2..3`.
+    #[inline]
+    pub fn box_of(&self, id: u32) -> (u32, u32, u32, u32) {
+        self.boxes[id as usize]
+    }
+
+    /// How many visits to `cell` are in the batches `heard` accepts.
+    pub fn count(&self, cell: u32, heard: impl Fn(u32) -> bool) -> usize {
+        let t = self.tile_of(cell);
+        let mut k = 0;
+        for &(b, s, e) in &self.per_tile[t] {
+            if heard(b) {
+                let cells = &self.sorted[b as usize][s as usize..e as usize];
+                k += cells.iter().filter(|&&c| c == cell).count();
+            }
+        }
+        k
+    }
+
+    /// Adds one to `counts` (the tile's cells, row-major within the tile)
+    /// for each visit in tile `t` of a batch `heard` accepts.
+    pub fn count_tile(&self, t: usize, heard: impl Fn(u32) -> bool, counts: &mut [u32]) {
+        let (r0, c0) = ((t / self.nx) * TILE, (t % self.nx) * TILE);
+        let w = TILE.min(self.cols - c0);
+        for &(b, s, e) in &self.per_tile[t] {
+            if heard(b) {
+                for &c in &self.sorted[b as usize][s as usize..e as usize] {
+                    let (r, col) = (c as usize / self.cols, c as usize % self.cols);
+                    counts[(r - r0) * w + (col - c0)] += 1;
+                }
+            }
+        }
+    }
+
+    /// Tile `t`'s first row and column and its size (edge tiles are smaller).
+    pub fn tile_rect(&self, t: usize) -> (usize, usize, usize, usize) {
+        let (r0, c0) = ((t / self.nx) * TILE, (t % self.nx) * TILE);
+        (r0, c0, TILE.min(self.rows - r0), TILE.min(self.cols - c0))
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.per_tile
+            .iter()
+            .map(|v| 24 + 12 * v.capacity())
+            .sum::<usize>()
+            + self
+                .sorted
+                .iter()
+                .map(|v| 40 + 4 * v.capacity())
+                .sum::<usize>()
+    }
+}
+
+/// One tile of a vehicle's map, materialised.
+#[derive(Clone, Debug)]
+pub struct LocalTile {
+    tile: usize,
+    r0: usize,
+    c0: usize,
+    cols: usize,
+    /// Visits heard of, per cell.
+    count: Vec<u32>,
+    /// Certainty, per cell.
+    theta: Vec<f64>,
+    /// Per row: rows x (cols + 1) prefix sums of the fixed-point uncertainty.
+    within: Vec<i64>,
+    /// One bit per row whose prefix sums are stale.
+    stale: u64,
+}
+
+impl LocalTile {
+    /// The fixed-point uncertainty of columns `a..b` (tile-local) of row `r`.
+    #[inline]
+    fn row_sum(&self, r: usize, a: usize, b: usize) -> i64 {
+        if self.stale & (1 << r) == 0 {
+            let w = &self.within[r * (self.cols + 1)..];
+            w[b] - w[a]
+        } else {
+            self.theta[r * self.cols + a..r * self.cols + b]
+                .iter()
+                .map(|&t| to_fixed(1.0 - t))
+                .sum()
+        }
+    }
+
+    fn rebuild_row(&mut self, r: usize) {
+        let (t, w) = (
+            &self.theta[r * self.cols..(r + 1) * self.cols],
+            &mut self.within[r * (self.cols + 1)..(r + 1) * (self.cols + 1)],
+        );
+        let mut acc = 0;
+        w[0] = 0;
+        for (wj, &th) in w[1..].iter_mut().zip(t) {
+            acc += to_fixed(1.0 - th);
+            *wj = acc;
+        }
+    }
+
+    fn refresh(&mut self) {
+        while self.stale != 0 {
+            let r = self.stale.trailing_zeros() as usize;
+            self.rebuild_row(r);
+            self.stale &= self.stale - 1;
+        }
+    }
+
+    /// One more visit to the tile-local cell (`r`, `c`) of global `cell`.
+    #[inline]
+    fn visit<M: LearningMap>(&mut self, prior: &M, cell: usize, r: usize, c: usize) {
+        let j = r * self.cols + c;
+        self.count[j] += 1;
+        self.theta[j] = prior.certainty_after(cell, self.count[j] as usize);
+        self.stale |= 1 << r;
+    }
+}
+
+/// A vehicle's map materialised over the tiles around it: at most `w` x
+/// `w` tiles, tile (tx, ty) in slot (ty mod w, tx mod w), so a square of
+/// `w` tiles a side never puts two tiles in one slot.
+#[derive(Clone, Debug, Default)]
+pub struct Window {
+    w: usize,
+    /// Reach around the position, cells.
+    reach: f64,
+    slots: Vec<Option<Box<LocalTile>>>,
+    /// The tiles meeting the square around the last position: tile columns
+    /// and rows, ends exclusive.
+    span: (usize, usize, usize, usize),
+}
+
+impl Window {
+    /// A window that holds nothing: every read takes the slow path (for a
+    /// vehicle whose strategy does not read its map).
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// A window reaching `reach` cells around the vehicle.
+    pub fn new(reach: f64) -> Self {
+        let w = (2.0 * reach / TILE as f64).ceil() as usize + 1;
+        Self {
+            w,
+            reach,
+            slots: vec![None; w * w],
+            span: (0, 0, 0, 0),
+        }
+    }
+
+    /// Tile `t`'s slot (the window must hold slots).
+    #[inline]
+    fn slot(&self, t: usize, nx: usize) -> usize {
+        let (tx, ty) = (t % nx, t / nx);
+        (ty % self.w) * self.w + tx % self.w
+    }
+
+    /// The materialised tile `t`, if the window holds it.
+    #[inline]
+    fn get(&self, t: usize, nx: usize) -> Option<&LocalTile> {
+        if self.w == 0 {
+            return None;
+        }
+        match &self.slots[self.slot(t, nx)] {
+            Some(lt) if lt.tile == t => Some(lt),
+            _ => None,
+        }
+    }
+
+    /// Materialises the tiles meeting the square of the reach around
+    /// (`row`, `col`) (in cells) that the window does not hold, counting
+    /// the batches `heard` accepts and the `unsent` cells, and brings every
+    /// held tile's prefix sums up to date.
+    #[allow(clippy::too_many_arguments)]
+    pub fn ensure<M: LearningMap>(
+        &mut self,
+        at_row: f64,
+        at_col: f64,
+        prior: &M,
+        index: &TileIndex,
+        heard: impl Fn(u32) -> bool + Copy,
+        unsent: &[u32],
+    ) {
+        if self.w == 0 {
+            return;
+        }
+        let axis = |v: f64, n: usize| {
+            let lo = ((v - self.reach).floor().max(0.0) as usize).min(n.saturating_sub(1));
+            let hi = ((v + self.reach).floor().max(0.0) as usize).min(n.saturating_sub(1));
+            (lo >> SHIFT, (hi >> SHIFT) + 1)
+        };
+        let (tx0, tx1) = axis(at_col, index.cols);
+        let (ty0, ty1) = axis(at_row, index.rows);
+        self.span = (tx0, tx1, ty0, ty1);
+        debug_assert!(tx1 - tx0 <= self.w && ty1 - ty0 <= self.w);
+        // Tiles left outside the square are dropped (their memory kept for
+        // the next tile), so every held tile is inside it.
+        for lt in self.slots.iter_mut().flatten() {
+            let (tx, ty) = (lt.tile % index.nx, lt.tile / index.nx);
+            if !(tx0..tx1).contains(&tx) || !(ty0..ty1).contains(&ty) {
+                lt.tile = usize::MAX;
+            }
+        }
+        for ty in ty0..ty1 {
+            for tx in tx0..tx1 {
+                let t = ty * index.nx + tx;
+                let s = self.slot(t, index.nx);
+                let held = matches!(&self.slots[s], Some(lt) if lt.tile == t);
+                if !held {
+                    let spare = self.slots[s].take();
+                    self.slots[s] = Some(materialise(t, spare, prior, index, heard, unsent));
+                }
+            }
+        }
+        for lt in self.slots.iter_mut().flatten() {
+            lt.refresh();
+        }
+    }
+}
+
+fn materialise<M: LearningMap>(
+    t: usize,
+    spare: Option<Box<LocalTile>>,
+    prior: &M,
+    index: &TileIndex,
+    heard: impl Fn(u32) -> bool,
+    unsent: &[u32],
+) -> Box<LocalTile> {
+    let (r0, c0, rows, cols) = index.tile_rect(t);
+    let mut lt = spare.unwrap_or_else(|| {
+        Box::new(LocalTile {
+            tile: t,
+            r0,
+            c0,
+            cols,
+            count: Vec::new(),
+            theta: Vec::new(),
+            within: Vec::new(),
+            stale: 0,
+        })
+    });
+    *lt = LocalTile {
+        tile: t,
+        r0,
+        c0,
+        cols,
+        count: std::mem::take(&mut lt.count),
+        theta: std::mem::take(&mut lt.theta),
+        within: std::mem::take(&mut lt.within),
+        stale: 0,
+    };
+    lt.count.clear();
+    lt.count.resize(rows * cols, 0);
+    index.count_tile(t, heard, &mut lt.count);
+    let gcols = index.cols;
+    for &c in unsent {
+        let (r, col) = (c as usize / gcols, c as usize % gcols);
+        if (r0..r0 + rows).contains(&r) && (c0..c0 + cols).contains(&col) {
+            lt.count[(r - r0) * cols + (col - c0)] += 1;
+        }
+    }
+    lt.theta.clear();
+    let values = prior.values();
+    for r in 0..rows {
+        let at = (r0 + r) * gcols + c0;
+        lt.theta.extend_from_slice(&values[at..at + cols]);
+    }
+    for (j, &k) in lt.count.iter().enumerate() {
+        if k > 0 {
+            let cell = (r0 + j / cols) * gcols + c0 + j % cols;
+            lt.theta[j] = prior.certainty_after(cell, k as usize);
+        }
+    }
+    lt.within.clear();
+    lt.within.resize(rows * (cols + 1), 0);
+    for r in 0..rows {
+        lt.rebuild_row(r);
+    }
+    lt
+}
+
+impl Window {
+    /// One more visit to each cell of `cells` the window holds.
+    pub fn visit_cells<M: LearningMap>(&mut self, prior: &M, index: &TileIndex, cells: &[u32]) {
+        if self.w == 0 {
+            return;
+        }
+        let gcols = index.cols;
+        for &c in cells {
+            let t = index.tile_of(c);
+            let s = self.slot(t, index.nx);
+            if let Some(lt) = &mut self.slots[s] {
+                if lt.tile == t {
+                    let (r, col) = (c as usize / gcols, c as usize % gcols);
+                    lt.visit(prior, c as usize, r - lt.r0, col - lt.c0);
+                }
+            }
+        }
+    }
+
+    /// Whether the box (rows `r0..r1`, columns `c0..c1`) meets the tiles
+    /// the window covers.
+    #[inline]
+    pub fn meets(&self, (r0, r1, c0, c1): (u32, u32, u32, u32)) -> bool {
+        let (tx0, tx1, ty0, ty1) = self.span;
+        let inside = |lo: u32, hi: u32, t0: usize, t1: usize| {
+            (lo as usize >> SHIFT) < t1 && ((hi as usize - 1) >> SHIFT) >= t0
+        };
+        self.w > 0 && r0 < r1 && c0 < c1 && inside(r0, r1, ty0, ty1) && inside(c0, c1, tx0, tx1)
+    }
+
+    /// The certainty of `cell` (at `row`, `col`) if the window holds it.
+    #[inline]
+    pub fn certainty(&self, index: &TileIndex, row: usize, col: usize) -> Option<(f64, u32)> {
+        let t = (row >> SHIFT) * index.nx + (col >> SHIFT);
+        self.get(t, index.nx).map(|lt| {
+            let j = (row - lt.r0) * lt.cols + col - lt.c0;
+            (lt.theta[j], lt.count[j])
+        })
+    }
+
+    /// The fixed-point uncertainty of columns `a..b` of `row`, where the
+    /// window holds every tile they cross.
+    #[inline]
+    pub fn row_sum(&self, index: &TileIndex, row: usize, a: usize, b: usize) -> Option<i64> {
+        let mut s = 0;
+        let mut col = a;
+        let base = (row >> SHIFT) * index.nx;
+        while col < b {
+            let tx = col >> SHIFT;
+            let lt = self.get(base + tx, index.nx)?;
+            let end = b.min(lt.c0 + lt.cols);
+            s += lt.row_sum(row - lt.r0, col - lt.c0, end - lt.c0);
+            col = end;
+        }
+        Some(s)
+    }
+
+    /// The whole tile `t` of the vehicle's map, if the window holds it.
+    pub fn tile_values(&self, t: usize, nx: usize) -> Option<&[f64]> {
+        self.get(t, nx).map(|lt| &lt.theta[..])
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        8 * self.slots.len()
+            + self
+                .slots
+                .iter()
+                .flatten()
+                .map(|lt| {
+                    4 * lt.count.capacity() + 8 * (lt.theta.capacity() + lt.within.capacity())
+                })
+                .sum::<usize>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::{Grid, SearchMap};
+    use crate::rng::Stream;
+
+    /// A window's values and row sums against a dense map of the same
+    /// visits, over edge tiles and tile boundaries, as batches are heard,
+    /// cells sensed and the window moves.
+    #[test]
+    fn a_window_holds_exactly_the_dense_map_of_what_was_heard() {
+        let g = GridGeometry::new(100.0, 70.0, 1.0);
+        let mut rng = Stream::derive(9, "window", 0);
+        for lambda in [0.5, 0.3] {
+            let theta: Vec<f64> = (0..g.len()).map(|_| rng.range(0.0, 1.0)).collect();
+            let prior = Grid::new(g.clone(), theta.clone(), lambda, 0.0);
+            let mut dense = Grid::new(g.clone(), theta, lambda, 0.0);
+            let mut index = TileIndex::new(&g);
+            let mut heard = Vec::new();
+            let mut unsent = Vec::new();
+            let mut w = Window::new(20.0);
+            let mut at = (35.0, 40.0);
+            for round in 0..30u32 {
+                // A batch of 60 visits around a random point; every other
+                // one heard.
+                let (r0, c0) = (rng.range(0.0, 70.0), rng.range(0.0, 100.0));
+                let cells: Vec<u32> = (0..60)
+                    .map(|_| {
+                        let r = (r0 + rng.range(-6.0, 6.0)).clamp(0.0, 69.0) as usize;
+                        let c = (c0 + rng.range(-6.0, 6.0)).clamp(0.0, 99.0) as usize;
+                        (r * g.cols + c) as u32
+                    })
+                    .collect();
+                index.add(round, &cells);
+                let hear = round % 2 == 0;
+                heard.push(hear);
+                if hear {
+                    for &c in &cells {
+                        dense.visit(c as usize);
+                    }
+                    if w.meets(index.box_of(round)) {
+                        w.visit_cells(&prior, &index, &cells);
+                    }
+                }
+                // Own sensing near the window's centre.
+                let own: Vec<u32> = (0..10)
+                    .map(|_| {
+                        let r = (at.0 + rng.range(-3.0, 3.0)) as usize;
+                        let c = (at.1 + rng.range(-3.0, 3.0)) as usize;
+                        (r * g.cols + c) as u32
+                    })
+                    .collect();
+                for &c in &own {
+                    dense.visit(c as usize);
+                }
+                w.visit_cells(&prior, &index, &own);
+                unsent.extend_from_slice(&own);
+                if round % 5 == 4 {
+                    at = (rng.range(5.0, 65.0), rng.range(5.0, 95.0));
+                }
+                let h = heard.clone();
+                w.ensure(at.0, at.1, &prior, &index, |b| h[b as usize], &unsent);
+                let mut held = 0;
+                for r in 0..g.rows {
+                    for c in 0..g.cols {
+                        if let Some((v, _)) = w.certainty(&index, r, c) {
+                            assert_eq!(v, dense.certainty(r * g.cols + c), "({r}, {c})");
+                            held += 1;
+                        }
+                    }
+                    for (a, b) in [(0, g.cols), (3, 40), (31, 33), (60, 97)] {
+                        if let Some(s) = w.row_sum(&index, r, a, b) {
+                            let want: i64 = (a..b)
+                                .map(|c| to_fixed(1.0 - dense.certainty(r * g.cols + c)))
+                                .sum();
+                            assert_eq!(s, want, "row {r}, {a}..{b}");
+                        }
+                    }
+                }
+                assert!(held >= 1024, "at least a tile: {held}");
+                // Every cell within the reach is held.
+                let (r0, r1) = (
+                    (at.0 - 20.0).max(0.0) as usize,
+                    ((at.0 + 20.0) as usize).min(69),
+                );
+                let (c0, c1) = (
+                    (at.1 - 20.0).max(0.0) as usize,
+                    ((at.1 + 20.0) as usize).min(99),
+                );
+                for r in r0..=r1 {
+                    for c in c0..=c1 {
+                        assert!(
+                            w.certainty(&index, r, c).is_some(),
+                            "({r}, {c}) near {at:?}"
+                        );
+                    }
+                }
+                for cell in (0..g.len() as u32).step_by(37) {
+                    let k = index.count(cell, |b| h[b as usize])
+                        + unsent.iter().filter(|&&c| c == cell).count();
+                    assert_eq!(
+                        prior.certainty_after(cell as usize, k),
+                        dense.certainty(cell as usize)
+                    );
+                }
+            }
+        }
+    }
+}

@@ -3,7 +3,11 @@
 //! 200^2, 1000^2 and 4000^2 cells, for the combinations whose per-vehicle
 //! maps fit in memory (each vehicle keeps its own map; see
 //! docs/performance.md). Throughput is in vehicle-steps.
-//! Run: `cargo bench -p coop-benches --bench scaling`.
+//! The `large_team` group steps `scenarios/large_team.toml` (500 vehicles,
+//! 4000^2, a lossy, delayed, ranged, relaying channel: the ledger) and 100
+//! vehicles on 1000^2 with and without loss 0.2.
+//! Run: `cargo bench -p coop-benches --bench scaling`
+//! (`-- large_team` for that group alone).
 
 use coop_core::search::SearchSim;
 use coop_core::Scenario;
@@ -64,5 +68,46 @@ fn scaling(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, scaling);
+fn large_team(c: &mut Criterion) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join("scenarios/large_team.toml")).expect("scenario");
+    let mut group = c.benchmark_group("large_team");
+    group.sample_size(10);
+    let Scenario::Search(o) = Scenario::load(&text, &[]).expect("large_team.toml loads") else {
+        unreachable!()
+    };
+    group.throughput(Throughput::Elements(500));
+    let mut sim = SearchSim::new(&o, "cooperative", 0);
+    group.bench_function("step_500_vehicles_4000x4000_lossy", |b| {
+        b.iter(|| sim.step())
+    });
+    // 100 vehicles on 1000^2: the ideal channel against loss 0.2.
+    let text = std::fs::read_to_string(root.join("scenarios/high_uncertainty_5.toml")).unwrap();
+    for loss in ["0.0", "0.2"] {
+        let set = [
+            ("vehicles.count", "100"),
+            ("vehicles.start", "[]"),
+            (
+                "vehicles.layout",
+                "{ kind = \"grid\", region = [0, 0, 1000, 1000], heading_deg = 90 }",
+            ),
+            ("region.width", "1000"),
+            ("region.height", "1000"),
+            ("map.polygons", "[]"),
+            ("comms.loss", loss),
+        ]
+        .map(|(k, v)| (k.to_owned(), v.to_owned()));
+        let Scenario::Search(o) = Scenario::load(&text, &set).expect("loads") else {
+            unreachable!()
+        };
+        group.throughput(Throughput::Elements(100));
+        let mut sim = SearchSim::new(&o, "cooperative", 0);
+        group.bench_function(format!("step_100_vehicles_1000x1000_loss_{loss}"), |b| {
+            b.iter(|| sim.step())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, scaling, large_team);
 criterion_main!(benches);

@@ -19,7 +19,6 @@ use pyo3::gc::PyVisit;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use pyo3::PyTraverseError;
-use serde_json::json;
 
 use crate::conv;
 use crate::errors::{coop_error, run_error, run_failure, scenario_problem};
@@ -515,13 +514,7 @@ impl PySimulation {
     /// The metrics at the current step, as `coop run` reports them.
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         match &*self.lock() {
-            Sim::Search(s) => {
-                let mut m = s.metrics();
-                let (sent, dropped) = s.message_counts();
-                m.insert("messages_sent".into(), json!(sent));
-                m.insert("messages_dropped".into(), json!(dropped));
-                conv::metrics_to_py(py, &m)
-            }
+            Sim::Search(s) => conv::metrics_to_py(py, &s.final_metrics()),
             Sim::Swarm(s) => {
                 conv::metrics_to_py(py, &coop_core::swarm::final_metrics(&s.sim, &s.tracker))
             }

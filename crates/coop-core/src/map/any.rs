@@ -87,6 +87,10 @@ impl LearningMap for AnyMap {
         each!(self, m => m.certainty_after(cell, visits))
     }
     #[inline]
+    fn certainty_after_next(&self, cell: usize, certainty: f64, visits: usize) -> f64 {
+        each!(self, m => m.certainty_after_next(cell, certainty, visits))
+    }
+    #[inline]
     fn gain_after(&self, cell: usize, visits: usize) -> f64 {
         each!(self, m => m.gain_after(cell, visits))
     }

@@ -445,6 +445,12 @@ impl LearningMap for Grid {
     }
 
     #[inline]
+    fn certainty_after_next(&self, _cell: usize, certainty: f64, _visits: usize) -> f64 {
+        // learned_times applies learned once per visit: one more is one more.
+        self.learned(certainty)
+    }
+
+    #[inline]
     fn gain_after(&self, cell: usize, visits: usize) -> f64 {
         self.gain_at(self.certainty_after(cell, visits))
     }
@@ -520,6 +526,21 @@ mod tests {
         let gain = m.visit_gain(0);
         m.visit(0);
         assert!((m.certainty(0) - before - gain).abs() < 1e-15);
+    }
+
+    #[test]
+    fn one_more_visit_in_one_step_has_the_bits_of_all_of_them() {
+        let g = GridGeometry::new(4.0, 1.0, 1.0);
+        for lambda in [0.5, 0.37, 0.01, 1.0] {
+            let m = Grid::new(g.clone(), vec![0.0, 0.3, 0.77, 1.0], lambda, 0.0);
+            for cell in 0..4 {
+                let mut c = m.certainty(cell);
+                for k in 0..80 {
+                    c = m.certainty_after_next(cell, c, k);
+                    assert_eq!(c.to_bits(), m.certainty_after(cell, k + 1).to_bits());
+                }
+            }
+        }
     }
 
     #[test]

@@ -118,6 +118,15 @@ pub trait LearningMap: SearchMap + Clone + Send + Sync + std::fmt::Debug {
     /// The certainty `cell` would have after `visits` more visits, with the
     /// same bits as applying them.
     fn certainty_after(&self, cell: usize, visits: usize) -> f64;
+    /// The certainty of `cell` after one more visit, where `certainty` is
+    /// its certainty after `visits` more ([`LearningMap::certainty_after`]):
+    /// the same bits as `certainty_after(cell, visits + 1)`, which is what
+    /// it computes unless a kind can do it in one step (for [`Grid`], one
+    /// learning update).
+    fn certainty_after_next(&self, cell: usize, certainty: f64, visits: usize) -> f64 {
+        let _ = certainty;
+        self.certainty_after(cell, visits + 1)
+    }
     /// The gain one more visit would give `cell` after `visits` more.
     fn gain_after(&self, cell: usize, visits: usize) -> f64 {
         self.certainty_after(cell, visits + 1) - self.certainty_after(cell, visits)

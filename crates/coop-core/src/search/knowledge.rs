@@ -213,6 +213,8 @@ pub struct LedgerOwn {
     window: Window,
     /// The last plan point received from each other vehicle.
     known: Vec<Option<KnownPath>>,
+    /// The vehicles `known` holds a point of, in id order.
+    heard_from: Vec<u32>,
     /// Cells sensed since the last message, one entry per visit.
     unsent: Vec<u32>,
 }
@@ -250,10 +252,17 @@ impl<M: LearningMap> TeamKnowledge<M> {
 
     /// The ledger representation for `n` vehicles starting from `prior`
     /// (whose visits must commute), each materialising its map `reach`
-    /// cells around it, looking at known plan points within `radius`.
+    /// cells around it (`reach`: how far, and how far behind its heading),
+    /// looking at known plan points within `radius`.
     /// With `reach` `None` (a strategy that does not read the map) nothing
     /// is materialised.
-    pub fn ledger(n: usize, prior: M, gossip: Gossip, reach: Option<f64>, radius: f64) -> Self {
+    pub fn ledger(
+        n: usize,
+        prior: M,
+        gossip: Gossip,
+        reach: Option<(f64, f64)>,
+        radius: f64,
+    ) -> Self {
         debug_assert!(prior.visits_commute());
         let index = TileIndex::new(prior.geometry());
         TeamKnowledge::Ledger(Ledger {
@@ -262,8 +271,9 @@ impl<M: LearningMap> TeamKnowledge<M> {
             gossip,
             own: (0..n)
                 .map(|_| LedgerOwn {
-                    window: reach.map_or_else(Window::none, Window::new),
+                    window: reach.map_or_else(Window::none, |(r, b)| Window::new(r, b)),
                     known: vec![None; n],
+                    heard_from: Vec::new(),
                     unsent: Vec::new(),
                 })
                 .collect(),
@@ -322,21 +332,23 @@ impl<M: LearningMap> TeamKnowledge<M> {
             TeamKnowledge::Ledger(l) => {
                 let (own, index, prior) = (&mut l.own, &l.index, &l.prior);
                 l.gossip.deliver(now, |h| match h {
-                    Heard::Batch {
-                        receiver,
-                        id,
-                        batch,
-                    } => {
+                    Heard::Batch { receiver, id, .. } => {
                         let w = &mut own[receiver].window;
                         if w.meets(index.box_of(id)) {
-                            w.visit_cells(prior, index, &batch.cells);
+                            w.visit_batch(prior, index, id);
                         }
                     }
                     Heard::Path {
                         receiver,
                         sender,
                         path,
-                    } => own[receiver].known[sender] = Some(path),
+                    } => {
+                        let o = &mut own[receiver];
+                        if o.known[sender].replace(path).is_none() {
+                            let at = o.heard_from.partition_point(|&j| (j as usize) < sender);
+                            o.heard_from.insert(at, sender as u32);
+                        }
+                    }
                 });
             }
             TeamKnowledge::Dense(d) => {
@@ -361,18 +373,19 @@ impl<M: LearningMap> TeamKnowledge<M> {
     }
 
     /// Brings each vehicle's materialised map (the ledger's windows) to
-    /// the tiles around its position `positions[i]` (a no-op for the other
-    /// representations).
-    pub fn prepare(&mut self, positions: &[Vec2], parallel: bool) {
+    /// the tiles around its pose `poses[i]` (position and heading; a no-op
+    /// for the other representations).
+    pub fn prepare(&mut self, poses: &[(Vec2, f64)], parallel: bool) {
         use rayon::prelude::*;
         if let TeamKnowledge::Ledger(l) = self {
             let (prior, index, gossip) = (&l.prior, &l.index, &l.gossip);
             let cell = prior.geometry().cell;
             let f = |(i, o): (usize, &mut LedgerOwn)| {
-                let p = positions[i];
+                let (p, heading) = poses[i];
                 o.window.ensure(
                     p.y / cell,
                     p.x / cell,
+                    heading,
                     prior,
                     index,
                     |b| gossip.has_heard(i, b),
@@ -560,7 +573,7 @@ impl<M: LearningMap> TeamKnowledge<M> {
         out.clear();
         match self {
             TeamKnowledge::Shared(s) => near_known(&s.known, &s.index, id, at, near, out),
-            TeamKnowledge::Ledger(l) => within(&l.own[id].known, at, l.radius, out),
+            TeamKnowledge::Ledger(l) => within(&l.own[id], at, l.radius, out),
             TeamKnowledge::Dense(d) => out.extend(d.own[id].known.iter().filter_map(|k| *k)),
         }
     }
@@ -594,14 +607,19 @@ impl<M: LearningMap> TeamKnowledge<M> {
     }
 }
 
-/// The known plan points within `radius` of `at` (condition 1's test, so
-/// exactly those the rivaling force can count), in vehicle order.
-fn within(known: &[Option<KnownPath>], at: Vec2, radius: f64, out: &mut Vec<KnownPath>) {
-    out.extend(known.iter().filter_map(|k| *k).filter(|k| {
-        // Kept unless condition 1 rejects it for its distance.
-        let d = (k.point - at).norm();
-        d <= radius || d.is_nan()
-    }));
+/// The plan points `own` knows within `radius` of `at` (condition 1's
+/// test, so exactly those the rivaling force can count), in vehicle order.
+fn within(own: &LedgerOwn, at: Vec2, radius: f64, out: &mut Vec<KnownPath>) {
+    out.extend(
+        own.heard_from
+            .iter()
+            .filter_map(|&j| own.known[j as usize])
+            .filter(|k| {
+                // Kept unless condition 1 rejects it for its distance.
+                let d = (k.point - at).norm();
+                d <= radius || d.is_nan()
+            }),
+    );
 }
 
 /// The known plan points near `at` (all of them for a small team), in
@@ -649,8 +667,8 @@ pub struct LedgerSlot<'a, M> {
 
 impl<M: LearningMap> Slot<'_, M> {
     /// Brings the vehicle's own planning sums up to date, for a vehicle at
-    /// `at`.
-    pub fn refresh(&mut self, at: Vec2) {
+    /// `at` heading `heading`.
+    pub fn refresh(&mut self, at: Vec2, heading: f64) {
         match self {
             Slot::Dense(o) => o.map.refresh(),
             Slot::Ledger(l) => {
@@ -659,6 +677,7 @@ impl<M: LearningMap> Slot<'_, M> {
                 l.own.window.ensure(
                     at.y / cell,
                     at.x / cell,
+                    heading,
                     l.prior,
                     l.index,
                     |b| gossip.has_heard(id, b),
@@ -690,7 +709,7 @@ impl<M: LearningMap> Slot<'_, M> {
         out.clear();
         match self {
             Slot::Shared { known, index, .. } => near_known(known, index, id, at, near, out),
-            Slot::Ledger(l) => within(&l.own.known, at, l.radius, out),
+            Slot::Ledger(l) => within(l.own, at, l.radius, out),
             Slot::Dense(o) => out.extend(o.known.iter().filter_map(|k| *k)),
         }
     }
@@ -700,7 +719,7 @@ impl<M: LearningMap> Slot<'_, M> {
         match self {
             Slot::Shared { pending, .. } => pending.sense(footprint),
             Slot::Ledger(l) => {
-                l.own.window.visit_cells(l.prior, l.index, sensed);
+                l.own.window.visit_spans(l.prior, l.index, footprint);
                 l.own.unsent.extend_from_slice(sensed);
             }
             Slot::Dense(o) => {

@@ -512,9 +512,16 @@ impl<M: LearningMap> SearchSim<M> {
     fn begin(&mut self) {
         if !self.begun {
             self.knowledge.deliver(self.step);
-            let positions: Vec<Vec2> = self.vehicles.iter().map(|v| v.origin().pos).collect();
+            let poses: Vec<(Vec2, f64)> = self
+                .vehicles
+                .iter()
+                .map(|v| {
+                    let o = v.origin();
+                    (o.pos, o.heading)
+                })
+                .collect();
             self.knowledge
-                .prepare(&positions, self.vehicles.len() >= PARALLEL_FROM);
+                .prepare(&poses, self.vehicles.len() >= PARALLEL_FROM);
             if let Some(t) = &mut self.objects {
                 t.deliver(self.step);
             }
@@ -853,6 +860,22 @@ impl<M: LearningMap> SearchSim<M> {
         self.knowledge.message_counts()
     }
 
+    /// The metrics `coop run` reports at the end: [`SearchSim::metrics`]
+    /// and the channel's `messages_sent`, `messages_dropped` and
+    /// `bytes_sent` (bytes per vehicle-step).
+    pub fn final_metrics(&self) -> IndexMap<String, Value> {
+        let mut m = self.metrics();
+        let (sent, dropped) = self.message_counts();
+        m.insert("messages_sent".into(), json!(sent));
+        m.insert("messages_dropped".into(), json!(dropped));
+        let vehicle_steps = (self.vehicles.len() as f64 * self.step as f64).max(1.0);
+        m.insert(
+            "bytes_sent".into(),
+            json!(self.bytes_sent() as f64 / vehicle_steps),
+        );
+        m
+    }
+
     /// Cell visits sensed so far, by every vehicle.
     pub fn visits(&self) -> u64 {
         self.visits
@@ -909,15 +932,24 @@ pub fn knowledge_for(o: &SearchOptions) -> &'static str {
     }
 }
 
-/// How far around a vehicle, in cells, its decisions read its map: the
-/// planner's look-ahead of q + 1 moves, then the S2 triangle ahead and a
-/// swath, with two cells to spare. The ledger materialises each vehicle's
-/// map this far (`super::window`); a read beyond is exact too, only slower.
-fn map_reach(o: &SearchOptions, specs: &[Spec]) -> f64 {
+/// How far around a vehicle's plan origin, in cells, its decisions read
+/// its map, and how far behind it (against its heading): the planner's q
+/// moves of look-ahead, then the S2 triangle's far corners and half a
+/// swath, with two cells to spare; behind, half a swath and two cells (its
+/// moves turn at most q theta_m, under 90 degrees, so they only go ahead).
+/// The ledger materialises each vehicle's map this far (`super::window`);
+/// a read beyond is exact too, only slower.
+fn map_reach(o: &SearchOptions, specs: &[Spec]) -> (f64, f64) {
     let step = specs.iter().map(|s| s.kin.step).fold(0.0, f64::max);
     let swath = specs.iter().map(|s| s.swath).fold(0.0, f64::max);
-    let q = f64::from(o.planner.lookahead) + 1.0;
-    (q * step + o.planner.ahead_length + swath) / o.region.cell_size + 2.0
+    let q = f64::from(o.planner.lookahead);
+    let half = o.planner.ahead_half_angle_deg.to_radians();
+    let s2 = o.planner.ahead_length / half.cos().max(0.05);
+    let cell = o.region.cell_size;
+    (
+        (q * step + s2 + swath / 2.0) / cell + 2.0,
+        (swath / 2.0) / cell + 2.0,
+    )
 }
 
 /// How vehicles store what they know.
@@ -939,7 +971,7 @@ fn decide_and_sense<M: LearningMap>(
     targets: Option<&super::targets::VehicleTargets>,
 ) {
     let origin = v.origin();
-    slot.refresh(origin.pos);
+    slot.refresh(origin.pos, origin.heading);
     let spec = p.spec(v.id);
     let kin = &spec.kin;
     kin.candidates(origin, &mut v.cands);
@@ -1176,15 +1208,7 @@ fn run_on<M: LearningMap>(
     series.insert("duplicate_engagements".into(), Column::Int(duplicates));
     series.insert("vehicles_lost".into(), Column::Int(lost));
     series.insert("fuel_left_min".into(), Column::Float(fuel));
-    let mut final_metrics = sim.metrics();
-    let (sent, dropped) = sim.message_counts();
-    final_metrics.insert("messages_sent".into(), json!(sent));
-    final_metrics.insert("messages_dropped".into(), json!(dropped));
-    let vehicle_steps = (n as f64 * sim.step as f64).max(1.0);
-    final_metrics.insert(
-        "bytes_sent".into(),
-        json!(sim.knowledge.bytes_sent() as f64 / vehicle_steps),
-    );
+    let final_metrics = sim.final_metrics();
     let mut traj = vec![0.0; n * len * 2];
     let mut headings = vec![0.0; n * len];
     for (at, p) in poses.iter().enumerate() {

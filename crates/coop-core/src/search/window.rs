@@ -5,7 +5,8 @@
 //! ([`super::gossip`]) and its own unsent visits. Nobody keeps it whole:
 //!
 //! - [`TileIndex`] lists, per tile of [`TILE`] x [`TILE`] cells, the
-//!   batches with visits in it (and each batch's cells sorted by tile), so a
+//!   batches with visits in it (and each batch's cells by tile, as their
+//!   place in the tile), so a
 //!   vehicle's count of a cell, or of a whole tile, is found from the
 //!   batches it heard;
 //! - each vehicle keeps a [`Window`]: its map, materialised, over the tiles
@@ -17,7 +18,7 @@
 //! Memory is the batches (every visit once), one bit per batch per vehicle,
 //! and a few tiles per vehicle: not one map per vehicle.
 
-use crate::map::{to_fixed, GridGeometry, LearningMap};
+use crate::map::{to_fixed, GridGeometry, LearningMap, Spans};
 
 /// Side of a tile, cells.
 pub const TILE: usize = 32;
@@ -32,12 +33,15 @@ pub struct TileIndex {
     pub nx: usize,
     /// Tiles along y.
     pub ny: usize,
-    /// Per tile: (batch, start, end) into that batch's `sorted` cells.
+    /// Per tile: (batch, start, end) into that batch's `local` cells.
     per_tile: Vec<Vec<(u32, u32, u32)>>,
-    /// Per batch: its cells sorted by (tile, cell).
-    sorted: Vec<Vec<u32>>,
     /// Per batch: the box of its cells, (row0, row1, col0, col1), ends exclusive.
     boxes: Vec<(u32, u32, u32, u32)>,
+    /// Per batch: (tile, start, end) into `local`, tile by tile.
+    tiles: Vec<Vec<(u32, u32, u32)>>,
+    /// Per batch: its cells sorted by tile, as (row in tile) * 32 + column
+    /// in tile.
+    local: Vec<Vec<u16>>,
 }
 
 impl TileIndex {
@@ -50,8 +54,9 @@ impl TileIndex {
             nx,
             ny,
             per_tile: vec![Vec::new(); nx * ny],
-            sorted: Vec::new(),
             boxes: Vec::new(),
+            tiles: Vec::new(),
+            local: Vec::new(),
         }
     }
 
@@ -64,7 +69,7 @@ impl TileIndex {
 
     /// Adds batch `id` (ids come in order) with `cells`.
     pub fn add(&mut self, id: u32, cells: &[u32]) {
-        debug_assert_eq!(id as usize, self.sorted.len());
+        debug_assert_eq!(id as usize, self.local.len());
         let mut s: Vec<(u32, u32)> = cells.iter().map(|&c| (self.tile_of(c) as u32, c)).collect();
         s.sort_unstable();
         let mut bx = (u32::MAX, 0, u32::MAX, 0);
@@ -81,13 +86,24 @@ impl TileIndex {
             );
         }
         let mut start = 0;
+        let mut tiles = Vec::new();
         while start < s.len() {
             let t = s[start].0;
             let end = start + s[start..].iter().take_while(|e| e.0 == t).count();
             self.per_tile[t as usize].push((id, start as u32, end as u32));
+            tiles.push((t, start as u32, end as u32));
             start = end;
         }
-        self.sorted.push(s.into_iter().map(|e| e.1).collect());
+        let mask = TILE - 1;
+        self.local.push(
+            s.iter()
+                .map(|&(_, c)| {
+                    let (r, col) = (c as usize / self.cols, c as usize % self.cols);
+                    (((r & mask) << SHIFT) | (col & mask)) as u16
+                })
+                .collect(),
+        );
+        self.tiles.push(tiles);
         self.boxes.push(bx);
     }
 
@@ -100,11 +116,13 @@ impl TileIndex {
     /// How many visits to `cell` are in the batches `heard` accepts.
     pub fn count(&self, cell: u32, heard: impl Fn(u32) -> bool) -> usize {
         let t = self.tile_of(cell);
+        let (r, col) = (cell as usize / self.cols, cell as usize % self.cols);
+        let want = (((r & (TILE - 1)) << SHIFT) | (col & (TILE - 1))) as u16;
         let mut k = 0;
         for &(b, s, e) in &self.per_tile[t] {
             if heard(b) {
-                let cells = &self.sorted[b as usize][s as usize..e as usize];
-                k += cells.iter().filter(|&&c| c == cell).count();
+                let cells = &self.local[b as usize][s as usize..e as usize];
+                k += cells.iter().filter(|&&c| c == want).count();
             }
         }
         k
@@ -113,13 +131,11 @@ impl TileIndex {
     /// Adds one to `counts` (the tile's cells, row-major within the tile)
     /// for each visit in tile `t` of a batch `heard` accepts.
     pub fn count_tile(&self, t: usize, heard: impl Fn(u32) -> bool, counts: &mut [u32]) {
-        let (r0, c0) = ((t / self.nx) * TILE, (t % self.nx) * TILE);
-        let w = TILE.min(self.cols - c0);
+        let w = TILE.min(self.cols - (t % self.nx) * TILE);
         for &(b, s, e) in &self.per_tile[t] {
             if heard(b) {
-                for &c in &self.sorted[b as usize][s as usize..e as usize] {
-                    let (r, col) = (c as usize / self.cols, c as usize % self.cols);
-                    counts[(r - r0) * w + (col - c0)] += 1;
+                for &l in &self.local[b as usize][s as usize..e as usize] {
+                    counts[(l as usize >> SHIFT) * w + (l as usize & (TILE - 1))] += 1;
                 }
             }
         }
@@ -138,9 +154,10 @@ impl TileIndex {
             .map(|v| 24 + 12 * v.capacity())
             .sum::<usize>()
             + self
-                .sorted
+                .local
                 .iter()
-                .map(|v| 40 + 4 * v.capacity())
+                .zip(&self.tiles)
+                .map(|(l, t)| 64 + 2 * l.capacity() + 12 * t.capacity())
                 .sum::<usize>()
     }
 }
@@ -148,9 +165,9 @@ impl TileIndex {
 /// One tile of a vehicle's map, materialised.
 #[derive(Clone, Debug)]
 pub struct LocalTile {
-    tile: usize,
     r0: usize,
     c0: usize,
+    rows: usize,
     cols: usize,
     /// Visits heard of, per cell.
     count: Vec<u32>,
@@ -158,23 +175,14 @@ pub struct LocalTile {
     theta: Vec<f64>,
     /// Per row: rows x (cols + 1) prefix sums of the fixed-point uncertainty.
     within: Vec<i64>,
-    /// One bit per row whose prefix sums are stale.
-    stale: u64,
 }
 
 impl LocalTile {
     /// The fixed-point uncertainty of columns `a..b` (tile-local) of row `r`.
     #[inline]
     fn row_sum(&self, r: usize, a: usize, b: usize) -> i64 {
-        if self.stale & (1 << r) == 0 {
-            let w = &self.within[r * (self.cols + 1)..];
-            w[b] - w[a]
-        } else {
-            self.theta[r * self.cols + a..r * self.cols + b]
-                .iter()
-                .map(|&t| to_fixed(1.0 - t))
-                .sum()
-        }
+        let w = &self.within[r * (self.cols + 1)..];
+        w[b] - w[a]
     }
 
     fn rebuild_row(&mut self, r: usize) {
@@ -190,36 +198,51 @@ impl LocalTile {
         }
     }
 
-    fn refresh(&mut self) {
-        while self.stale != 0 {
-            let r = self.stale.trailing_zeros() as usize;
-            self.rebuild_row(r);
-            self.stale &= self.stale - 1;
-        }
-    }
-
-    /// One more visit to the tile-local cell (`r`, `c`) of global `cell`.
+    /// One more visit to the tile-local cell (`r`, `c`) of global `cell`:
+    /// its certainty, and the row's prefix sums after it moved by the
+    /// change in its fixed-point uncertainty (integers, so exactly the
+    /// sums rebuilt).
     #[inline]
     fn visit<M: LearningMap>(&mut self, prior: &M, cell: usize, r: usize, c: usize) {
         let j = r * self.cols + c;
+        let old = self.theta[j];
+        let new = prior.certainty_after_next(cell, old, self.count[j] as usize);
+        self.theta[j] = new;
         self.count[j] += 1;
-        self.theta[j] = prior.certainty_after(cell, self.count[j] as usize);
-        self.stale |= 1 << r;
+        let delta = to_fixed(1.0 - new) - to_fixed(1.0 - old);
+        if delta != 0 {
+            let row = r * (self.cols + 1);
+            for v in &mut self.within[row + c + 1..row + self.cols + 1] {
+                *v += delta;
+            }
+        }
     }
 }
 
-/// A vehicle's map materialised over the tiles around it: at most `w` x
-/// `w` tiles, tile (tx, ty) in slot (ty mod w, tx mod w), so a square of
-/// `w` tiles a side never puts two tiles in one slot.
+/// A vehicle's map materialised over the tiles around it: `w` x `w` slots
+/// (`w` a power of two), tile (tx, ty) in slot (ty mod w, tx mod w), so a
+/// square of `w` tiles a side never puts two tiles in one slot. A tile
+/// stays held, and kept current, until a tile of the square needs its slot:
+/// a vehicle turning near a tile edge does not materialise it again and
+/// again.
 #[derive(Clone, Debug, Default)]
 pub struct Window {
     w: usize,
+    /// log2(w).
+    shift: u32,
     /// Reach around the position, cells.
     reach: f64,
+    /// How far behind the position (against the heading) decisions read.
+    behind: f64,
     slots: Vec<Option<Box<LocalTile>>>,
-    /// The tiles meeting the square around the last position: tile columns
-    /// and rows, ends exclusive.
-    span: (usize, usize, usize, usize),
+    /// The tile each slot holds (`usize::MAX`: none), beside the slots so a
+    /// look-up reads no tile.
+    ids: Vec<usize>,
+    /// The box around every held tile, in cells: rows `.0..1`, columns
+    /// `.2..3`.
+    held: (usize, usize, usize, usize),
+    /// The pose of the last [`Window::ensure`], whose tiles are all held.
+    last: Option<(f64, f64, f64)>,
 }
 
 impl Window {
@@ -229,14 +252,19 @@ impl Window {
         Self::default()
     }
 
-    /// A window reaching `reach` cells around the vehicle.
-    pub fn new(reach: f64) -> Self {
-        let w = (2.0 * reach / TILE as f64).ceil() as usize + 1;
+    /// A window reaching `reach` cells around the vehicle, and no more than
+    /// `behind` cells behind it (against its heading).
+    pub fn new(reach: f64, behind: f64) -> Self {
+        let w = ((2.0 * reach / TILE as f64).ceil() as usize + 1).next_power_of_two();
         Self {
             w,
+            shift: w.trailing_zeros(),
             reach,
+            behind,
             slots: vec![None; w * w],
-            span: (0, 0, 0, 0),
+            ids: vec![usize::MAX; w * w],
+            held: (0, 0, 0, 0),
+            last: None,
         }
     }
 
@@ -244,38 +272,51 @@ impl Window {
     #[inline]
     fn slot(&self, t: usize, nx: usize) -> usize {
         let (tx, ty) = (t % nx, t / nx);
-        (ty % self.w) * self.w + tx % self.w
+        let mask = self.w - 1;
+        ((ty & mask) << self.shift) | (tx & mask)
     }
 
     /// The materialised tile `t`, if the window holds it.
     #[inline]
     fn get(&self, t: usize, nx: usize) -> Option<&LocalTile> {
+        self.get_at(t % nx, t / nx, nx)
+    }
+
+    /// The materialised tile at tile column `tx`, row `ty`, if held.
+    #[inline]
+    fn get_at(&self, tx: usize, ty: usize, nx: usize) -> Option<&LocalTile> {
         if self.w == 0 {
             return None;
         }
-        match &self.slots[self.slot(t, nx)] {
-            Some(lt) if lt.tile == t => Some(lt),
-            _ => None,
+        let mask = self.w - 1;
+        let s = ((ty & mask) << self.shift) | (tx & mask);
+        if self.ids[s] == ty * nx + tx {
+            self.slots[s].as_deref()
+        } else {
+            None
         }
     }
 
-    /// Materialises the tiles meeting the square of the reach around
-    /// (`row`, `col`) (in cells) that the window does not hold, counting
-    /// the batches `heard` accepts and the `unsent` cells, and brings every
-    /// held tile's prefix sums up to date.
+    /// Materialises the tiles that the window does not hold and that meet
+    /// the disc of the reach around (`at_row`, `at_col`) (in cells) no
+    /// further than `behind` behind it along `heading` (radians, x along
+    /// columns), counting the batches `heard` accepts and the `unsent`
+    /// cells.
     #[allow(clippy::too_many_arguments)]
     pub fn ensure<M: LearningMap>(
         &mut self,
         at_row: f64,
         at_col: f64,
+        heading: f64,
         prior: &M,
         index: &TileIndex,
         heard: impl Fn(u32) -> bool + Copy,
         unsent: &[u32],
     ) {
-        if self.w == 0 {
+        if self.w == 0 || self.last == Some((at_row, at_col, heading)) {
             return;
         }
+        self.last = Some((at_row, at_col, heading));
         let axis = |v: f64, n: usize| {
             let lo = ((v - self.reach).floor().max(0.0) as usize).min(n.saturating_sub(1));
             let hi = ((v + self.reach).floor().max(0.0) as usize).min(n.saturating_sub(1));
@@ -283,29 +324,42 @@ impl Window {
         };
         let (tx0, tx1) = axis(at_col, index.cols);
         let (ty0, ty1) = axis(at_row, index.rows);
-        self.span = (tx0, tx1, ty0, ty1);
         debug_assert!(tx1 - tx0 <= self.w && ty1 - ty0 <= self.w);
-        // Tiles left outside the square are dropped (their memory kept for
-        // the next tile), so every held tile is inside it.
-        for lt in self.slots.iter_mut().flatten() {
-            let (tx, ty) = (lt.tile % index.nx, lt.tile / index.nx);
-            if !(tx0..tx1).contains(&tx) || !(ty0..ty1).contains(&ty) {
-                lt.tile = usize::MAX;
-            }
-        }
+        let mut changed = false;
+        let (ux, uy) = (heading.cos(), heading.sin());
+        let (reach2, behind) = (self.reach * self.reach, self.behind);
         for ty in ty0..ty1 {
             for tx in tx0..tx1 {
+                // The tile's cells span [c0, c0 + T] x [r0, r0 + T] (edges).
+                let (x0, y0) = ((tx * TILE) as f64, (ty * TILE) as f64);
+                let (x1, y1) = (x0 + TILE as f64, y0 + TILE as f64);
+                let dx = (x0 - at_col).max(at_col - x1).max(0.0);
+                let dy = (y0 - at_row).max(at_row - y1).max(0.0);
+                let ahead = (if ux > 0.0 { x1 } else { x0 } - at_col) * ux
+                    + (if uy > 0.0 { y1 } else { y0 } - at_row) * uy;
+                if dx * dx + dy * dy > reach2 || ahead < -behind {
+                    continue;
+                }
                 let t = ty * index.nx + tx;
-                let s = self.slot(t, index.nx);
-                let held = matches!(&self.slots[s], Some(lt) if lt.tile == t);
-                if !held {
+                let s = ((ty & (self.w - 1)) << self.shift) | (tx & (self.w - 1));
+                if self.ids[s] != t {
                     let spare = self.slots[s].take();
                     self.slots[s] = Some(materialise(t, spare, prior, index, heard, unsent));
+                    self.ids[s] = t;
+                    changed = true;
                 }
             }
         }
-        for lt in self.slots.iter_mut().flatten() {
-            lt.refresh();
+        if changed {
+            self.held = (usize::MAX, 0, usize::MAX, 0);
+            for lt in self.slots.iter().flatten() {
+                self.held = (
+                    self.held.0.min(lt.r0),
+                    self.held.1.max(lt.r0 + lt.rows),
+                    self.held.2.min(lt.c0),
+                    self.held.3.max(lt.c0 + lt.cols),
+                );
+            }
         }
     }
 }
@@ -321,25 +375,23 @@ fn materialise<M: LearningMap>(
     let (r0, c0, rows, cols) = index.tile_rect(t);
     let mut lt = spare.unwrap_or_else(|| {
         Box::new(LocalTile {
-            tile: t,
             r0,
             c0,
+            rows,
             cols,
             count: Vec::new(),
             theta: Vec::new(),
             within: Vec::new(),
-            stale: 0,
         })
     });
     *lt = LocalTile {
-        tile: t,
         r0,
         c0,
+        rows,
         cols,
         count: std::mem::take(&mut lt.count),
         theta: std::mem::take(&mut lt.theta),
         within: std::mem::take(&mut lt.within),
-        stale: 0,
     };
     lt.count.clear();
     lt.count.resize(rows * cols, 0);
@@ -372,6 +424,29 @@ fn materialise<M: LearningMap>(
 }
 
 impl Window {
+    /// One more visit to each cell of batch `id` (in `index`) the window
+    /// holds, a tile at a time.
+    pub fn visit_batch<M: LearningMap>(&mut self, prior: &M, index: &TileIndex, id: u32) {
+        if self.w == 0 {
+            return;
+        }
+        let (tiles, local) = (&index.tiles[id as usize], &index.local[id as usize]);
+        let gcols = index.cols;
+        for &(t, s, e) in tiles {
+            let slot = self.slot(t as usize, index.nx);
+            if self.ids[slot] != t as usize {
+                continue;
+            }
+            let Some(lt) = self.slots[slot].as_deref_mut() else {
+                continue;
+            };
+            for &l in &local[s as usize..e as usize] {
+                let (r, c) = ((l >> SHIFT) as usize, (l as usize) & (TILE - 1));
+                lt.visit(prior, (lt.r0 + r) * gcols + lt.c0 + c, r, c);
+            }
+        }
+    }
+
     /// One more visit to each cell of `cells` the window holds.
     pub fn visit_cells<M: LearningMap>(&mut self, prior: &M, index: &TileIndex, cells: &[u32]) {
         if self.w == 0 {
@@ -379,33 +454,56 @@ impl Window {
         }
         let gcols = index.cols;
         for &c in cells {
-            let t = index.tile_of(c);
-            let s = self.slot(t, index.nx);
-            if let Some(lt) = &mut self.slots[s] {
-                if lt.tile == t {
-                    let (r, col) = (c as usize / gcols, c as usize % gcols);
-                    lt.visit(prior, c as usize, r - lt.r0, col - lt.c0);
-                }
+            let (r, col) = (c as usize / gcols, c as usize % gcols);
+            if let Some(lt) = self.get_at_mut(col >> SHIFT, r >> SHIFT, index.nx) {
+                lt.visit(prior, c as usize, r - lt.r0, col - lt.c0);
             }
         }
     }
 
-    /// Whether the box (rows `r0..r1`, columns `c0..c1`) meets the tiles
-    /// the window covers.
+    /// One more visit to each cell of `region`'s row spans the window holds.
+    pub fn visit_spans<M: LearningMap>(&mut self, prior: &M, index: &TileIndex, region: &Spans) {
+        if self.w == 0 {
+            return;
+        }
+        let gcols = index.cols;
+        for (r, a, b) in region.iter() {
+            let (mut col, b) = (a as usize, b as usize);
+            while col < b {
+                let end = b.min(((col >> SHIFT) + 1) << SHIFT);
+                if let Some(lt) = self.get_at_mut(col >> SHIFT, r >> SHIFT, index.nx) {
+                    for c in col..end {
+                        lt.visit(prior, r * gcols + c, r - lt.r0, c - lt.c0);
+                    }
+                }
+                col = end;
+            }
+        }
+    }
+
+    #[inline]
+    fn get_at_mut(&mut self, tx: usize, ty: usize, nx: usize) -> Option<&mut LocalTile> {
+        let mask = self.w - 1;
+        let s = ((ty & mask) << self.shift) | (tx & mask);
+        if self.ids[s] == ty * nx + tx {
+            self.slots[s].as_deref_mut()
+        } else {
+            None
+        }
+    }
+
+    /// Whether the box (rows `r0..r1`, columns `c0..c1`) may meet a held
+    /// tile (it meets the box around them).
     #[inline]
     pub fn meets(&self, (r0, r1, c0, c1): (u32, u32, u32, u32)) -> bool {
-        let (tx0, tx1, ty0, ty1) = self.span;
-        let inside = |lo: u32, hi: u32, t0: usize, t1: usize| {
-            (lo as usize >> SHIFT) < t1 && ((hi as usize - 1) >> SHIFT) >= t0
-        };
-        self.w > 0 && r0 < r1 && c0 < c1 && inside(r0, r1, ty0, ty1) && inside(c0, c1, tx0, tx1)
+        let (hr0, hr1, hc0, hc1) = self.held;
+        (r0 as usize) < hr1 && hr0 < r1 as usize && (c0 as usize) < hc1 && hc0 < c1 as usize
     }
 
     /// The certainty of `cell` (at `row`, `col`) if the window holds it.
     #[inline]
     pub fn certainty(&self, index: &TileIndex, row: usize, col: usize) -> Option<(f64, u32)> {
-        let t = (row >> SHIFT) * index.nx + (col >> SHIFT);
-        self.get(t, index.nx).map(|lt| {
+        self.get_at(col >> SHIFT, row >> SHIFT, index.nx).map(|lt| {
             let j = (row - lt.r0) * lt.cols + col - lt.c0;
             (lt.theta[j], lt.count[j])
         })
@@ -417,10 +515,9 @@ impl Window {
     pub fn row_sum(&self, index: &TileIndex, row: usize, a: usize, b: usize) -> Option<i64> {
         let mut s = 0;
         let mut col = a;
-        let base = (row >> SHIFT) * index.nx;
+        let ty = row >> SHIFT;
         while col < b {
-            let tx = col >> SHIFT;
-            let lt = self.get(base + tx, index.nx)?;
+            let lt = self.get_at(col >> SHIFT, ty, index.nx)?;
             let end = b.min(lt.c0 + lt.cols);
             s += lt.row_sum(row - lt.r0, col - lt.c0, end - lt.c0);
             col = end;
@@ -467,7 +564,7 @@ mod tests {
             let mut index = TileIndex::new(&g);
             let mut heard = Vec::new();
             let mut unsent = Vec::new();
-            let mut w = Window::new(20.0);
+            let mut w = Window::new(20.0, 1e9);
             let mut at = (35.0, 40.0);
             for round in 0..30u32 {
                 // A batch of 60 visits around a random point; every other
@@ -488,7 +585,7 @@ mod tests {
                         dense.visit(c as usize);
                     }
                     if w.meets(index.box_of(round)) {
-                        w.visit_cells(&prior, &index, &cells);
+                        w.visit_batch(&prior, &index, round);
                     }
                 }
                 // Own sensing near the window's centre.
@@ -508,7 +605,7 @@ mod tests {
                     at = (rng.range(5.0, 65.0), rng.range(5.0, 95.0));
                 }
                 let h = heard.clone();
-                w.ensure(at.0, at.1, &prior, &index, |b| h[b as usize], &unsent);
+                w.ensure(at.0, at.1, 0.0, &prior, &index, |b| h[b as usize], &unsent);
                 let mut held = 0;
                 for r in 0..g.rows {
                     for c in 0..g.cols {

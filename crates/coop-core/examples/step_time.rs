@@ -4,12 +4,12 @@
 //!
 //! `cargo run --release -p coop-core --example step_time -- SCENARIO VARIANT STEPS`
 //! prints `setup_s ms_per_step` (wall time; a measurement, not a test).
-//! Vehicle decisions use rayon's global pool: `RAYON_NUM_THREADS=1` for one
-//! thread.
+//! One thread unless `COOP_THREADS` says otherwise.
 
 use std::process::ExitCode;
 
-use coop_core::search::SearchSim;
+use coop_core::map::{Grid, LearningMap, MapKind, RbfMap};
+use coop_core::search::{Knowledge, SearchOptions, SearchSim};
 use coop_core::Scenario;
 
 fn main() -> ExitCode {
@@ -44,14 +44,36 @@ fn main() -> ExitCode {
         eprintln!("error: {path} has no variant `{variant}`");
         return ExitCode::from(2);
     }
+    // On a pool of its own and monomorphic on the map kind, as `coop run`
+    // runs a variant (called from outside a pool, each parallel step would
+    // hand its work to the pool's threads and wait).
+    let threads = std::env::var("COOP_THREADS")
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(1);
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let (setup, per_step) = pool.install(|| match o.map.kind {
+        MapKind::Grid => time::<Grid>(&o, variant, steps),
+        MapKind::Rbf => time::<RbfMap>(&o, variant, steps),
+    });
+    println!("{setup:.3} {:.4}", per_step * 1e3);
+    ExitCode::SUCCESS
+}
+
+/// Set-up seconds, and seconds per step over `steps` steps.
+fn time<M: LearningMap>(o: &SearchOptions, variant: &str, steps: u64) -> (f64, f64) {
     let t = std::time::Instant::now();
-    let mut sim = SearchSim::new(&o, variant, o.seed);
+    let mut sim = SearchSim::<M>::build(o, variant, o.seed, Knowledge::Auto, false);
     let setup = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     for _ in 0..steps {
         sim.step();
     }
-    let per_step = t.elapsed().as_secs_f64() / steps.max(1) as f64;
-    println!("{setup:.3} {:.4}", per_step * 1e3);
-    ExitCode::SUCCESS
+    (setup, t.elapsed().as_secs_f64() / steps.max(1) as f64)
 }

@@ -29,7 +29,7 @@ use super::comms::IdealChannel;
 use super::gossip::{message_bytes, Gossip, Heard};
 use super::path_index::PathIndex;
 use super::rivaling::KnownPath;
-use super::window::{TileIndex, Window};
+use super::window::{TileIndex, Window, TILE};
 
 /// One vehicle's visits not yet delivered to the others: the footprint of
 /// each step (its row spans), oldest first. A footprint is usually a few
@@ -802,26 +802,32 @@ impl<M: LearningMap> LedgerView<'_, M> {
         let (id, gossip) = (self.id, self.gossip);
         for t in 0..self.index.nx * self.index.ny {
             let (r0, c0, rows, cols) = self.index.tile_rect(t);
-            if let Some(v) = self.own.window.tile_values(t, self.index.nx) {
+            if self.own.window.tile_row(t, self.index.nx, 0).is_some() {
                 for r in 0..rows {
                     let at = (r0 + r) * g.cols + c0;
-                    out[at..at + cols].copy_from_slice(&v[r * cols..(r + 1) * cols]);
+                    if let Some(v) = self.own.window.tile_row(t, self.index.nx, r) {
+                        out[at..at + cols].copy_from_slice(v);
+                    }
                 }
                 continue;
             }
             counts.clear();
-            counts.resize(rows * cols, 0u32);
+            counts.resize(TILE * TILE, 0u32);
             self.index
                 .count_tile(t, |b| gossip.has_heard(id, b), &mut counts);
             for &c in &self.own.unsent {
                 let (r, col) = (c as usize / g.cols, c as usize % g.cols);
                 if (r0..r0 + rows).contains(&r) && (c0..c0 + cols).contains(&col) {
-                    counts[(r - r0) * cols + col - c0] += 1;
+                    counts[(r - r0) * TILE + col - c0] += 1;
                 }
             }
-            for (j, &k) in counts.iter().enumerate() {
-                let cell = (r0 + j / cols) * g.cols + c0 + j % cols;
-                out[cell] = self.prior.certainty_after(cell, k as usize);
+            for r in 0..rows {
+                for c in 0..cols {
+                    let cell = (r0 + r) * g.cols + c0 + c;
+                    out[cell] = self
+                        .prior
+                        .certainty_after(cell, counts[r * TILE + c] as usize);
+                }
             }
         }
         out

@@ -128,14 +128,14 @@ impl TileIndex {
         k
     }
 
-    /// Adds one to `counts` (the tile's cells, row-major within the tile)
-    /// for each visit in tile `t` of a batch `heard` accepts.
+    /// Adds one to `counts` (the tile's cells, rows of [`TILE`] cells
+    /// whatever the tile's width) for each visit in tile `t` of a batch
+    /// `heard` accepts.
     pub fn count_tile(&self, t: usize, heard: impl Fn(u32) -> bool, counts: &mut [u32]) {
-        let w = TILE.min(self.cols - (t % self.nx) * TILE);
         for &(b, s, e) in &self.per_tile[t] {
             if heard(b) {
                 for &l in &self.local[b as usize][s as usize..e as usize] {
-                    counts[(l as usize >> SHIFT) * w + (l as usize & (TILE - 1))] += 1;
+                    counts[l as usize] += 1;
                 }
             }
         }
@@ -162,69 +162,19 @@ impl TileIndex {
     }
 }
 
-/// One tile of a vehicle's map, materialised.
-#[derive(Clone, Debug)]
-pub struct LocalTile {
-    r0: usize,
-    c0: usize,
-    rows: usize,
-    cols: usize,
-    /// Visits heard of, per cell.
-    count: Vec<u32>,
-    /// Certainty, per cell.
-    theta: Vec<f64>,
-    /// Per row: rows x (cols + 1) prefix sums of the fixed-point uncertainty.
-    within: Vec<i64>,
-}
-
-impl LocalTile {
-    /// The fixed-point uncertainty of columns `a..b` (tile-local) of row `r`.
-    #[inline]
-    fn row_sum(&self, r: usize, a: usize, b: usize) -> i64 {
-        let w = &self.within[r * (self.cols + 1)..];
-        w[b] - w[a]
-    }
-
-    fn rebuild_row(&mut self, r: usize) {
-        let (t, w) = (
-            &self.theta[r * self.cols..(r + 1) * self.cols],
-            &mut self.within[r * (self.cols + 1)..(r + 1) * (self.cols + 1)],
-        );
-        let mut acc = 0;
-        w[0] = 0;
-        for (wj, &th) in w[1..].iter_mut().zip(t) {
-            acc += to_fixed(1.0 - th);
-            *wj = acc;
-        }
-    }
-
-    /// One more visit to the tile-local cell (`r`, `c`) of global `cell`:
-    /// its certainty, and the row's prefix sums after it moved by the
-    /// change in its fixed-point uncertainty (integers, so exactly the
-    /// sums rebuilt).
-    #[inline]
-    fn visit<M: LearningMap>(&mut self, prior: &M, cell: usize, r: usize, c: usize) {
-        let j = r * self.cols + c;
-        let old = self.theta[j];
-        let new = prior.certainty_after_next(cell, old, self.count[j] as usize);
-        self.theta[j] = new;
-        self.count[j] += 1;
-        let delta = to_fixed(1.0 - new) - to_fixed(1.0 - old);
-        if delta != 0 {
-            let row = r * (self.cols + 1);
-            for v in &mut self.within[row + c + 1..row + self.cols + 1] {
-                *v += delta;
-            }
-        }
-    }
-}
+/// Cells in a tile's slot, and prefix-sum entries (a row of `TILE + 1`).
+const CELLS: usize = TILE * TILE;
+const SUMS: usize = TILE * (TILE + 1);
 
 /// A vehicle's map materialised over the tiles around it: `w` x `w` slots
 /// (`w` a power of two), tile (tx, ty) in slot (ty mod w, tx mod w), so a
 /// square of `w` tiles a side never puts two tiles in one slot. A tile
 /// stays held, and kept current, until a tile of the square needs its slot:
 /// a vehicle turning near a tile edge does not materialise it again and
-/// again.
+/// again. Each slot's certainties, visit counts and per-row prefix sums of
+/// the fixed-point uncertainty sit in three flat arrays (rows of `TILE`
+/// cells, and of `TILE + 1` sums), so a region row's sum is one look-up of
+/// the slot and two loads.
 #[derive(Clone, Debug, Default)]
 pub struct Window {
     w: usize,
@@ -234,10 +184,13 @@ pub struct Window {
     reach: f64,
     /// How far behind the position (against the heading) decisions read.
     behind: f64,
-    slots: Vec<Option<Box<LocalTile>>>,
-    /// The tile each slot holds (`usize::MAX`: none), beside the slots so a
-    /// look-up reads no tile.
+    /// The tile each slot holds (`usize::MAX`: none).
     ids: Vec<usize>,
+    /// Each slot's tile: first row, first column, rows, columns.
+    geo: Vec<(usize, usize, usize, usize)>,
+    count: Vec<u32>,
+    theta: Vec<f64>,
+    within: Vec<i64>,
     /// The box around every held tile, in cells: rows `.0..1`, columns
     /// `.2..3`.
     held: (usize, usize, usize, usize),
@@ -261,40 +214,31 @@ impl Window {
             shift: w.trailing_zeros(),
             reach,
             behind,
-            slots: vec![None; w * w],
             ids: vec![usize::MAX; w * w],
+            geo: vec![(0, 0, 0, 0); w * w],
+            count: Vec::new(),
+            theta: Vec::new(),
+            within: Vec::new(),
             held: (0, 0, 0, 0),
             last: None,
         }
     }
 
-    /// Tile `t`'s slot (the window must hold slots).
+    /// The slot of tile column `tx`, row `ty`.
     #[inline]
-    fn slot(&self, t: usize, nx: usize) -> usize {
-        let (tx, ty) = (t % nx, t / nx);
+    fn slot_at(&self, tx: usize, ty: usize) -> usize {
         let mask = self.w - 1;
         ((ty & mask) << self.shift) | (tx & mask)
     }
 
-    /// The materialised tile `t`, if the window holds it.
+    /// The slot holding the tile at tile column `tx`, row `ty`, if held.
     #[inline]
-    fn get(&self, t: usize, nx: usize) -> Option<&LocalTile> {
-        self.get_at(t % nx, t / nx, nx)
-    }
-
-    /// The materialised tile at tile column `tx`, row `ty`, if held.
-    #[inline]
-    fn get_at(&self, tx: usize, ty: usize, nx: usize) -> Option<&LocalTile> {
+    fn held_at(&self, tx: usize, ty: usize, nx: usize) -> Option<usize> {
         if self.w == 0 {
             return None;
         }
-        let mask = self.w - 1;
-        let s = ((ty & mask) << self.shift) | (tx & mask);
-        if self.ids[s] == ty * nx + tx {
-            self.slots[s].as_deref()
-        } else {
-            None
-        }
+        let s = self.slot_at(tx, ty);
+        (self.ids[s] == ty * nx + tx).then_some(s)
     }
 
     /// Materialises the tiles that the window does not hold and that meet
@@ -317,6 +261,12 @@ impl Window {
             return;
         }
         self.last = Some((at_row, at_col, heading));
+        if self.theta.is_empty() {
+            let slots = self.w * self.w;
+            self.count = vec![0; slots * CELLS];
+            self.theta = vec![0.0; slots * CELLS];
+            self.within = vec![0; slots * SUMS];
+        }
         let axis = |v: f64, n: usize| {
             let lo = ((v - self.reach).floor().max(0.0) as usize).min(n.saturating_sub(1));
             let hi = ((v + self.reach).floor().max(0.0) as usize).min(n.saturating_sub(1));
@@ -341,89 +291,99 @@ impl Window {
                     continue;
                 }
                 let t = ty * index.nx + tx;
-                let s = ((ty & (self.w - 1)) << self.shift) | (tx & (self.w - 1));
+                let s = self.slot_at(tx, ty);
                 if self.ids[s] != t {
-                    let spare = self.slots[s].take();
-                    self.slots[s] = Some(materialise(t, spare, prior, index, heard, unsent));
-                    self.ids[s] = t;
+                    self.materialise(s, t, prior, index, heard, unsent);
                     changed = true;
                 }
             }
         }
         if changed {
             self.held = (usize::MAX, 0, usize::MAX, 0);
-            for lt in self.slots.iter().flatten() {
-                self.held = (
-                    self.held.0.min(lt.r0),
-                    self.held.1.max(lt.r0 + lt.rows),
-                    self.held.2.min(lt.c0),
-                    self.held.3.max(lt.c0 + lt.cols),
-                );
+            for (s, &(r0, c0, rows, cols)) in self.geo.iter().enumerate() {
+                if self.ids[s] != usize::MAX {
+                    self.held = (
+                        self.held.0.min(r0),
+                        self.held.1.max(r0 + rows),
+                        self.held.2.min(c0),
+                        self.held.3.max(c0 + cols),
+                    );
+                }
             }
         }
     }
-}
 
-fn materialise<M: LearningMap>(
-    t: usize,
-    spare: Option<Box<LocalTile>>,
-    prior: &M,
-    index: &TileIndex,
-    heard: impl Fn(u32) -> bool,
-    unsent: &[u32],
-) -> Box<LocalTile> {
-    let (r0, c0, rows, cols) = index.tile_rect(t);
-    let mut lt = spare.unwrap_or_else(|| {
-        Box::new(LocalTile {
-            r0,
-            c0,
-            rows,
-            cols,
-            count: Vec::new(),
-            theta: Vec::new(),
-            within: Vec::new(),
-        })
-    });
-    *lt = LocalTile {
-        r0,
-        c0,
-        rows,
-        cols,
-        count: std::mem::take(&mut lt.count),
-        theta: std::mem::take(&mut lt.theta),
-        within: std::mem::take(&mut lt.within),
-    };
-    lt.count.clear();
-    lt.count.resize(rows * cols, 0);
-    index.count_tile(t, heard, &mut lt.count);
-    let gcols = index.cols;
-    for &c in unsent {
-        let (r, col) = (c as usize / gcols, c as usize % gcols);
-        if (r0..r0 + rows).contains(&r) && (c0..c0 + cols).contains(&col) {
-            lt.count[(r - r0) * cols + (col - c0)] += 1;
+    /// Tile `t`, materialised into slot `s`.
+    fn materialise<M: LearningMap>(
+        &mut self,
+        s: usize,
+        t: usize,
+        prior: &M,
+        index: &TileIndex,
+        heard: impl Fn(u32) -> bool,
+        unsent: &[u32],
+    ) {
+        let (r0, c0, rows, cols) = index.tile_rect(t);
+        self.ids[s] = t;
+        self.geo[s] = (r0, c0, rows, cols);
+        let count = &mut self.count[s * CELLS..(s + 1) * CELLS];
+        count.fill(0);
+        index.count_tile(t, heard, count);
+        let gcols = index.cols;
+        for &c in unsent {
+            let (r, col) = (c as usize / gcols, c as usize % gcols);
+            if (r0..r0 + rows).contains(&r) && (c0..c0 + cols).contains(&col) {
+                count[((r - r0) << SHIFT) | (col - c0)] += 1;
+            }
+        }
+        let theta = &mut self.theta[s * CELLS..(s + 1) * CELLS];
+        let values = prior.values();
+        for r in 0..rows {
+            let at = (r0 + r) * gcols + c0;
+            theta[r * TILE..r * TILE + cols].copy_from_slice(&values[at..at + cols]);
+            for c in 0..cols {
+                let k = count[r * TILE + c];
+                if k > 0 {
+                    theta[r * TILE + c] = prior.certainty_after(at + c, k as usize);
+                }
+            }
+        }
+        let within = &mut self.within[s * SUMS..(s + 1) * SUMS];
+        for r in 0..rows {
+            let (t, w) = (
+                &theta[r * TILE..r * TILE + cols],
+                &mut within[r * (TILE + 1)..r * (TILE + 1) + cols + 1],
+            );
+            let mut acc = 0;
+            w[0] = 0;
+            for (wj, &th) in w[1..].iter_mut().zip(t) {
+                acc += to_fixed(1.0 - th);
+                *wj = acc;
+            }
         }
     }
-    lt.theta.clear();
-    let values = prior.values();
-    for r in 0..rows {
-        let at = (r0 + r) * gcols + c0;
-        lt.theta.extend_from_slice(&values[at..at + cols]);
-    }
-    for (j, &k) in lt.count.iter().enumerate() {
-        if k > 0 {
-            let cell = (r0 + j / cols) * gcols + c0 + j % cols;
-            lt.theta[j] = prior.certainty_after(cell, k as usize);
+
+    /// One more visit to the cell (`r`, `c`) of slot `s`'s tile (global
+    /// `cell`): its certainty, and the row's prefix sums after it moved by
+    /// the change in its fixed-point uncertainty (integers, so exactly the
+    /// sums a rebuild gives).
+    #[inline]
+    fn visit<M: LearningMap>(&mut self, prior: &M, s: usize, cell: usize, r: usize, c: usize) {
+        let j = s * CELLS + r * TILE + c;
+        let old = self.theta[j];
+        let new = prior.certainty_after_next(cell, old, self.count[j] as usize);
+        self.theta[j] = new;
+        self.count[j] += 1;
+        let delta = to_fixed(1.0 - new) - to_fixed(1.0 - old);
+        if delta != 0 {
+            let cols = self.geo[s].3;
+            let row = s * SUMS + r * (TILE + 1);
+            for v in &mut self.within[row + c + 1..row + cols + 1] {
+                *v += delta;
+            }
         }
     }
-    lt.within.clear();
-    lt.within.resize(rows * (cols + 1), 0);
-    for r in 0..rows {
-        lt.rebuild_row(r);
-    }
-    lt
-}
 
-impl Window {
     /// One more visit to each cell of batch `id` (in `index`) the window
     /// holds, a tile at a time.
     pub fn visit_batch<M: LearningMap>(&mut self, prior: &M, index: &TileIndex, id: u32) {
@@ -432,63 +392,46 @@ impl Window {
         }
         let (tiles, local) = (&index.tiles[id as usize], &index.local[id as usize]);
         let gcols = index.cols;
-        for &(t, s, e) in tiles {
-            let slot = self.slot(t as usize, index.nx);
-            if self.ids[slot] != t as usize {
-                continue;
-            }
-            let Some(lt) = self.slots[slot].as_deref_mut() else {
+        for &(t, a, b) in tiles {
+            let t = t as usize;
+            let Some(s) = self.held_at(t % index.nx, t / index.nx, index.nx) else {
                 continue;
             };
-            for &l in &local[s as usize..e as usize] {
+            let (r0, c0, _, _) = self.geo[s];
+            for &l in &local[a as usize..b as usize] {
                 let (r, c) = ((l >> SHIFT) as usize, (l as usize) & (TILE - 1));
-                lt.visit(prior, (lt.r0 + r) * gcols + lt.c0 + c, r, c);
+                self.visit(prior, s, (r0 + r) * gcols + c0 + c, r, c);
             }
         }
     }
 
     /// One more visit to each cell of `cells` the window holds.
     pub fn visit_cells<M: LearningMap>(&mut self, prior: &M, index: &TileIndex, cells: &[u32]) {
-        if self.w == 0 {
-            return;
-        }
         let gcols = index.cols;
-        for &c in cells {
-            let (r, col) = (c as usize / gcols, c as usize % gcols);
-            if let Some(lt) = self.get_at_mut(col >> SHIFT, r >> SHIFT, index.nx) {
-                lt.visit(prior, c as usize, r - lt.r0, col - lt.c0);
+        for &cell in cells {
+            let (r, col) = (cell as usize / gcols, cell as usize % gcols);
+            if let Some(s) = self.held_at(col >> SHIFT, r >> SHIFT, index.nx) {
+                let (r0, c0, _, _) = self.geo[s];
+                self.visit(prior, s, cell as usize, r - r0, col - c0);
             }
         }
     }
 
     /// One more visit to each cell of `region`'s row spans the window holds.
     pub fn visit_spans<M: LearningMap>(&mut self, prior: &M, index: &TileIndex, region: &Spans) {
-        if self.w == 0 {
-            return;
-        }
         let gcols = index.cols;
         for (r, a, b) in region.iter() {
             let (mut col, b) = (a as usize, b as usize);
             while col < b {
                 let end = b.min(((col >> SHIFT) + 1) << SHIFT);
-                if let Some(lt) = self.get_at_mut(col >> SHIFT, r >> SHIFT, index.nx) {
+                if let Some(s) = self.held_at(col >> SHIFT, r >> SHIFT, index.nx) {
+                    let (r0, c0, _, _) = self.geo[s];
                     for c in col..end {
-                        lt.visit(prior, r * gcols + c, r - lt.r0, c - lt.c0);
+                        self.visit(prior, s, r * gcols + c, r - r0, c - c0);
                     }
                 }
                 col = end;
             }
-        }
-    }
-
-    #[inline]
-    fn get_at_mut(&mut self, tx: usize, ty: usize, nx: usize) -> Option<&mut LocalTile> {
-        let mask = self.w - 1;
-        let s = ((ty & mask) << self.shift) | (tx & mask);
-        if self.ids[s] == ty * nx + tx {
-            self.slots[s].as_deref_mut()
-        } else {
-            None
         }
     }
 
@@ -500,47 +443,44 @@ impl Window {
         (r0 as usize) < hr1 && hr0 < r1 as usize && (c0 as usize) < hc1 && hc0 < c1 as usize
     }
 
-    /// The certainty of `cell` (at `row`, `col`) if the window holds it.
+    /// The certainty of the cell at (`row`, `col`) and its visits heard
+    /// of, if the window holds it.
     #[inline]
     pub fn certainty(&self, index: &TileIndex, row: usize, col: usize) -> Option<(f64, u32)> {
-        self.get_at(col >> SHIFT, row >> SHIFT, index.nx).map(|lt| {
-            let j = (row - lt.r0) * lt.cols + col - lt.c0;
-            (lt.theta[j], lt.count[j])
-        })
+        let s = self.held_at(col >> SHIFT, row >> SHIFT, index.nx)?;
+        let (r0, c0, _, _) = self.geo[s];
+        let j = s * CELLS + (row - r0) * TILE + col - c0;
+        Some((self.theta[j], self.count[j]))
     }
 
     /// The fixed-point uncertainty of columns `a..b` of `row`, where the
     /// window holds every tile they cross.
     #[inline]
     pub fn row_sum(&self, index: &TileIndex, row: usize, a: usize, b: usize) -> Option<i64> {
-        let mut s = 0;
+        let mut sum = 0;
         let mut col = a;
         let ty = row >> SHIFT;
         while col < b {
-            let lt = self.get_at(col >> SHIFT, ty, index.nx)?;
-            let end = b.min(lt.c0 + lt.cols);
-            s += lt.row_sum(row - lt.r0, col - lt.c0, end - lt.c0);
+            let s = self.held_at(col >> SHIFT, ty, index.nx)?;
+            let (r0, c0, _, cols) = self.geo[s];
+            let end = b.min(c0 + cols);
+            let w = &self.within[s * SUMS + (row - r0) * (TILE + 1)..];
+            sum += w[end - c0] - w[col - c0];
             col = end;
         }
-        Some(s)
+        Some(sum)
     }
 
-    /// The whole tile `t` of the vehicle's map, if the window holds it.
-    pub fn tile_values(&self, t: usize, nx: usize) -> Option<&[f64]> {
-        self.get(t, nx).map(|lt| &lt.theta[..])
+    /// Row `r` (tile-local) of tile `t`, if the window holds it.
+    pub fn tile_row(&self, t: usize, nx: usize, r: usize) -> Option<&[f64]> {
+        let s = self.held_at(t % nx, t / nx, nx)?;
+        let cols = self.geo[s].3;
+        Some(&self.theta[s * CELLS + r * TILE..s * CELLS + r * TILE + cols])
     }
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        8 * self.slots.len()
-            + self
-                .slots
-                .iter()
-                .flatten()
-                .map(|lt| {
-                    4 * lt.count.capacity() + 8 * (lt.theta.capacity() + lt.within.capacity())
-                })
-                .sum::<usize>()
+        24 * self.ids.len() + 4 * self.count.len() + 8 * (self.theta.len() + self.within.len())
     }
 }
 

@@ -496,3 +496,21 @@ def test_ctrl_c_stops_a_policy_run():
             coop.run(short(100_000_000), policies={"cooperative": Own()}, max_memory=10**15)
     finally:
         timer.cancel()
+
+
+def test_a_python_policy_on_a_lossy_relaying_channel_reproduces_the_planner():
+    # Loss, jitter, a range limit and relaying: the ledger holds what each
+    # vehicle knows, and a numpy policy reading it decides as the planner.
+    sc = short(120, **{"comms.loss": 0.3, "comms.delay_jitter": 2, "comms.range": 60.0, "comms.relay": 1})
+    v = coop.run(sc)["cooperative"]
+    assert v.final["bytes_sent"] > 0
+    sim = coop.Simulation(sc, "cooperative", policy=Argmax())
+    sim.step(120)
+    assert np.array_equal(sim.positions, v.trajectories[:, 120])
+    assert sim.metrics() == v.final
+    # Each vehicle's own map: what it sensed and heard, never more than the
+    # team's, and not all the same (messages were lost).
+    maps = sim.vehicle_maps
+    assert maps.shape[0] == 5
+    assert (maps <= sim.team_map + 1e-12).all()
+    assert any(not np.array_equal(maps[0], maps[i]) for i in range(1, 5))

@@ -14,11 +14,19 @@
 //! ([`crate::map::FIXED_BITS`]), the shared map's prefix sums less the
 //! vehicle's pending visits inside the region.
 //!
-//! Any other channel, or a map whose visits do not commute (a decaying
-//! one), keeps one dense map per vehicle. [`TeamKnowledge`] owns the team's
-//! knowledge in one representation or the other, with the channel that
-//! feeds it, so no other combination can be built. It is generic over the
-//! map ([`LearningMap`]).
+//! On any other channel (loss, range, jitter, blackouts, relaying,
+//! resynchronisation) the same fact gives the *ledger* (`super::window`):
+//! a vehicle's map is the prior after the visits of the batches it heard
+//! plus its own unsent ones, so the team keeps every batch once, one bit
+//! per batch per vehicle, and each vehicle's map materialised only over
+//! the tiles its decisions read (memory O(cells + visits + N · window), not
+//! O(N · cells)), bit for bit the same values and region sums again.
+//!
+//! A map whose visits do not commute (a decaying one, an RBF network) or
+//! vehicles with their own priors keep one dense map per vehicle on such
+//! channels. [`TeamKnowledge`] owns the team's knowledge in one of the three
+//! representations, with the channel that feeds it, so no other
+//! combination can be built. It is generic over the map ([`LearningMap`]).
 
 use std::collections::VecDeque;
 

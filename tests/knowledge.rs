@@ -96,9 +96,10 @@ fn lossy_ranged_jittered_or_decaying_runs_do_not_share_one_map() {
     }
 }
 
-/// Runs `o` with the knowledge `auto` picks (expected to be `expect`) and
-/// with dense maps, asserting identical poses, known plans, maps, metrics,
-/// message and byte counts at every step.
+/// Runs `o` with the knowledge `Auto` picks (or the ledger, when `expect`
+/// is `"ledger"`), expected to be `expect`, and with dense maps, asserting
+/// identical poses, known plans, maps, metrics, message and byte counts at
+/// every step.
 fn assert_same_as_dense(
     o: &coop_core::scenario::SearchOptions,
     variant: &str,
@@ -106,7 +107,12 @@ fn assert_same_as_dense(
     steps: u64,
     expect: &str,
 ) {
-    let mut auto = SearchSim::new(o, variant, seed);
+    let knowledge = if expect == "ledger" {
+        Knowledge::Ledger
+    } else {
+        Knowledge::Auto
+    };
+    let mut auto = SearchSim::with_knowledge(o, variant, seed, knowledge);
     let mut dense = SearchSim::with_knowledge(o, variant, seed, Knowledge::Dense);
     assert_eq!(auto.knowledge_representation(), expect);
     assert_eq!(dense.knowledge_representation(), "dense");
@@ -213,8 +219,35 @@ fn decay_rbf_and_own_priors_keep_dense_maps() {
     let o = options(&text, &[("comms.loss", "0.1"), ("map.decay", "0.001")]);
     assert_same_as_dense(&o, "cooperative", 0, 40, "dense");
     let o = options(&text, &[("comms.loss", "0.1"), ("map.kind", "\"rbf\"")]);
-    let sim = coop_core::search::SearchSim::<coop_core::map::AnyMap>::new(&o, "cooperative", 0);
+    let sim = SearchSim::with_knowledge(&o, "cooperative", 0, Knowledge::Ledger);
     assert_eq!(sim.knowledge_representation(), "dense");
+}
+
+#[test]
+fn auto_keeps_small_teams_on_dense_maps_and_large_ones_on_the_ledger() {
+    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
+    let small = options(&text, &[("comms.loss", "0.2")]);
+    assert_eq!(
+        SearchSim::new(&small, "cooperative", 0).knowledge_representation(),
+        "dense",
+        "5 vehicles on 200 x 200: 2 x 10^5 vehicle-cells"
+    );
+    let large = options(
+        &text,
+        &[
+            ("comms.loss", "0.2"),
+            ("region.width", "400"),
+            ("region.height", "400"),
+        ],
+    );
+    assert_eq!(
+        SearchSim::new(&large, "cooperative", 0).knowledge_representation(),
+        "ledger",
+        "5 vehicles on 400 x 400: 8 x 10^5 vehicle-cells"
+    );
+    // The ledger on an ideal channel equals the shared map.
+    let ideal = options(&text, &[]);
+    assert_same_as_dense(&ideal, "cooperative", 9, 60, "ledger");
 }
 
 /// The certainty vehicle `i` holds in all, summed over its map.

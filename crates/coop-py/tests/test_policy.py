@@ -499,9 +499,20 @@ def test_ctrl_c_stops_a_policy_run():
 
 
 def test_a_python_policy_on_a_lossy_relaying_channel_reproduces_the_planner():
-    # Loss, jitter, a range limit and relaying: the ledger holds what each
+    # Loss, jitter, a range limit and relaying on 400 x 400 (more
+    # vehicle-cells than dense maps are kept for): the ledger holds what each
     # vehicle knows, and a numpy policy reading it decides as the planner.
-    sc = short(120, **{"comms.loss": 0.3, "comms.delay_jitter": 2, "comms.range": 60.0, "comms.relay": 1})
+    sc = short(
+        120,
+        **{
+            "region.width": 400.0,
+            "region.height": 400.0,
+            "comms.loss": 0.3,
+            "comms.delay_jitter": 2,
+            "comms.range": 60.0,
+            "comms.relay": 1,
+        },
+    )
     v = coop.run(sc)["cooperative"]
     assert v.final["bytes_sent"] > 0
     sim = coop.Simulation(sc, "cooperative", policy=Argmax())

@@ -20,7 +20,9 @@
 //! plus its own unsent ones, so the team keeps every batch once, one bit
 //! per batch per vehicle, and each vehicle's map materialised only over
 //! the tiles its decisions read (memory O(cells + visits + N · window), not
-//! O(N · cells)), bit for bit the same values and region sums again.
+//! O(N · cells)), bit for bit the same values and region sums again. Where
+//! dense maps would be small they are kept instead, being faster there
+//! (`super::sim::DENSE_UP_TO`).
 //!
 //! A map whose visits do not commute (a decaying one, an RBF network) or
 //! vehicles with their own priors keep one dense map per vehicle on such

@@ -274,9 +274,13 @@ impl<M: LearningMap> SearchSim<M> {
             && shared_knowledge_applies(o)
             && prior_map.visits_commute();
         let use_ledger = !use_shared
-            && knowledge != Knowledge::Dense
             && v.priors.is_empty()
-            && prior_map.visits_commute();
+            && prior_map.visits_commute()
+            && match knowledge {
+                Knowledge::Auto => vehicle_cells(o) > DENSE_UP_TO,
+                Knowledge::Ledger => true,
+                Knowledge::Dense => false,
+            };
         // The ledger reads the prior without planning sums.
         let ledger_prior = use_ledger.then(|| prior_map.clone());
         let c = &o.comms;
@@ -920,12 +924,17 @@ pub fn shared_knowledge_applies(o: &SearchOptions) -> bool {
 
 /// How a run of `o` holds the team's knowledge (`Knowledge::Auto`): one
 /// shared map where [`shared_knowledge_applies`]; otherwise the ledger
-/// where visits commute (a grid map without decay) and every vehicle has
-/// the same prior; otherwise a dense map per vehicle.
+/// where visits commute (a grid map without decay), every vehicle has the
+/// same prior and dense maps would hold more than [`DENSE_UP_TO`]
+/// vehicle-cells; otherwise a dense map per vehicle.
 pub fn knowledge_for(o: &SearchOptions) -> &'static str {
     if shared_knowledge_applies(o) {
         "shared"
-    } else if o.map.kind == MapKind::Grid && o.map.decay == 0.0 && o.vehicles.priors.is_empty() {
+    } else if o.map.kind == MapKind::Grid
+        && o.map.decay == 0.0
+        && o.vehicles.priors.is_empty()
+        && vehicle_cells(o) > DENSE_UP_TO
+    {
         "ledger"
     } else {
         "dense"
@@ -955,10 +964,28 @@ fn map_reach(o: &SearchOptions, specs: &[Spec]) -> (f64, f64) {
 /// How vehicles store what they know.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Knowledge {
-    /// A shared map plus pending visits where that is exact, else dense maps.
+    /// A shared map plus pending visits where that is exact; else the
+    /// ledger where it applies and dense maps would be large; else dense
+    /// maps ([`knowledge_for`]).
     Auto,
+    /// The ledger wherever it applies (visits commute, one prior), on any
+    /// channel and team; else dense maps (to test it).
+    Ledger,
     /// One dense map per vehicle, always (the reference for tests).
     Dense,
+}
+
+/// Vehicle-cells (vehicles x map cells) up to which [`Knowledge::Auto`]
+/// keeps dense maps rather than the ledger: 2^19, at most 8 MB of maps and
+/// prefix sums. Below it dense maps stay in cache and cost less than the
+/// ledger's windows (5 vehicles on 200 x 200 with loss 0.2: 0.04 s against
+/// 0.06 s; the two are even at about 5 x 300 x 300; docs/performance.md).
+pub const DENSE_UP_TO: f64 = (1u64 << 19) as f64;
+
+/// Vehicles x map cells of `o`.
+fn vehicle_cells(o: &SearchOptions) -> f64 {
+    let r = &o.region;
+    f64::from(o.vehicles.count) * (r.width / r.cell_size).round() * (r.height / r.cell_size).round()
 }
 
 fn decide_and_sense<M: LearningMap>(

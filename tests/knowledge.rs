@@ -21,6 +21,14 @@ fn options(text: &str, overrides: &[(&str, &str)]) -> coop_core::scenario::Searc
     }
 }
 
+/// 40 starts on an 8 x 5 lattice 10 apart, headings 9 degrees apart.
+fn crowd_starts() -> String {
+    let starts: Vec<String> = (0..40)
+        .map(|i| format!("[{}, {}, {}]", 60 + (i % 8) * 10, 60 + (i / 8) * 10, i * 9))
+        .collect();
+    format!("[{}]", starts.join(", "))
+}
+
 fn assert_same(o: &coop_core::scenario::SearchOptions, variant: &str, seed: u64, steps: u64) {
     assert_same_as_dense(o, variant, seed, steps, "shared");
 }
@@ -65,14 +73,11 @@ fn shared_knowledge_equals_dense_maps_bit_for_bit() {
     assert_same(&o, "cooperative", 1, 100);
     // 40 vehicles in a crowd: the rivaling force comes from the spatial
     // index in shared mode and from a scan of every vehicle in dense mode.
-    let starts: Vec<String> = (0..40)
-        .map(|i| format!("[{}, {}, {}]", 60 + (i % 8) * 10, 60 + (i / 8) * 10, i * 9))
-        .collect();
     let o = options(
         &text,
         &[
             ("vehicles.count", "40"),
-            ("vehicles.start", &format!("[{}]", starts.join(", "))),
+            ("vehicles.start", &crowd_starts()),
             ("comms.period", "2"),
         ],
     );
@@ -197,14 +202,11 @@ fn the_ledger_equals_dense_maps_bit_for_bit_on_every_channel() {
     assert_same_as_dense(&o, "cooperative", 1, 120, "ledger");
     // 40 vehicles deciding in parallel, ranged and relaying on a small
     // cell size, so windows cross many tiles.
-    let starts: Vec<String> = (0..40)
-        .map(|i| format!("[{}, {}, {}]", 60 + (i % 8) * 10, 60 + (i / 8) * 10, i * 9))
-        .collect();
     let o = options(
         &text,
         &[
             ("vehicles.count", "40"),
-            ("vehicles.start", &format!("[{}]", starts.join(", "))),
+            ("vehicles.start", &crowd_starts()),
             ("comms.range", "30"),
             ("comms.relay", "3"),
             ("comms.loss", "0.1"),

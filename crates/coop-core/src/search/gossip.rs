@@ -27,8 +27,6 @@ use super::rivaling::KnownPath;
 /// One vehicle's visits between two of its messages.
 #[derive(Clone, Debug)]
 pub struct Batch {
-    /// The vehicle that sensed them.
-    pub origin: u32,
     /// The cells, one entry per visit, in the order sensed.
     pub cells: Vec<u32>,
 }
@@ -79,11 +77,6 @@ impl IdSet {
         let new = *w & bit == 0;
         *w |= bit;
         new
-    }
-
-    /// Bytes held.
-    pub fn bytes(&self) -> usize {
-        8 * self.0.capacity()
     }
 }
 
@@ -214,10 +207,7 @@ impl Gossip {
         positions: &[Vec2],
     ) -> u32 {
         let id = self.batches.len() as u32;
-        self.batches.push(Batch {
-            origin: i as u32,
-            cells,
-        });
+        self.batches.push(Batch { cells });
         let peer = &mut self.peers[i];
         peer.heard.insert(id);
         peer.messages += 1;
@@ -246,19 +236,6 @@ impl Gossip {
         self.comms
             .broadcast(now, i, positions[i], Arc::new(payload), path, positions);
         id
-    }
-
-    /// Bytes held by the batches and the records of who heard them.
-    pub fn bytes_held(&self) -> usize {
-        self.batches
-            .iter()
-            .map(|b| 40 + 4 * b.cells.capacity())
-            .sum::<usize>()
-            + self
-                .peers
-                .iter()
-                .map(|p| p.heard.bytes() + 8 * (p.forward.capacity() + p.recent.capacity()))
-                .sum::<usize>()
     }
 }
 

@@ -281,59 +281,60 @@ impl<M: LearningMap> SearchSim<M> {
                 Knowledge::Ledger => true,
                 Knowledge::Dense => false,
             };
-        // The ledger reads the prior without planning sums.
-        let ledger_prior = use_ledger.then(|| prior_map.clone());
         let c = &o.comms;
         let reads_map = driven || var.strategy.reads_map();
-        let planning = if reads_map {
-            prior_map.for_planning()
-        } else {
-            prior_map
-        };
-        stop()?;
-        let knowledge = if use_shared {
-            TeamKnowledge::shared(
-                n,
-                planning,
-                PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
-                c.delay,
-            )
-        } else if let Some(prior) = ledger_prior {
+        let knowledge = if use_ledger {
+            // The ledger reads the prior itself, without planning sums.
             let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
             TeamKnowledge::ledger(
                 n,
-                prior,
+                prior_map,
                 Gossip::new(n, comms, c),
                 reads_map.then(|| map_reach(o, &specs)),
                 o.rivaling.max_distance,
             )
         } else {
-            let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
-            let comms = Gossip::new(n, comms, c);
-            if v.priors.is_empty() {
-                TeamKnowledge::dense(n, planning, comms)
+            let planning = if reads_map {
+                prior_map.for_planning()
             } else {
-                // Specialised agents: a vehicle with its own polygons starts
-                // from the common prior with them drawn over it.
-                let mut maps = Vec::with_capacity(n);
-                for i in 0..n {
-                    let mut own = v
-                        .priors
-                        .iter()
-                        .filter(|p| p.vehicle as usize == i)
-                        .peekable();
-                    if own.peek().is_none() {
-                        maps.push(planning.clone());
-                        continue;
+                prior_map
+            };
+            stop()?;
+            if use_shared {
+                TeamKnowledge::shared(
+                    n,
+                    planning,
+                    PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
+                    c.delay,
+                )
+            } else {
+                let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
+                let comms = Gossip::new(n, comms, c);
+                if v.priors.is_empty() {
+                    TeamKnowledge::dense(n, planning, comms)
+                } else {
+                    // Specialised agents: a vehicle with its own polygons
+                    // starts from the common prior with them drawn over it.
+                    let mut maps = Vec::with_capacity(n);
+                    for i in 0..n {
+                        let mut own = v
+                            .priors
+                            .iter()
+                            .filter(|p| p.vehicle as usize == i)
+                            .peekable();
+                        if own.peek().is_none() {
+                            maps.push(planning.clone());
+                            continue;
+                        }
+                        let mut mo = o.map.clone();
+                        mo.polygons
+                            .extend(own.flat_map(|p| p.polygons.iter().cloned()));
+                        let theta = prior::initial_certainty(&geometry, &mo, &target_p, cancel)?;
+                        let m = M::from_prior(geometry.clone(), theta, &o.map);
+                        maps.push(if reads_map { m.for_planning() } else { m });
                     }
-                    let mut mo = o.map.clone();
-                    mo.polygons
-                        .extend(own.flat_map(|p| p.polygons.iter().cloned()));
-                    let theta = prior::initial_certainty(&geometry, &mo, &target_p, cancel)?;
-                    let m = M::from_prior(geometry.clone(), theta, &o.map);
-                    maps.push(if reads_map { m.for_planning() } else { m });
+                    TeamKnowledge::dense_each(maps, comms)
                 }
-                TeamKnowledge::dense_each(maps, comms)
             }
         };
         let starts = v.starts(seed);

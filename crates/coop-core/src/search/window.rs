@@ -146,20 +146,6 @@ impl TileIndex {
         let (r0, c0) = ((t / self.nx) * TILE, (t % self.nx) * TILE);
         (r0, c0, TILE.min(self.rows - r0), TILE.min(self.cols - c0))
     }
-
-    /// Bytes held.
-    pub fn bytes(&self) -> usize {
-        self.per_tile
-            .iter()
-            .map(|v| 24 + 12 * v.capacity())
-            .sum::<usize>()
-            + self
-                .local
-                .iter()
-                .zip(&self.tiles)
-                .map(|(l, t)| 64 + 2 * l.capacity() + 12 * t.capacity())
-                .sum::<usize>()
-    }
 }
 
 /// Cells in a tile's slot, and prefix-sum entries (a row of `TILE + 1`).
@@ -405,7 +391,9 @@ impl Window {
         }
     }
 
-    /// One more visit to each cell of `cells` the window holds.
+    /// One more visit to each cell of `cells` the window holds (sensing
+    /// visits by row spans, [`Window::visit_spans`]; this is for tests).
+    #[cfg(test)]
     pub fn visit_cells<M: LearningMap>(&mut self, prior: &M, index: &TileIndex, cells: &[u32]) {
         let gcols = index.cols;
         for &cell in cells {
@@ -476,11 +464,6 @@ impl Window {
         let s = self.held_at(t % nx, t / nx, nx)?;
         let cols = self.geo[s].3;
         Some(&self.theta[s * CELLS + r * TILE..s * CELLS + r * TILE + cols])
-    }
-
-    /// Bytes held.
-    pub fn bytes(&self) -> usize {
-        24 * self.ids.len() + 4 * self.count.len() + 8 * (self.theta.len() + self.within.len())
     }
 }
 

@@ -10,6 +10,7 @@ mod chapter;
 mod cli;
 mod coverage;
 mod determinism;
+mod env;
 mod foxglove_logs;
 mod knowledge;
 mod layouts;

@@ -194,7 +194,7 @@ fn workers(threads: usize) -> usize {
     }
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool, RunError> {
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, RunError> {
     if threads > MAX_THREADS {
         return Err(RunError::Threads {
             threads,
@@ -388,6 +388,28 @@ pub fn memory_parts(
         per_variant_step * steps * variants,
     );
     parts
+}
+
+/// Refuses `copies` copies of one variant of `scenario` (a learning
+/// environment's batch), each holding `steps` steps (and their log when
+/// `log`), when the estimate is above `limit`.
+pub(crate) fn check_env_memory(
+    scenario: &Scenario,
+    steps: u64,
+    log: bool,
+    copies: usize,
+    limit: u64,
+) -> Result<(), RunError> {
+    let variants = scenario.variant_names().len().max(1) as f64;
+    let mut parts = memory_parts(scenario, steps, log, 1);
+    // The per-step part counts every variant; a copy runs one.
+    parts[0].1 /= variants;
+    parts[0].0 = format!("`steps` = {steps}: each copy's per-step series");
+    for p in &mut parts {
+        p.1 *= copies as f64;
+        p.0 = format!("{} (x {copies} copies: `num_envs`)", p.0);
+    }
+    check_memory(&parts, limit, steps, copies, log)
 }
 
 /// Runs every variant of `scenario`.

@@ -25,6 +25,7 @@ const SWATH_COLOR: [f64; 4] = [1.0, 1.0, 1.0, 0.8];
 /// trail points since its current block began, as JSON, and the colours'
 /// and the frame's JSON. Each point is formatted once, not once per step it
 /// stays in view.
+#[derive(Debug)]
 pub struct Trails {
     /// The variant's frame name, and the same as a JSON string.
     frame: String,

@@ -562,14 +562,18 @@ impl<M: LearningMap> TeamKnowledge<M> {
         }
     }
 
-    /// The plan points vehicle `i` knows of the others, in vehicle order.
-    pub fn known_paths(&self, i: usize) -> Vec<KnownPath> {
-        let known = match self {
+    /// The last plan point vehicle `i` knows of each vehicle, by id.
+    pub fn known_slice(&self, i: usize) -> &[Option<KnownPath>] {
+        match self {
             TeamKnowledge::Ledger(l) => &l.own[i].known,
             TeamKnowledge::Shared(s) => &s.known,
             TeamKnowledge::Dense(d) => &d.own[i].known,
-        };
-        known
+        }
+    }
+
+    /// The plan points vehicle `i` knows of the others, in vehicle order.
+    pub fn known_paths(&self, i: usize) -> Vec<KnownPath> {
+        self.known_slice(i)
             .iter()
             .enumerate()
             .filter(|(j, _)| *j != i)

@@ -8,6 +8,7 @@ pub mod baseline;
 pub mod comms;
 pub mod cost;
 pub mod coverage;
+pub mod env;
 mod frames;
 pub mod gossip;
 pub mod greedy;

@@ -13,7 +13,7 @@
 //! candidate. A policy taking that argmax reproduces the planner bit for bit.
 
 /// What the vehicles deciding at one step see, flattened row-major.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Observation {
     /// The step k being decided.
     pub step: u64,

@@ -79,6 +79,8 @@ pub struct Vehicle {
     others: Vec<KnownPath>,
     /// The last decision, held between decisions (T_d > T_m).
     held: Option<Held>,
+    /// Its strategy is `external`: it moves only as told.
+    external: bool,
 }
 
 /// A decision a vehicle holds until its next one.
@@ -383,6 +385,7 @@ impl<M: LearningMap> SearchSim<M> {
                     near: Vec::new(),
                     others: Vec::new(),
                     held: None,
+                    external: var.strategy == Strategy::External,
                 }
             })
             .collect();
@@ -452,6 +455,36 @@ impl<M: LearningMap> SearchSim<M> {
             overlap_visits: 0,
             gain: 0.0,
         })
+    }
+
+    /// Leaves vehicle `i` of this variant of `o` (built from `o`, driven,
+    /// at step 0) to `strategy` wherever it is given no action (-1): a
+    /// built-in opponent or team-mate among vehicles driven from outside.
+    /// It keeps the variant's weighted terms and, driven, plans
+    /// `planner.lookahead` steps ahead as every driven vehicle does.
+    ///
+    /// # Panics
+    /// If the variant is not driven or has stepped, or `i` is no vehicle.
+    pub fn set_strategy(&mut self, o: &SearchOptions, i: usize, strategy: Strategy) {
+        assert!(
+            self.params.driven && self.step == 0,
+            "set_strategy on a driven variant at step 0"
+        );
+        let v = &o.vehicles;
+        let own;
+        let oi = if v.differ() {
+            let mut c = o.clone();
+            c.vehicles.speed = v.speed_of(i);
+            c.vehicles.swath = v.swath_of(i);
+            own = c;
+            &own
+        } else {
+            o
+        };
+        let spec = self.params.spec(i);
+        let vehicle = &mut self.vehicles[i];
+        vehicle.policy = policy::build(strategy, oi, &spec.objective, &spec.kin, i);
+        vehicle.external = strategy == Strategy::External;
     }
 
     /// Steps completed so far.
@@ -594,7 +627,7 @@ impl<M: LearningMap> SearchSim<M> {
                         .collect::<Vec<_>>()
                 )));
             }
-            if a == -1 && self.params.external && any {
+            if a == -1 && v.external && any {
                 return Err(fail(
                     "-1 leaves the move to the variant's strategy, but it is `external`: \
                      give a feasible candidate index (-1 only where none is feasible)"
@@ -609,25 +642,33 @@ impl<M: LearningMap> SearchSim<M> {
     /// chooses from, its candidates and which are feasible, the variant's
     /// planner terms raw and normalised, the weights and the rivaling force.
     pub fn observe(&mut self) -> Observation {
+        let mut o = Observation::default();
+        self.observe_into(&mut o);
+        o
+    }
+
+    /// As [`SearchSim::observe`], into `o` (its buffers are reused).
+    pub fn observe_into(&mut self, o: &mut Observation) {
         self.begin();
         let n = self.vehicles.len();
         let names = self.params.spec(0).objective.names();
         let t = names.len();
         let m = self.params.spec(0).kin.m();
-        let mut o = Observation {
-            step: self.step,
-            m,
-            term_names: names,
-            vehicles: (0..n).collect(),
-            pose: Vec::with_capacity(n),
-            candidates: Vec::with_capacity(n * m),
-            turn: Vec::with_capacity(n * m),
-            feasible: Vec::with_capacity(n * m),
-            raw_terms: vec![f64::NAN; n * m * t],
-            terms: vec![f64::NAN; n * m * t],
-            weights: Vec::with_capacity(n * t),
-            force: Vec::with_capacity(n),
-        };
+        o.step = self.step;
+        o.m = m;
+        o.term_names = names;
+        o.vehicles.clear();
+        o.vehicles.extend(0..n);
+        o.pose.clear();
+        o.candidates.clear();
+        o.turn.clear();
+        o.feasible.clear();
+        o.raw_terms.clear();
+        o.raw_terms.resize(n * m * t, f64::NAN);
+        o.terms.clear();
+        o.terms.resize(n * m * t, f64::NAN);
+        o.weights.clear();
+        o.force.clear();
         let p = &self.params;
         let mut eval = Evaluation::default();
         let mut feasible = Vec::new();
@@ -670,7 +711,6 @@ impl<M: LearningMap> SearchSim<M> {
             o.weights.extend_from_slice(spec.objective.weights());
             o.force.push([force.x, force.y]);
         }
-        o
     }
 
     fn advance(&mut self, actions: Option<&[i64]>) {
@@ -853,6 +893,12 @@ impl<M: LearningMap> SearchSim<M> {
     /// The plan points vehicle `i` knows of the others, in vehicle order.
     pub fn known_paths(&self, i: usize) -> Vec<KnownPath> {
         self.knowledge.known_paths(i)
+    }
+
+    /// The last plan point vehicle `i` knows of each vehicle, by id (its
+    /// own entry included, `None` where it has heard nothing).
+    pub fn known_plans(&self, i: usize) -> &[Option<KnownPath>] {
+        self.knowledge.known_slice(i)
     }
 
     /// Whether the team shares one map (see [`crate::search::knowledge`]).
@@ -1149,67 +1195,15 @@ fn run_on<M: LearningMap>(
         variant: variant.to_owned(),
         message,
     };
-    let n = sim.vehicles.len();
-    // Buffers grow with the steps actually run (no up-front allocation for
-    // the full step count: an interrupted long run holds only what it did).
-    let mut step_col = Vec::new();
-    let mut unc = Vec::new();
-    let mut gain = Vec::new();
-    let mut overlap = Vec::new();
-    let mut detected = Vec::new();
-    let mut alarms = Vec::new();
-    let mut engaged = Vec::new();
-    let mut duplicates = Vec::new();
-    let mut lost = Vec::new();
-    let mut fuel = Vec::new();
-    // Real target positions, step-major.
-    let mut target_pos: Vec<[f64; 2]> = Vec::new();
-    // Step-major while running; transposed to vehicle-major at the end.
-    let mut poses: Vec<[f64; 3]> = Vec::new();
-    let dt_ns = (o.vehicles.dt * 1e9).round() as u64;
-    let mut log = Vec::new();
-    let mut trails = frames::Trails::new(n, variant);
-    let mut last_state = None;
-    let mut record = |sim: &SearchSim<M>, log: &mut Vec<_>, trails: &mut frames::Trails| {
-        let k = sim.step_index();
-        step_col.push(k);
-        unc.push(Some(sim.uncertainty_pct()));
-        gain.push(sim.target_gain_pct());
-        overlap.push(Some(sim.overlap_pct()));
-        detected.push(sim.targets_detected());
-        alarms.push(sim.false_alarms());
-        engaged.push(sim.targets_engaged());
-        duplicates.push(sim.duplicate_engagements());
-        lost.push(sim.vehicles_lost());
-        fuel.push(sim.fuel_left_min());
-        if let Some(t) = sim.targets() {
-            target_pos.extend(t.truth().targets.iter().map(|x| [x.pos.x, x.pos.y]));
-        }
-        poses.extend(
-            sim.vehicles
-                .iter()
-                .map(|v| [v.pose.pos.x, v.pose.pos.y, v.pose.heading]),
-        );
-        if ctl.log {
-            let t = LOG_START_NS + k * dt_ns;
-            frames::agents(sim, t, trails, log);
-            frames::metrics(sim, t, log);
-            if k % o.record.map_every == 0 || k == steps {
-                frames::search_map(sim, t, trails, log);
-                frames::target_map(sim, t, trails, log);
-            }
-            // The targets when they move or something about them changed
-            // (entities stay in the scene until replaced).
-            if let Some(w) = sim.targets() {
-                let state = (w.detected(), w.engagements().len());
-                if k == 0 || w.truth().moves() || Some(state) != last_state {
-                    frames::targets(sim, t, trails, log);
-                }
-                last_state = Some(state);
-            }
-        }
-    };
-    record(&sim, &mut log, &mut trails);
+    let mut recorder = Recorder::new(
+        &sim,
+        variant,
+        ctl.log,
+        o.record.map_every,
+        steps,
+        o.vehicles.dt,
+    );
+    recorder.record(&sim);
     for _ in 0..steps {
         ctl.tick()?;
         match policy {
@@ -1222,65 +1216,187 @@ fn run_on<M: LearningMap>(
                 sim.step_with(&actions).map_err(|e| failed(e.to_string()))?;
             }
         }
-        record(&sim, &mut log, &mut trails);
+        recorder.record(&sim);
     }
-    let len = step_col.len();
-    let mut series = IndexMap::new();
-    series.insert("step".into(), Column::Int(step_col));
-    series.insert("uncertainty_pct".into(), Column::Float(unc));
-    series.insert("target_gain_pct".into(), Column::Float(gain));
-    series.insert("overlap_pct".into(), Column::Float(overlap));
-    series.insert("targets_detected".into(), Column::Int(detected));
-    series.insert("false_alarms".into(), Column::Int(alarms));
-    series.insert("targets_engaged".into(), Column::Int(engaged));
-    series.insert("duplicate_engagements".into(), Column::Int(duplicates));
-    series.insert("vehicles_lost".into(), Column::Int(lost));
-    series.insert("fuel_left_min".into(), Column::Float(fuel));
-    let final_metrics = sim.final_metrics();
-    let mut traj = vec![0.0; n * len * 2];
-    let mut headings = vec![0.0; n * len];
-    for (at, p) in poses.iter().enumerate() {
-        let (k, i) = (at / n, at % n);
-        let dst = i * len + k;
-        traj[2 * dst] = p[0];
-        traj[2 * dst + 1] = p[1];
-        headings[dst] = p[2];
+    Ok(recorder.finish(&sim))
+}
+
+/// What a run records of a search variant, step by step: the metric series,
+/// the poses (and target positions) for the result's arrays and, when
+/// logging, the Foxglove messages. [`Recorder::finish`] turns it into the
+/// variant's [`VariantResult`] (`coop run` and the learning environment's
+/// episode logs both use it).
+#[derive(Debug)]
+pub struct Recorder {
+    variant: String,
+    n: usize,
+    log_on: bool,
+    map_every: u64,
+    steps: u64,
+    dt_ns: u64,
+    step_col: Vec<u64>,
+    unc: Vec<Option<f64>>,
+    gain: Vec<Option<f64>>,
+    overlap: Vec<Option<f64>>,
+    detected: Vec<u64>,
+    alarms: Vec<u64>,
+    engaged: Vec<u64>,
+    duplicates: Vec<u64>,
+    lost: Vec<u64>,
+    fuel: Vec<Option<f64>>,
+    /// Real target positions, step-major.
+    target_pos: Vec<[f64; 2]>,
+    /// Step-major while running; transposed to vehicle-major at the end.
+    poses: Vec<[f64; 3]>,
+    log: Vec<crate::record::LogMessage>,
+    trails: frames::Trails,
+    last_state: Option<(u64, usize)>,
+}
+
+impl Recorder {
+    /// A recorder for `sim` (variant `variant`), logging when `log` (the
+    /// map every `map_every` steps and at step `steps`, the last), with
+    /// steps of `dt` seconds.
+    pub fn new<M: LearningMap>(
+        sim: &SearchSim<M>,
+        variant: &str,
+        log: bool,
+        map_every: u64,
+        steps: u64,
+        dt: f64,
+    ) -> Self {
+        let n = sim.vehicles.len();
+        // Buffers grow with the steps actually run (no up-front allocation for
+        // the full step count: an interrupted long run holds only what it did).
+        Self {
+            variant: variant.to_owned(),
+            n,
+            log_on: log,
+            map_every,
+            steps,
+            dt_ns: (dt * 1e9).round() as u64,
+            step_col: Vec::new(),
+            unc: Vec::new(),
+            gain: Vec::new(),
+            overlap: Vec::new(),
+            detected: Vec::new(),
+            alarms: Vec::new(),
+            engaged: Vec::new(),
+            duplicates: Vec::new(),
+            lost: Vec::new(),
+            fuel: Vec::new(),
+            target_pos: Vec::new(),
+            poses: Vec::new(),
+            log: Vec::new(),
+            trails: frames::Trails::new(n, variant),
+            last_state: None,
+        }
     }
-    let g = sim.geometry().clone();
-    let mut arrays = IndexMap::new();
-    arrays.insert(
-        "trajectories".into(),
-        Array {
-            shape: vec![n, len, 2],
-            data: traj,
-        },
-    );
-    arrays.insert(
-        "headings".into(),
-        Array {
-            shape: vec![n, len],
-            data: headings,
-        },
-    );
-    arrays.insert(
-        "final_map".into(),
-        Array {
-            shape: vec![g.rows, g.cols],
-            data: sim.team_map().values().to_vec(),
-        },
-    );
-    if let Some(t) = sim.targets() {
-        target_arrays(t, &g, n, len, &target_pos, &mut arrays);
+
+    /// Records `sim` at its current step.
+    pub fn record<M: LearningMap>(&mut self, sim: &SearchSim<M>) {
+        let k = sim.step_index();
+        self.step_col.push(k);
+        self.unc.push(Some(sim.uncertainty_pct()));
+        self.gain.push(sim.target_gain_pct());
+        self.overlap.push(Some(sim.overlap_pct()));
+        self.detected.push(sim.targets_detected());
+        self.alarms.push(sim.false_alarms());
+        self.engaged.push(sim.targets_engaged());
+        self.duplicates.push(sim.duplicate_engagements());
+        self.lost.push(sim.vehicles_lost());
+        self.fuel.push(sim.fuel_left_min());
+        if let Some(t) = sim.targets() {
+            self.target_pos
+                .extend(t.truth().targets.iter().map(|x| [x.pos.x, x.pos.y]));
+        }
+        self.poses.extend(
+            sim.vehicles
+                .iter()
+                .map(|v| [v.pose.pos.x, v.pose.pos.y, v.pose.heading]),
+        );
+        if self.log_on {
+            let (log, trails) = (&mut self.log, &mut self.trails);
+            let t = LOG_START_NS + k * self.dt_ns;
+            frames::agents(sim, t, trails, log);
+            frames::metrics(sim, t, log);
+            if k % self.map_every == 0 || k == self.steps {
+                frames::search_map(sim, t, trails, log);
+                frames::target_map(sim, t, trails, log);
+            }
+            // The targets when they move or something about them changed
+            // (entities stay in the scene until replaced).
+            if let Some(w) = sim.targets() {
+                let state = (w.detected(), w.engagements().len());
+                if k == 0 || w.truth().moves() || Some(state) != self.last_state {
+                    frames::targets(sim, t, trails, log);
+                }
+                self.last_state = Some(state);
+            }
+        }
     }
-    let (width, height) = (g.cols as f64 * g.cell, g.rows as f64 * g.cell);
-    Ok(VariantResult {
-        name: variant.to_owned(),
-        final_metrics,
-        series,
-        arrays,
-        log,
-        bounds: Some([0.0, 0.0, width, height]),
-    })
+
+    /// The variant's result, `sim` being at its last recorded step.
+    pub fn finish<M: LearningMap>(self, sim: &SearchSim<M>) -> VariantResult {
+        let n = self.n;
+        let len = self.step_col.len();
+        let mut series = IndexMap::new();
+        series.insert("step".into(), Column::Int(self.step_col));
+        series.insert("uncertainty_pct".into(), Column::Float(self.unc));
+        series.insert("target_gain_pct".into(), Column::Float(self.gain));
+        series.insert("overlap_pct".into(), Column::Float(self.overlap));
+        series.insert("targets_detected".into(), Column::Int(self.detected));
+        series.insert("false_alarms".into(), Column::Int(self.alarms));
+        series.insert("targets_engaged".into(), Column::Int(self.engaged));
+        series.insert("duplicate_engagements".into(), Column::Int(self.duplicates));
+        series.insert("vehicles_lost".into(), Column::Int(self.lost));
+        series.insert("fuel_left_min".into(), Column::Float(self.fuel));
+        let final_metrics = sim.final_metrics();
+        let mut traj = vec![0.0; n * len * 2];
+        let mut headings = vec![0.0; n * len];
+        for (at, p) in self.poses.iter().enumerate() {
+            let (k, i) = (at / n, at % n);
+            let dst = i * len + k;
+            traj[2 * dst] = p[0];
+            traj[2 * dst + 1] = p[1];
+            headings[dst] = p[2];
+        }
+        let g = sim.geometry().clone();
+        let mut arrays = IndexMap::new();
+        arrays.insert(
+            "trajectories".into(),
+            Array {
+                shape: vec![n, len, 2],
+                data: traj,
+            },
+        );
+        arrays.insert(
+            "headings".into(),
+            Array {
+                shape: vec![n, len],
+                data: headings,
+            },
+        );
+        arrays.insert(
+            "final_map".into(),
+            Array {
+                shape: vec![g.rows, g.cols],
+                data: sim.team_map().values().to_vec(),
+            },
+        );
+        if let Some(t) = sim.targets() {
+            target_arrays(t, &g, n, len, &self.target_pos, &mut arrays);
+        }
+        let (width, height) = (g.cols as f64 * g.cell, g.rows as f64 * g.cell);
+        VariantResult {
+            name: self.variant,
+            final_metrics,
+            series,
+            arrays,
+            log: self.log,
+            bounds: Some([0.0, 0.0, width, height]),
+        }
+    }
 }
 
 /// The target arrays of a run: `target_tracks` (targets x (steps + 1) x 2,

@@ -1,0 +1,1052 @@
+//! A multi-agent learning environment over one search variant: fixed-size
+//! observations for every vehicle, actions as candidate indices, a team
+//! reward, and [`VecEnv`], many copies stepped at once on a thread pool
+//! (coop-py's `coop.env` wraps both in the PettingZoo and Gymnasium APIs).
+//!
+//! It drives the variant through [`SearchSim::observe_into`] and
+//! [`SearchSim::step_with`], the same seam a Python policy uses, so an agent
+//! that plays the planner's choice reproduces the planner bit for bit.
+//!
+//! Each step, for vehicle i (rows in id order, whether it learns or not):
+//! - `patch` (P, P): its own map's certainty around the pose it chooses
+//!   from, rotated into its heading: row 0 lies ahead, column 0 to its left,
+//!   cells `patch_cell` apart, centred on the pose; 0 outside the region;
+//! - `pose` (3): x, y, heading (radians) of that pose;
+//! - `others` (K, 4): the plan points it knows of the others within
+//!   `others_range`, nearest first (ties by id): ahead and left offsets in
+//!   its own frame, their heading relative to its own, and the distance;
+//!   `others_mask` (K) marks the rows filled;
+//! - `raw_terms`, `terms` (m, T): the candidates' cost terms, raw and
+//!   normalised as the planner normalises them, 0 for infeasible ones;
+//! - `action_mask` (m): the candidates the boundary rule allows;
+//! - `planner_action`: the planner's choice (the argmax of J with its tie
+//!   rule), -1 where no candidate is feasible.
+//!
+//! The reward, shared by the team, is each step's reduction of the team's
+//! uncertainty (percentage points of the region), or with
+//! [`Reward::TargetGain`] its gain in target probability found (points).
+//! An episode is truncated at `steps`; a vehicle is terminated when it
+//! stops moving for good (lost, or engaged on a target).
+
+use std::path::PathBuf;
+
+use rayon::prelude::*;
+
+use crate::geom::wrap_angle;
+use crate::map::SearchMap;
+use crate::record::{RunResult, VariantResult};
+use crate::scenario::Scenario;
+use crate::{check_seed, RunError};
+
+use super::observe::Observation;
+use super::options::{SearchOptions, Strategy};
+use super::sim::{Recorder, SearchSim};
+
+/// What the team is rewarded for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reward {
+    /// The step's reduction of the team's uncertainty, percentage points.
+    Uncertainty,
+    /// The step's gain in target probability found, percentage points.
+    TargetGain,
+}
+
+impl Reward {
+    /// `uncertainty` or `target_gain`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reward::Uncertainty => "uncertainty",
+            Reward::TargetGain => "target_gain",
+        }
+    }
+}
+
+/// How an environment is built: its observations, reward and episodes.
+#[derive(Clone, Debug)]
+pub struct EnvConfig {
+    /// Cells per side of the map patch (P).
+    pub patch: usize,
+    /// Metres between patch cells.
+    pub patch_cell: f64,
+    /// Rows of `others` (K).
+    pub max_others: usize,
+    /// Only plan points within this distance (metres) are observed.
+    pub others_range: f64,
+    /// What the team is rewarded for.
+    pub reward: Reward,
+    /// Per vehicle: a built-in strategy that moves it (it takes no
+    /// actions), or `None` for a vehicle that learns.
+    pub strategies: Vec<Option<Strategy>>,
+    /// Steps per episode.
+    pub steps: u64,
+    /// Where each episode's MCAP log goes, if anywhere.
+    pub log_dir: Option<PathBuf>,
+}
+
+/// Patch side by default: the issue's and the benchmark's 11 x 11.
+pub const DEFAULT_PATCH: usize = 11;
+/// The largest patch side (a 255 x 255 patch per vehicle is already 260 kB).
+pub const MAX_PATCH: usize = 255;
+
+impl EnvConfig {
+    /// The defaults for `o`: an 11 x 11 patch at the map's resolution, every
+    /// other vehicle observed within the channel's range (anywhere on an
+    /// unranged channel), the target gain where the map has a target prior
+    /// and the uncertainty otherwise, every vehicle learning, the
+    /// scenario's steps, no logs.
+    pub fn new(o: &SearchOptions) -> Self {
+        let n = o.vehicles.count as usize;
+        Self {
+            patch: DEFAULT_PATCH,
+            patch_cell: o.region.cell_size,
+            max_others: n.saturating_sub(1),
+            others_range: o.comms.range.unwrap_or(f64::INFINITY),
+            reward: if o.map.targets.is_some() {
+                Reward::TargetGain
+            } else {
+                Reward::Uncertainty
+            },
+            strategies: vec![None; n],
+            steps: o.steps,
+            log_dir: None,
+        }
+    }
+
+    /// Checks the values against `o`, naming the option at fault.
+    pub fn check(&self, o: &SearchOptions) -> Result<(), String> {
+        let n = o.vehicles.count as usize;
+        if self.patch == 0 || self.patch > MAX_PATCH {
+            return Err(format!(
+                "`patch` must be in 1..={MAX_PATCH} cells (got {})",
+                self.patch
+            ));
+        }
+        if !(self.patch_cell.is_finite() && self.patch_cell > 0.0) {
+            return Err(format!(
+                "`patch_cell` must be a positive distance in metres (got {})",
+                self.patch_cell
+            ));
+        }
+        if self.max_others > n.saturating_sub(1) {
+            return Err(format!(
+                "`max_others` must be at most {} (the other vehicles; got {})",
+                n.saturating_sub(1),
+                self.max_others
+            ));
+        }
+        if self.others_range.is_nan() || self.others_range < 0.0 {
+            return Err(format!(
+                "`others_range` must be a distance >= 0 in metres (got {})",
+                self.others_range
+            ));
+        }
+        if self.strategies.len() != n {
+            return Err(format!(
+                "{} strategies for {n} vehicles",
+                self.strategies.len()
+            ));
+        }
+        if let Some(i) = self
+            .strategies
+            .iter()
+            .position(|s| *s == Some(Strategy::External))
+        {
+            return Err(format!(
+                "`builtin`: vehicle_{i} cannot be left to `external` (it has no strategy of its own)"
+            ));
+        }
+        if self.steps == 0 || self.steps > crate::scenario::search::MAX_STEPS {
+            return Err(format!(
+                "`steps` must be in 1..={} (got {})",
+                crate::scenario::search::MAX_STEPS,
+                self.steps
+            ));
+        }
+        if self.reward == Reward::TargetGain && o.map.targets.is_none() {
+            return Err(
+                "`reward` = \"target_gain\" needs a target prior (`map.targets`); \
+                 this scenario has none: use \"uncertainty\""
+                    .into(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The sizes of one environment's observation, and the names along its axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    /// Vehicles (N).
+    pub n: usize,
+    /// Candidates per vehicle (m).
+    pub m: usize,
+    /// Cost terms per candidate (T), named by `term_names`.
+    pub t: usize,
+    /// Patch side (P).
+    pub patch: usize,
+    /// Rows of `others` (K).
+    pub k: usize,
+    /// The terms' names, in the planner's order.
+    pub term_names: Vec<&'static str>,
+    /// The metrics `coop run` reports, in its order (`metrics`' columns).
+    pub metric_names: Vec<String>,
+}
+
+/// Features per row of `others`.
+pub const OTHER_FEATURES: usize = 4;
+
+/// One environment's (or a batch's, stacked) outputs, flat row-major.
+#[derive(Debug)]
+pub struct Out<'a> {
+    /// (N, P, P) certainty patches.
+    pub patch: &'a mut [f32],
+    /// (N, 3) poses.
+    pub pose: &'a mut [f32],
+    /// (N, K, 4) known others.
+    pub others: &'a mut [f32],
+    /// (N, K) which rows of `others` are filled.
+    pub others_mask: &'a mut [i8],
+    /// (N, m, T) raw terms.
+    pub raw_terms: &'a mut [f32],
+    /// (N, m, T) normalised terms.
+    pub terms: &'a mut [f32],
+    /// (N, m) feasible candidates.
+    pub action_mask: &'a mut [i8],
+    /// (N,) the planner's choices.
+    pub planner_action: &'a mut [i64],
+    /// (N,) the reward of the last step (the team's, on every row).
+    pub reward: &'a mut [f64],
+    /// (N,) vehicles stopped for good.
+    pub terminated: &'a mut [bool],
+    /// (1,) the episode reached its steps.
+    pub truncated: &'a mut [bool],
+    /// (metrics,) the metrics `coop run` reports (NaN where null).
+    pub metrics: &'a mut [f64],
+    /// (1,) the step reached.
+    pub step: &'a mut [u64],
+    /// (1,) the episode's seed.
+    pub seed: &'a mut [u64],
+}
+
+impl<'a> Out<'a> {
+    /// Splits a batch's outputs into one per environment.
+    fn split(self, l: &Layout, envs: usize) -> Vec<Out<'a>> {
+        let (n, m, t, p, k) = (l.n, l.m, l.t, l.patch, l.k);
+        let mut patch = self.patch.chunks_mut(n * p * p);
+        let mut pose = self.pose.chunks_mut(n * 3);
+        let mut others = self.others.chunks_mut((n * k * OTHER_FEATURES).max(1));
+        let mut others_mask = self.others_mask.chunks_mut((n * k).max(1));
+        let mut raw_terms = self.raw_terms.chunks_mut((n * m * t).max(1));
+        let mut terms = self.terms.chunks_mut((n * m * t).max(1));
+        let mut action_mask = self.action_mask.chunks_mut(n * m);
+        let mut planner_action = self.planner_action.chunks_mut(n);
+        let mut reward = self.reward.chunks_mut(n);
+        let mut terminated = self.terminated.chunks_mut(n);
+        let mut truncated = self.truncated.chunks_mut(1);
+        let mut metrics = self.metrics.chunks_mut(l.metric_names.len().max(1));
+        let mut step = self.step.chunks_mut(1);
+        let mut seed = self.seed.chunks_mut(1);
+        let next = |c: Option<&'a mut [f32]>| c.unwrap_or_default();
+        (0..envs)
+            .map(|_| Out {
+                patch: next(patch.next()),
+                pose: next(pose.next()),
+                others: next(others.next()),
+                others_mask: others_mask.next().unwrap_or_default(),
+                raw_terms: next(raw_terms.next()),
+                terms: next(terms.next()),
+                action_mask: action_mask.next().unwrap_or_default(),
+                planner_action: planner_action.next().unwrap_or_default(),
+                reward: reward.next().unwrap_or_default(),
+                terminated: terminated.next().unwrap_or_default(),
+                truncated: truncated.next().unwrap_or_default(),
+                metrics: metrics.next().unwrap_or_default(),
+                step: step.next().unwrap_or_default(),
+                seed: seed.next().unwrap_or_default(),
+            })
+            .collect()
+    }
+}
+
+/// Why an environment refused a call.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// Bad actions: nothing was stepped. Names the copy (in a batch), the
+    /// step and the agent.
+    #[error("{}step {step}, {}: {message}", env.map_or(String::new(), |e| format!("env {e}, ")), agent.as_deref().unwrap_or("actions"))]
+    Action {
+        /// The copy, in a batch.
+        env: Option<usize>,
+        /// The step being decided.
+        step: u64,
+        /// The agent at fault (`vehicle_i`), if one is.
+        agent: Option<String>,
+        /// What is wrong.
+        message: String,
+    },
+    /// A bad option or a refused set-up (seed, memory, threads).
+    #[error("{0}")]
+    Setup(String),
+    /// An episode's log could not be written.
+    #[error("writing the episode log {path}: {message}")]
+    Log {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
+}
+
+impl From<RunError> for EnvError {
+    fn from(e: RunError) -> Self {
+        EnvError::Setup(e.to_string())
+    }
+}
+
+/// One environment: a driven search variant and its episode.
+#[derive(Debug)]
+pub struct SearchEnv {
+    scenario: Scenario,
+    variant: String,
+    config: EnvConfig,
+    layout: Layout,
+    sim: SearchSim,
+    seed: u64,
+    /// The score the reward differences (uncertainty or gain, points).
+    score: f64,
+    obs: Observation,
+    /// Whether `obs` is the current step's.
+    observed: bool,
+    actions: Vec<i64>,
+    recorder: Option<Recorder>,
+    /// Episodes begun (this one included), for log names.
+    episode: u64,
+    /// This copy's index in a batch (log names).
+    index: usize,
+}
+
+/// The search options of `scenario`, or why it has none.
+fn search_options(scenario: &Scenario) -> Result<&SearchOptions, EnvError> {
+    match scenario {
+        Scenario::Search(o) => Ok(o),
+        Scenario::Swarm(_) => Err(EnvError::Setup(
+            "the learning environment runs search scenarios; this one is a swarm".into(),
+        )),
+    }
+}
+
+impl SearchEnv {
+    /// Variant `variant` of `scenario` under `config`, at step 0 of an
+    /// episode with master seed `seed`.
+    pub fn new(
+        scenario: &Scenario,
+        variant: &str,
+        config: EnvConfig,
+        seed: u64,
+    ) -> Result<Self, EnvError> {
+        Self::build(scenario, variant, config, seed, 0)
+    }
+
+    fn build(
+        scenario: &Scenario,
+        variant: &str,
+        config: EnvConfig,
+        seed: u64,
+        index: usize,
+    ) -> Result<Self, EnvError> {
+        let o = search_options(scenario)?;
+        if !o.variants.contains_key(variant) {
+            let names: Vec<&str> = o.variants.keys().map(String::as_str).collect();
+            return Err(EnvError::Setup(format!(
+                "unknown variant `{variant}`, expected one of {}",
+                names.join(", ")
+            )));
+        }
+        config.check(o).map_err(EnvError::Setup)?;
+        let seed = check_seed(seed)?;
+        let sim = Self::build_sim(o, variant, &config, seed);
+        let n = sim.vehicles.len();
+        let mut obs = Observation::default();
+        let mut probe = SearchSim::driven(o, variant, seed);
+        probe.observe_into(&mut obs);
+        let layout = Layout {
+            n,
+            m: obs.m,
+            t: obs.term_count(),
+            patch: config.patch,
+            k: config.max_others,
+            term_names: obs.term_names.clone(),
+            metric_names: probe.final_metrics().keys().cloned().collect(),
+        };
+        drop(probe);
+        let mut env = Self {
+            scenario: scenario.clone(),
+            variant: variant.to_owned(),
+            score: 0.0,
+            layout,
+            sim,
+            seed,
+            obs,
+            observed: false,
+            actions: vec![-1; n],
+            recorder: None,
+            episode: 1,
+            index,
+            config,
+        };
+        env.begin_episode();
+        Ok(env)
+    }
+
+    fn build_sim(o: &SearchOptions, variant: &str, config: &EnvConfig, seed: u64) -> SearchSim {
+        let mut sim = SearchSim::driven(o, variant, seed);
+        for (i, s) in config.strategies.iter().enumerate() {
+            if let Some(s) = s {
+                sim.set_strategy(o, i, *s);
+            }
+        }
+        sim
+    }
+
+    fn begin_episode(&mut self) {
+        self.score = self.score_now();
+        self.recorder = self.config.log_dir.as_ref().map(|_| {
+            let o = search_options(&self.scenario).expect("a search scenario");
+            let mut r = Recorder::new(
+                &self.sim,
+                &self.variant,
+                true,
+                o.record.map_every,
+                self.config.steps,
+                o.vehicles.dt,
+            );
+            r.record(&self.sim);
+            r
+        });
+    }
+
+    fn score_now(&self) -> f64 {
+        match self.config.reward {
+            Reward::Uncertainty => -self.sim.uncertainty_pct(),
+            Reward::TargetGain => self.sim.target_gain_pct().unwrap_or(0.0),
+        }
+    }
+
+    /// Starts a new episode with master seed `seed` (writing the log of the
+    /// one in progress, if it logs and took a step).
+    pub fn reset(&mut self, seed: u64) -> Result<(), EnvError> {
+        let seed = check_seed(seed)?;
+        self.write_log()?;
+        let o = search_options(&self.scenario)?;
+        self.sim = Self::build_sim(o, &self.variant, &self.config, seed);
+        self.observed = false;
+        self.seed = seed;
+        self.episode += 1;
+        self.begin_episode();
+        Ok(())
+    }
+
+    /// The observation's sizes and names.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// The configuration it was built with.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// The variant it drives.
+    pub fn variant(&self) -> &str {
+        &self.variant
+    }
+
+    /// The simulation, at the current step.
+    pub fn sim(&self) -> &SearchSim {
+        &self.sim
+    }
+
+    /// The episode's master seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The step reached.
+    pub fn step_index(&self) -> u64 {
+        self.sim.step_index()
+    }
+
+    /// Whether the episode reached its steps.
+    pub fn truncated(&self) -> bool {
+        self.sim.step_index() >= self.config.steps
+    }
+
+    /// Whether vehicle `i` has stopped for good (lost or engaged).
+    pub fn terminated(&self, i: usize) -> bool {
+        !self.sim.moves(i)
+    }
+
+    /// Whether the episode is over: truncated, or every vehicle stopped.
+    pub fn done(&self) -> bool {
+        self.truncated() || (0..self.layout.n).all(|i| self.terminated(i))
+    }
+
+    /// Checks `actions` (one per vehicle, id order), naming the agent at
+    /// fault; the built-in vehicles' entries and those of vehicles with no
+    /// feasible candidate or that stopped are ignored.
+    pub fn check(&mut self, actions: &[i64]) -> Result<(), EnvError> {
+        let step = self.sim.step_index();
+        let fail = |agent: Option<usize>, message: String| EnvError::Action {
+            env: None,
+            step,
+            agent: agent.map(|i| format!("vehicle_{i}")),
+            message,
+        };
+        if self.done() {
+            return Err(fail(
+                None,
+                "the episode is over: reset before stepping again".into(),
+            ));
+        }
+        let n = self.layout.n;
+        if actions.len() != n {
+            return Err(fail(
+                None,
+                format!(
+                    "{} actions for {n} vehicles (one per vehicle)",
+                    actions.len()
+                ),
+            ));
+        }
+        self.fill_actions(actions);
+        self.sim.check_actions(&self.actions).map_err(|e| {
+            let message = e.message.replace(
+                "-1 leaves the move to the variant's strategy, but it is `external`: \
+                 give a feasible candidate index (-1 only where none is feasible)",
+                "-1 leaves the move to the variant's own strategy, but it is `external`: \
+                 give a feasible candidate index",
+            );
+            fail(e.vehicle, message)
+        })
+    }
+
+    /// The actions the simulation gets: -1 for built-in vehicles, stopped
+    /// ones and those with nothing feasible.
+    fn fill_actions(&mut self, actions: &[i64]) {
+        let m = self.layout.m;
+        if !self.observed {
+            self.sim.observe_into(&mut self.obs);
+            self.observed = true;
+        }
+        for (i, (a, &given)) in self.actions.iter_mut().zip(actions).enumerate() {
+            let any = self.obs.feasible[i * m..(i + 1) * m].iter().any(|&f| f);
+            *a = if self.config.strategies[i].is_some() || !self.sim.moves(i) || !any {
+                -1
+            } else {
+                given
+            };
+        }
+    }
+
+    /// Steps with `actions` (checked by [`SearchEnv::check`] first) and
+    /// returns the team's reward.
+    pub fn step(&mut self, actions: &[i64]) -> Result<f64, EnvError> {
+        self.check(actions)?;
+        self.apply()
+    }
+
+    /// Steps with the actions [`SearchEnv::check`] accepted.
+    fn apply(&mut self) -> Result<f64, EnvError> {
+        self.observed = false;
+        self.sim
+            .step_with(&self.actions)
+            .map_err(|e| EnvError::Action {
+                env: None,
+                step: e.step,
+                agent: e.vehicle.map(|i| format!("vehicle_{i}")),
+                message: e.message,
+            })?;
+        if let Some(r) = &mut self.recorder {
+            r.record(&self.sim);
+        }
+        let now = self.score_now();
+        let reward = now - self.score;
+        self.score = now;
+        if self.truncated() {
+            self.write_log()?;
+        }
+        Ok(reward)
+    }
+
+    /// Writes the metrics, then the observation of the current step, into
+    /// `out` (one environment's rows), with `reward` on every row.
+    pub fn write(&mut self, reward: f64, out: &mut Out<'_>) {
+        // The metrics first: observing delivers the step's messages, which
+        // `coop run` (whose metrics these are) never does after its last step.
+        let metrics = self.sim.final_metrics();
+        for (dst, v) in out.metrics.iter_mut().zip(metrics.values()) {
+            *dst = match v {
+                serde_json::Value::Number(x) => x.as_f64().unwrap_or(f64::NAN),
+                serde_json::Value::Bool(b) => f64::from(u8::from(*b)),
+                _ => f64::NAN,
+            };
+        }
+        out.step[0] = self.sim.step_index();
+        out.seed[0] = self.seed;
+        out.truncated[0] = self.truncated();
+        if !self.observed {
+            self.sim.observe_into(&mut self.obs);
+            self.observed = true;
+        }
+        let l = &self.layout;
+        let (n, m, t, p, k) = (l.n, l.m, l.t, l.patch, l.k);
+        let o = &self.obs;
+        let g = self.sim.geometry();
+        let (w, h) = (g.width(), g.height());
+        let half = (p as f64 - 1.0) / 2.0;
+        let s = self.config.patch_cell;
+        let mut near: Vec<(f64, usize)> = Vec::with_capacity(n);
+        for i in 0..n {
+            out.reward[i] = reward;
+            out.terminated[i] = !self.sim.moves(i);
+            let [x, y, hd] = o.pose[i];
+            out.pose[i * 3] = x as f32;
+            out.pose[i * 3 + 1] = y as f32;
+            out.pose[i * 3 + 2] = hd as f32;
+            // The patch: row r lies (half - r) cells ahead, column c
+            // (half - c) cells to the left.
+            let map = self.sim.known_map(i);
+            let (sin, cos) = hd.sin_cos();
+            let patch = &mut out.patch[i * p * p..(i + 1) * p * p];
+            for r in 0..p {
+                let ahead = (half - r as f64) * s;
+                let (bx, by) = (x + ahead * cos, y + ahead * sin);
+                for c in 0..p {
+                    let left = (half - c as f64) * s;
+                    let (px, py) = (bx - left * sin, by + left * cos);
+                    patch[r * p + c] = if px >= 0.0 && px < w && py >= 0.0 && py < h {
+                        let col = ((px / g.cell) as usize).min(g.cols - 1);
+                        let row = ((py / g.cell) as usize).min(g.rows - 1);
+                        map.certainty(row * g.cols + col) as f32
+                    } else {
+                        0.0
+                    };
+                }
+            }
+            // The others it knows of, nearest first.
+            near.clear();
+            for (j, known) in self.sim.known_plans(i).iter().enumerate() {
+                if let (true, Some(kp)) = (j != i, known) {
+                    let d = ((kp.point.x - x).powi(2) + (kp.point.y - y).powi(2)).sqrt();
+                    if d <= self.config.others_range {
+                        near.push((d, j));
+                    }
+                }
+            }
+            near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let rows = &mut out.others[i * k * OTHER_FEATURES..(i + 1) * k * OTHER_FEATURES];
+            let mask = &mut out.others_mask[i * k..(i + 1) * k];
+            rows.fill(0.0);
+            mask.fill(0);
+            let plans = self.sim.known_plans(i);
+            for (slot, &(d, j)) in near.iter().take(k).enumerate() {
+                let kp = plans[j].expect("a known plan");
+                let (dx, dy) = (kp.point.x - x, kp.point.y - y);
+                let row = &mut rows[slot * OTHER_FEATURES..(slot + 1) * OTHER_FEATURES];
+                row[0] = (dx * cos + dy * sin) as f32;
+                row[1] = (-dx * sin + dy * cos) as f32;
+                row[2] = wrap_angle(kp.heading - hd) as f32;
+                row[3] = d as f32;
+                mask[slot] = 1;
+            }
+            for j in 0..m {
+                let feasible = o.feasible[i * m + j];
+                out.action_mask[i * m + j] = i8::from(feasible);
+                for q in 0..t {
+                    let at = (i * m + j) * t + q;
+                    let (raw, norm) = if feasible {
+                        (o.raw_terms[at], o.terms[at])
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    out.raw_terms[at] = raw as f32;
+                    out.terms[at] = norm as f32;
+                }
+            }
+            out.planner_action[i] = o.planner_action(i);
+        }
+    }
+
+    /// Writes the episode's log, if it logs and took a step since the last.
+    fn write_log(&mut self) -> Result<(), EnvError> {
+        let (Some(dir), Some(rec)) = (&self.config.log_dir, self.recorder.take()) else {
+            return Ok(());
+        };
+        let steps = self.sim.step_index();
+        if steps == 0 {
+            return Ok(());
+        }
+        let variant: VariantResult = rec.finish(&self.sim);
+        let result = RunResult {
+            scenario: self.scenario.name().to_owned(),
+            kind: "search".into(),
+            seed: self.seed,
+            steps,
+            resolved_toml: self.scenario.resolved_toml_for(self.seed, steps),
+            variants: vec![variant],
+        };
+        let path = dir.join(format!(
+            "episode_{:05}_env_{}_seed_{}.mcap",
+            self.episode, self.index, self.seed
+        ));
+        let fail = |message: String| EnvError::Log {
+            path: path.display().to_string(),
+            message,
+        };
+        std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
+        crate::record::file::write_atomically(&path, None, |w| {
+            crate::record::mcap::write_log(w, &result).map_err(|e| e.to_string())
+        })
+        .map_err(|e| fail(format!("{e:?}")))
+    }
+
+    /// Writes the log of the episode in progress (if it logs and took a
+    /// step): for closing an environment mid-episode.
+    pub fn flush(&mut self) -> Result<(), EnvError> {
+        self.write_log()
+    }
+}
+
+/// `num_envs` copies of one environment, stepped at once on a thread pool.
+///
+/// Copy i's first episode has master seed `seed + i`, its j-th (from 0)
+/// `seed + i + j * num_envs`, so every episode of a batch has its own seed.
+/// With `autoreset`, a copy whose episode ended is reset at the next
+/// [`VecEnv::step`], which ignores its actions then and reports reward 0
+/// (Gymnasium's next-step autoreset). Results do not depend on the pool's
+/// threads: each copy steps alone, from its own seed.
+#[derive(Debug)]
+pub struct VecEnv {
+    envs: Vec<SearchEnv>,
+    needs_reset: Vec<bool>,
+    episodes: Vec<u64>,
+    seed: u64,
+    autoreset: bool,
+    pool: rayon::ThreadPool,
+}
+
+/// How many copies a [`VecEnv`] holds and how it steps them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Batch {
+    /// Copies.
+    pub num_envs: usize,
+    /// Copy i's first episode's master seed is `seed + i`.
+    pub seed: u64,
+    /// Reset a copy whose episode ended at the next step.
+    pub autoreset: bool,
+    /// The pool's threads (0: one per core).
+    pub threads: usize,
+    /// Refuse the batch when the estimate of its memory is above this
+    /// (bytes).
+    pub max_memory: Option<u64>,
+}
+
+/// The most copies a batch may hold.
+pub const MAX_ENVS: usize = 1 << 16;
+
+impl VecEnv {
+    /// The copies `batch` asks for of variant `variant` of `scenario`.
+    pub fn new(
+        scenario: &Scenario,
+        variant: &str,
+        config: EnvConfig,
+        batch: &Batch,
+    ) -> Result<Self, EnvError> {
+        let Batch {
+            num_envs,
+            seed,
+            autoreset,
+            threads,
+            max_memory,
+        } = *batch;
+        if num_envs == 0 || num_envs > MAX_ENVS {
+            return Err(EnvError::Setup(format!(
+                "`num_envs` must be in 1..={MAX_ENVS} (got {num_envs})"
+            )));
+        }
+        let last = seed.saturating_add(num_envs as u64 - 1);
+        check_seed(last).map_err(|_| {
+            EnvError::Setup(format!(
+                "`seed` + `num_envs` - 1 must be at most {} (got {seed} + {num_envs} - 1)",
+                crate::MAX_SEED
+            ))
+        })?;
+        if let Some(limit) = max_memory {
+            crate::run::check_env_memory(
+                scenario,
+                config.steps,
+                config.log_dir.is_some(),
+                num_envs,
+                limit,
+            )?;
+        }
+        let pool = crate::run::pool(threads)?;
+        let envs = pool.install(|| {
+            (0..num_envs)
+                .into_par_iter()
+                .map(|i| SearchEnv::build(scenario, variant, config.clone(), seed + i as u64, i))
+                .collect::<Result<Vec<_>, _>>()
+        })?;
+        Ok(Self {
+            needs_reset: vec![false; num_envs],
+            episodes: vec![0; num_envs],
+            envs,
+            seed,
+            autoreset,
+            pool,
+        })
+    }
+
+    /// The copies.
+    pub fn envs(&self) -> &[SearchEnv] {
+        &self.envs
+    }
+
+    /// Copy `i`.
+    pub fn env(&self, i: usize) -> &SearchEnv {
+        &self.envs[i]
+    }
+
+    /// The copies' observation layout.
+    pub fn layout(&self) -> &Layout {
+        self.envs[0].layout()
+    }
+
+    /// Copies.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether it holds no copies (never: at least one is required).
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    fn episode_seed(&self, i: usize, episode: u64) -> Result<u64, EnvError> {
+        let n = self.envs.len() as u64;
+        episode
+            .checked_mul(n)
+            .and_then(|x| x.checked_add(self.seed + i as u64))
+            .filter(|&s| s <= crate::MAX_SEED)
+            .ok_or_else(|| {
+                EnvError::Setup(format!(
+                    "env {i}: episode {episode}'s seed would pass {}",
+                    crate::MAX_SEED
+                ))
+            })
+    }
+
+    /// Resets every copy: copy i to seed `seed + i` when `seed` is given
+    /// (the batch's episodes then count from there), else to its next
+    /// episode's seed. Writes the observations into `out`.
+    pub fn reset(&mut self, seed: Option<u64>, out: Out<'_>) -> Result<(), EnvError> {
+        if let Some(s) = seed {
+            let n = self.envs.len() as u64;
+            check_seed(s.saturating_add(n - 1))?;
+            self.seed = s;
+            self.episodes.fill(0);
+        } else {
+            for e in &mut self.episodes {
+                *e += 1;
+            }
+        }
+        let seeds = (0..self.envs.len())
+            .map(|i| self.episode_seed(i, self.episodes[i]))
+            .collect::<Result<Vec<_>, _>>()?;
+        let layout = self.layout().clone();
+        let outs = out.split(&layout, self.envs.len());
+        self.needs_reset.fill(false);
+        let envs = &mut self.envs;
+        self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(outs)
+                .zip(seeds)
+                .map(|((env, mut out), seed)| {
+                    env.reset(seed)?;
+                    env.write(0.0, &mut out);
+                    Ok(())
+                })
+                .collect::<Result<Vec<()>, EnvError>>()
+        })?;
+        Ok(())
+    }
+
+    /// Writes every copy's current observation into `out` (no step).
+    pub fn observe(&mut self, out: Out<'_>) {
+        let layout = self.layout().clone();
+        let outs = out.split(&layout, self.envs.len());
+        self.pool.install(|| {
+            self.envs
+                .par_iter_mut()
+                .zip(outs)
+                .for_each(|(env, mut out)| env.write(0.0, &mut out));
+        });
+    }
+
+    /// Steps every copy with its row of `actions` ((num_envs, N), flat) and
+    /// writes the results into `out`. Nothing steps when any row is bad.
+    pub fn step(&mut self, actions: &[i64], out: Out<'_>) -> Result<(), EnvError> {
+        let n = self.layout().n;
+        let e = self.envs.len();
+        if actions.len() != e * n {
+            return Err(EnvError::Action {
+                env: None,
+                step: self.envs[0].step_index(),
+                agent: None,
+                message: format!(
+                    "{} actions for {e} environments of {n} vehicles: give an array of shape ({e}, {n})",
+                    actions.len()
+                ),
+            });
+        }
+        let autoreset = self.autoreset;
+        let needs = &self.needs_reset;
+        let envs = &mut self.envs;
+        // Check every copy first, so a bad row steps none.
+        self.pool.install(|| {
+            envs.par_iter_mut()
+                .enumerate()
+                .zip(actions.par_chunks(n))
+                .try_for_each(|((i, env), a)| {
+                    if needs[i] {
+                        return Ok(());
+                    }
+                    env.check(a).map_err(|err| match err {
+                        EnvError::Action {
+                            step,
+                            agent,
+                            message,
+                            ..
+                        } => EnvError::Action {
+                            env: Some(i),
+                            step,
+                            agent,
+                            message,
+                        },
+                        other => other,
+                    })
+                })
+        })?;
+        let mut seeds = vec![None; e];
+        for (i, s) in seeds.iter_mut().enumerate() {
+            if self.needs_reset[i] {
+                self.episodes[i] += 1;
+                *s = Some(self.episode_seed(i, self.episodes[i])?);
+            }
+        }
+        let layout = self.layout().clone();
+        let outs = out.split(&layout, e);
+        let envs = &mut self.envs;
+        let done = self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(outs)
+                .zip(seeds)
+                .map(|((env, mut out), seed)| {
+                    let reward = match seed {
+                        Some(s) => {
+                            env.reset(s)?;
+                            0.0
+                        }
+                        // Checked above.
+                        None => env.apply()?,
+                    };
+                    env.write(reward, &mut out);
+                    Ok(autoreset && env.done())
+                })
+                .collect::<Result<Vec<bool>, EnvError>>()
+        })?;
+        self.needs_reset = done;
+        Ok(())
+    }
+
+    /// Writes the logs of the episodes in progress (see [`SearchEnv::flush`]).
+    pub fn flush(&mut self) -> Result<(), EnvError> {
+        self.envs.iter_mut().try_for_each(SearchEnv::flush)
+    }
+}
+
+/// Buffers for a batch's outputs, owned (for Rust callers and tests).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Buffers {
+    /// See [`Out`].
+    pub patch: Vec<f32>,
+    /// See [`Out`].
+    pub pose: Vec<f32>,
+    /// See [`Out`].
+    pub others: Vec<f32>,
+    /// See [`Out`].
+    pub others_mask: Vec<i8>,
+    /// See [`Out`].
+    pub raw_terms: Vec<f32>,
+    /// See [`Out`].
+    pub terms: Vec<f32>,
+    /// See [`Out`].
+    pub action_mask: Vec<i8>,
+    /// See [`Out`].
+    pub planner_action: Vec<i64>,
+    /// See [`Out`].
+    pub reward: Vec<f64>,
+    /// See [`Out`].
+    pub terminated: Vec<bool>,
+    /// See [`Out`].
+    pub truncated: Vec<bool>,
+    /// See [`Out`].
+    pub metrics: Vec<f64>,
+    /// See [`Out`].
+    pub step: Vec<u64>,
+    /// See [`Out`].
+    pub seed: Vec<u64>,
+}
+
+impl Buffers {
+    /// Buffers for `envs` environments of layout `l`.
+    pub fn new(l: &Layout, envs: usize) -> Self {
+        let (n, m, t, p, k) = (l.n, l.m, l.t, l.patch, l.k);
+        Self {
+            patch: vec![0.0; envs * n * p * p],
+            pose: vec![0.0; envs * n * 3],
+            others: vec![0.0; envs * n * k * OTHER_FEATURES],
+            others_mask: vec![0; envs * n * k],
+            raw_terms: vec![0.0; envs * n * m * t],
+            terms: vec![0.0; envs * n * m * t],
+            action_mask: vec![0; envs * n * m],
+            planner_action: vec![0; envs * n],
+            reward: vec![0.0; envs * n],
+            terminated: vec![false; envs * n],
+            truncated: vec![false; envs],
+            metrics: vec![0.0; envs * l.metric_names.len()],
+            step: vec![0; envs],
+            seed: vec![0; envs],
+        }
+    }
+
+    /// Views of all of them.
+    pub fn out(&mut self) -> Out<'_> {
+        Out {
+            patch: &mut self.patch,
+            pose: &mut self.pose,
+            others: &mut self.others,
+            others_mask: &mut self.others_mask,
+            raw_terms: &mut self.raw_terms,
+            terms: &mut self.terms,
+            action_mask: &mut self.action_mask,
+            planner_action: &mut self.planner_action,
+            reward: &mut self.reward,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            metrics: &mut self.metrics,
+            step: &mut self.step,
+            seed: &mut self.seed,
+        }
+    }
+}

@@ -3,7 +3,7 @@
 //! environments whatever the threads, bad actions are refused naming the
 //! agent, and the observations mean what the module says.
 
-use coop_core::search::env::{Batch, Buffers, EnvConfig, EnvError, SearchEnv, VecEnv};
+use coop_core::search::env::{Batch, Buffers, EnvConfig, EnvError, Infeasible, SearchEnv, VecEnv};
 use coop_core::search::options::Strategy;
 use coop_core::search::SearchSim;
 use coop_core::{Control, Scenario};
@@ -149,8 +149,12 @@ fn batch(sc: &Scenario, envs: usize, threads: usize, steps: u64) -> Vec<Buffers>
     let mut v = VecEnv::new(sc, "cooperative", config(sc, steps), &batch).unwrap();
     let l = v.layout().clone();
     let mut b = Buffers::new(&l, envs);
+    // A fresh batch's first reset starts the first episodes; a second one
+    // the next (seeds 11 + 3 + i); start again from seed 11.
     v.reset(None, b.out()).unwrap();
-    // reset(None) starts episode 1 of each copy; start again from seed 11.
+    assert_eq!(b.seed, vec![11, 12, 13]);
+    v.reset(None, b.out()).unwrap();
+    assert_eq!(b.seed, vec![14, 15, 16]);
     v.reset(Some(11), b.out()).unwrap();
     let mut all = vec![b.clone()];
     // Two episodes and a bit: the autoreset steps are in.
@@ -229,8 +233,12 @@ fn bad_actions_are_refused_naming_the_agent_and_nothing_steps() {
     // Every copy is still at step 0.
     v.observe(b.out());
     assert!(same(&[b], &[before]));
-    // An infeasible candidate: drive vehicle 0 of copy 0 to the boundary.
-    let mut env = SearchEnv::new(&sc, "cooperative", config(&sc, 400), 0).unwrap();
+    // An infeasible candidate, refused when asked: drive vehicle 0 to the
+    // boundary. By default it flies the nearest feasible one instead.
+    let mut strict = config(&sc, 400);
+    strict.infeasible = Infeasible::Error;
+    let mut env = SearchEnv::new(&sc, "cooperative", strict.clone(), 0).unwrap();
+    let mut lenient = SearchEnv::new(&sc, "cooperative", config(&sc, 400), 0).unwrap();
     let mut out = Buffers::new(env.layout(), 1);
     let m = env.layout().m;
     loop {
@@ -246,6 +254,16 @@ fn bad_actions_are_refused_naming_the_agent_and_nothing_steps() {
                     }
                     other => panic!("expected a refusal, got {other:?}"),
                 }
+                // The nearest feasible turn to candidate j.
+                let turn = |k: usize| (k as f64 - j as f64).abs();
+                let near = (0..m)
+                    .filter(|&k| out.action_mask[k] == 1)
+                    .min_by(|&x, &y| turn(x).total_cmp(&turn(y)).then(x.cmp(&y)))
+                    .unwrap();
+                lenient.step(&a).unwrap();
+                a[0] = near as i64;
+                env.step(&a).unwrap();
+                assert_eq!(env.sim().vehicles[0].plan, lenient.sim().vehicles[0].plan);
                 return;
             }
         }
@@ -253,6 +271,7 @@ fn bad_actions_are_refused_naming_the_agent_and_nothing_steps() {
         let mut a = out.planner_action.clone();
         a[0] = (m / 2) as i64;
         env.step(&a).unwrap();
+        lenient.step(&a).unwrap();
     }
 }
 
@@ -322,4 +341,27 @@ fn the_patch_is_egocentric() {
         row(p - 1),
         row(0)
     );
+}
+
+#[test]
+fn the_metric_values_are_coop_runs_metrics() {
+    // A target scenario, where most metrics move: every value, every step.
+    let sc = load("search_engage.toml", &[]);
+    let Scenario::Search(o) = &sc else { panic!() };
+    let variant = o.variants.keys().next().unwrap().clone();
+    let mut sim = SearchSim::new(o, &variant, 2);
+    let mut values = vec![0.0; 13];
+    for _ in 0..150 {
+        let want = sim.final_metrics();
+        assert_eq!(want.len(), values.len());
+        sim.final_metric_values(&mut values);
+        for ((k, w), v) in want.iter().zip(&values) {
+            match w.as_f64() {
+                Some(x) => assert_eq!(x, *v, "{k} at step {}", sim.step_index()),
+                None => assert!(v.is_nan(), "{k} at step {}", sim.step_index()),
+            }
+        }
+        sim.step();
+    }
+    assert!(sim.targets_detected() > 0, "the run detected something");
 }

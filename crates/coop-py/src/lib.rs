@@ -4,6 +4,7 @@
 //! `errors`; long calls run off the GIL (`interrupt`).
 
 mod conv;
+mod env;
 mod errors;
 mod interrupt;
 mod log;
@@ -208,6 +209,7 @@ fn _coop(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyVariant>()?;
     m.add_class::<PySimulation>()?;
     m.add_class::<PyObservation>()?;
+    m.add_class::<env::PyVecEnv>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;

@@ -61,6 +61,17 @@ impl Reward {
     }
 }
 
+/// What a masked (infeasible) candidate given as an action does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Infeasible {
+    /// The vehicle flies the feasible candidate nearest in turn to it
+    /// (ties to the smaller turn, then the earlier index): any action in
+    /// `Discrete(m)` is a move, as samplers that ignore the mask expect.
+    Nearest,
+    /// The step is refused, naming the agent.
+    Error,
+}
+
 /// How an environment is built: its observations, reward and episodes.
 #[derive(Clone, Debug)]
 pub struct EnvConfig {
@@ -74,6 +85,8 @@ pub struct EnvConfig {
     pub others_range: f64,
     /// What the team is rewarded for.
     pub reward: Reward,
+    /// What an infeasible candidate given as an action does.
+    pub infeasible: Infeasible,
     /// Per vehicle: a built-in strategy that moves it (it takes no
     /// actions), or `None` for a vehicle that learns.
     pub strategies: Vec<Option<Strategy>>,
@@ -106,6 +119,7 @@ impl EnvConfig {
             } else {
                 Reward::Uncertainty
             },
+            infeasible: Infeasible::Nearest,
             strategies: vec![None; n],
             steps: o.steps,
             log_dir: None,
@@ -315,11 +329,14 @@ pub struct SearchEnv {
     /// The score the reward differences (uncertainty or gain, points).
     score: f64,
     obs: Observation,
+    /// The variant's strategy is `external` (-1 is no move for it).
+    external: bool,
     /// Whether `obs` is the current step's.
     observed: bool,
     actions: Vec<i64>,
     recorder: Option<Recorder>,
-    /// Episodes begun (this one included), for log names.
+    /// This episode's number, from 1 (an episode replaced before its first
+    /// step is not counted), for log names.
     episode: u64,
     /// This copy's index in a batch (log names).
     index: usize,
@@ -387,6 +404,7 @@ impl SearchEnv {
             sim,
             seed,
             obs,
+            external: o.variants[variant].strategy == Strategy::External,
             observed: false,
             actions: vec![-1; n],
             recorder: None,
@@ -438,10 +456,13 @@ impl SearchEnv {
         let seed = check_seed(seed)?;
         self.write_log()?;
         let o = search_options(&self.scenario)?;
+        // An episode that never stepped is replaced, not counted.
+        if self.sim.step_index() > 0 {
+            self.episode += 1;
+        }
         self.sim = Self::build_sim(o, &self.variant, &self.config, seed);
         self.observed = false;
         self.seed = seed;
-        self.episode += 1;
         self.begin_episode();
         Ok(())
     }
@@ -519,15 +540,56 @@ impl SearchEnv {
             ));
         }
         self.fill_actions(actions);
-        self.sim.check_actions(&self.actions).map_err(|e| {
-            let message = e.message.replace(
-                "-1 leaves the move to the variant's strategy, but it is `external`: \
-                 give a feasible candidate index (-1 only where none is feasible)",
-                "-1 leaves the move to the variant's own strategy, but it is `external`: \
-                 give a feasible candidate index",
-            );
-            fail(e.vehicle, message)
-        })
+        // Against the observation's candidates, as `check_actions` would.
+        let m = self.layout.m;
+        for i in 0..n {
+            let a = self.actions[i];
+            if a == -1 && self.config.strategies[i].is_none() && self.sim.moves(i) {
+                let feasible = &self.obs.feasible[i * m..(i + 1) * m];
+                if self.external && feasible.iter().any(|&f| f) {
+                    return Err(fail(
+                        Some(i),
+                        "-1 leaves the move to the variant's own strategy, but it is \
+                         `external`: give a feasible candidate index"
+                            .into(),
+                    ));
+                }
+            } else if a != -1 {
+                if a < 0 || a >= m as i64 {
+                    return Err(fail(
+                        Some(i),
+                        format!("action {a} is not a candidate index in 0..{m} (or -1)"),
+                    ));
+                }
+                if !self.obs.feasible[i * m + a as usize] {
+                    let ok: Vec<usize> = (0..m).filter(|&j| self.obs.feasible[i * m + j]).collect();
+                    if self.config.infeasible == Infeasible::Nearest {
+                        let turn = &self.obs.turn[i * m..(i + 1) * m];
+                        let want = turn[a as usize];
+                        let key = |j: usize| ((turn[j] - want).abs(), turn[j].abs(), j);
+                        let near = ok
+                            .iter()
+                            .copied()
+                            .min_by(|&x, &y| {
+                                let (a, b) = (key(x), key(y));
+                                a.0.total_cmp(&b.0)
+                                    .then(a.1.total_cmp(&b.1))
+                                    .then(a.2.cmp(&b.2))
+                            })
+                            .expect("a feasible candidate (none leaves -1)");
+                        self.actions[i] = near as i64;
+                        continue;
+                    }
+                    return Err(fail(
+                        Some(i),
+                        format!(
+                            "candidate {a} is not feasible (the boundary rule); feasible: {ok:?}"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The actions the simulation gets: -1 for built-in vehicles, stopped
@@ -558,14 +620,7 @@ impl SearchEnv {
     /// Steps with the actions [`SearchEnv::check`] accepted.
     fn apply(&mut self) -> Result<f64, EnvError> {
         self.observed = false;
-        self.sim
-            .step_with(&self.actions)
-            .map_err(|e| EnvError::Action {
-                env: None,
-                step: e.step,
-                agent: e.vehicle.map(|i| format!("vehicle_{i}")),
-                message: e.message,
-            })?;
+        self.sim.step_checked(&self.actions);
         if let Some(r) = &mut self.recorder {
             r.record(&self.sim);
         }
@@ -583,14 +638,7 @@ impl SearchEnv {
     pub fn write(&mut self, reward: f64, out: &mut Out<'_>) {
         // The metrics first: observing delivers the step's messages, which
         // `coop run` (whose metrics these are) never does after its last step.
-        let metrics = self.sim.final_metrics();
-        for (dst, v) in out.metrics.iter_mut().zip(metrics.values()) {
-            *dst = match v {
-                serde_json::Value::Number(x) => x.as_f64().unwrap_or(f64::NAN),
-                serde_json::Value::Bool(b) => f64::from(u8::from(*b)),
-                _ => f64::NAN,
-            };
-        }
+        self.sim.final_metric_values(out.metrics);
         out.step[0] = self.sim.step_index();
         out.seed[0] = self.seed;
         out.truncated[0] = self.truncated();
@@ -731,8 +779,24 @@ pub struct VecEnv {
     needs_reset: Vec<bool>,
     episodes: Vec<u64>,
     seed: u64,
+    /// Neither reset nor stepped yet: a reset without a seed starts the
+    /// first episodes, not the second.
+    fresh: bool,
     autoreset: bool,
-    pool: rayon::ThreadPool,
+    /// None for one thread.
+    pool: Option<rayon::ThreadPool>,
+}
+
+/// `f` over `items` in order, on `pool` when there is one.
+fn map_on<T: Send, R: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    items: Vec<T>,
+    f: impl Fn(T) -> R + Sync + Send,
+) -> Vec<R> {
+    match pool {
+        Some(p) => p.install(|| items.into_par_iter().map(f).collect()),
+        None => items.into_iter().map(f).collect(),
+    }
 }
 
 /// How many copies a [`VecEnv`] holds and how it steps them.
@@ -790,18 +854,23 @@ impl VecEnv {
                 limit,
             )?;
         }
-        let pool = crate::run::pool(threads)?;
-        let envs = pool.install(|| {
-            (0..num_envs)
-                .into_par_iter()
-                .map(|i| SearchEnv::build(scenario, variant, config.clone(), seed + i as u64, i))
-                .collect::<Result<Vec<_>, _>>()
-        })?;
+        // One thread: no pool, every copy steps on the calling thread (a
+        // pool of one would cost two thread switches a call).
+        let pool = match threads {
+            1 => None,
+            t => Some(crate::run::pool(t)?).filter(|p| p.current_num_threads() > 1),
+        };
+        let envs = map_on(pool.as_ref(), (0..num_envs).collect(), |i| {
+            SearchEnv::build(scenario, variant, config.clone(), seed + i as u64, i)
+        })
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             needs_reset: vec![false; num_envs],
             episodes: vec![0; num_envs],
             envs,
             seed,
+            fresh: true,
             autoreset,
             pool,
         })
@@ -848,48 +917,43 @@ impl VecEnv {
 
     /// Resets every copy: copy i to seed `seed + i` when `seed` is given
     /// (the batch's episodes then count from there), else to its next
-    /// episode's seed. Writes the observations into `out`.
+    /// episode's seed (its first, on a batch never reset nor stepped).
+    /// Writes the observations into `out`.
     pub fn reset(&mut self, seed: Option<u64>, out: Out<'_>) -> Result<(), EnvError> {
         if let Some(s) = seed {
             let n = self.envs.len() as u64;
             check_seed(s.saturating_add(n - 1))?;
             self.seed = s;
             self.episodes.fill(0);
-        } else {
+        } else if !self.fresh {
             for e in &mut self.episodes {
                 *e += 1;
             }
         }
+        self.fresh = false;
         let seeds = (0..self.envs.len())
             .map(|i| self.episode_seed(i, self.episodes[i]))
             .collect::<Result<Vec<_>, _>>()?;
         let layout = self.layout().clone();
         let outs = out.split(&layout, self.envs.len());
         self.needs_reset.fill(false);
-        let envs = &mut self.envs;
-        self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(outs)
-                .zip(seeds)
-                .map(|((env, mut out), seed)| {
-                    env.reset(seed)?;
-                    env.write(0.0, &mut out);
-                    Ok(())
-                })
-                .collect::<Result<Vec<()>, EnvError>>()
-        })?;
-        Ok(())
+        let work: Vec<_> = self.envs.iter_mut().zip(outs).zip(seeds).collect();
+        map_on(self.pool.as_ref(), work, |((env, mut out), seed)| {
+            env.reset(seed)?;
+            env.write(0.0, &mut out);
+            Ok(())
+        })
+        .into_iter()
+        .collect()
     }
 
     /// Writes every copy's current observation into `out` (no step).
     pub fn observe(&mut self, out: Out<'_>) {
         let layout = self.layout().clone();
         let outs = out.split(&layout, self.envs.len());
-        self.pool.install(|| {
-            self.envs
-                .par_iter_mut()
-                .zip(outs)
-                .for_each(|(env, mut out)| env.write(0.0, &mut out));
+        let work: Vec<_> = self.envs.iter_mut().zip(outs).collect();
+        map_on(self.pool.as_ref(), work, |(env, mut out)| {
+            env.write(0.0, &mut out)
         });
     }
 
@@ -910,33 +974,34 @@ impl VecEnv {
             });
         }
         let autoreset = self.autoreset;
-        let needs = &self.needs_reset;
-        let envs = &mut self.envs;
+        self.fresh = false;
         // Check every copy first, so a bad row steps none.
-        self.pool.install(|| {
-            envs.par_iter_mut()
-                .enumerate()
-                .zip(actions.par_chunks(n))
-                .try_for_each(|((i, env), a)| {
-                    if needs[i] {
-                        return Ok(());
-                    }
-                    env.check(a).map_err(|err| match err {
-                        EnvError::Action {
-                            step,
-                            agent,
-                            message,
-                            ..
-                        } => EnvError::Action {
-                            env: Some(i),
-                            step,
-                            agent,
-                            message,
-                        },
-                        other => other,
-                    })
-                })
-        })?;
+        let needs = &self.needs_reset;
+        let work: Vec<_> = self
+            .envs
+            .iter_mut()
+            .enumerate()
+            .zip(actions.chunks(n))
+            .filter(|((i, _), _)| !needs[*i])
+            .collect();
+        map_on(self.pool.as_ref(), work, |((i, env), a)| {
+            env.check(a).map_err(|err| match err {
+                EnvError::Action {
+                    step,
+                    agent,
+                    message,
+                    ..
+                } => EnvError::Action {
+                    env: Some(i),
+                    step,
+                    agent,
+                    message,
+                },
+                other => other,
+            })
+        })
+        .into_iter()
+        .collect::<Result<Vec<()>, _>>()?;
         let mut seeds = vec![None; e];
         for (i, s) in seeds.iter_mut().enumerate() {
             if self.needs_reset[i] {
@@ -946,25 +1011,21 @@ impl VecEnv {
         }
         let layout = self.layout().clone();
         let outs = out.split(&layout, e);
-        let envs = &mut self.envs;
-        let done = self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(outs)
-                .zip(seeds)
-                .map(|((env, mut out), seed)| {
-                    let reward = match seed {
-                        Some(s) => {
-                            env.reset(s)?;
-                            0.0
-                        }
-                        // Checked above.
-                        None => env.apply()?,
-                    };
-                    env.write(reward, &mut out);
-                    Ok(autoreset && env.done())
-                })
-                .collect::<Result<Vec<bool>, EnvError>>()
-        })?;
+        let work: Vec<_> = self.envs.iter_mut().zip(outs).zip(seeds).collect();
+        let done = map_on(self.pool.as_ref(), work, |((env, mut out), seed)| {
+            let reward = match seed {
+                Some(s) => {
+                    env.reset(s)?;
+                    0.0
+                }
+                // Checked above.
+                None => env.apply()?,
+            };
+            env.write(reward, &mut out);
+            Ok(autoreset && env.done())
+        })
+        .into_iter()
+        .collect::<Result<Vec<bool>, EnvError>>()?;
         self.needs_reset = done;
         Ok(())
     }

@@ -581,6 +581,12 @@ impl<M: LearningMap> SearchSim<M> {
         Ok(())
     }
 
+    /// As [`SearchSim::step_with`] with actions already checked (the
+    /// learning environment checks them against its observation).
+    pub(crate) fn step_checked(&mut self, actions: &[i64]) {
+        self.advance(Some(actions));
+    }
+
     /// Checks `actions` against the candidates each vehicle chooses among.
     pub fn check_actions(&self, actions: &[i64]) -> Result<(), ActionError> {
         let step = self.step;
@@ -925,6 +931,37 @@ impl<M: LearningMap> SearchSim<M> {
             json!(self.bytes_sent() as f64 / vehicle_steps),
         );
         m
+    }
+
+    /// [`SearchSim::final_metrics`]' values in its order, into `out` (NaN
+    /// where it has null), without building the map: the learning
+    /// environment writes them every step.
+    pub fn final_metric_values(&self, out: &mut [f64]) {
+        let o = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        let (sent, dropped) = self.message_counts();
+        let vehicle_steps = (self.vehicles.len() as f64 * self.step as f64).max(1.0);
+        let values = [
+            self.uncertainty_pct(),
+            o(self.target_gain_pct()),
+            self.overlap_pct(),
+            self.targets_detected() as f64,
+            self.false_alarms() as f64,
+            o(self
+                .objects
+                .as_ref()
+                .and_then(|t| t.first_detection_step())
+                .map(|k| k as f64)),
+            self.targets_engaged() as f64,
+            self.duplicate_engagements() as f64,
+            o(self.fuel_left_min()),
+            self.vehicles_lost() as f64,
+            sent as f64,
+            dropped as f64,
+            self.bytes_sent() as f64 / vehicle_steps,
+        ];
+        for (dst, v) in out.iter_mut().zip(values) {
+            *dst = v;
+        }
     }
 
     /// Cell visits sensed so far, by every vehicle.

@@ -19,6 +19,7 @@ __all__ = [
     "Simulation",
     "Variant",
     "__version__",
+    "_VectorEnv",
     "_scenario_from_parts",
     "cli",
     "load",
@@ -260,6 +261,56 @@ class Simulation:
     def distances(self) -> _FloatArray: ...
     @property
     def parents(self) -> List[Optional[int]]: ...
+
+@final
+class _VectorEnv:
+    """The engine's batch of learning environments; ``coop.env`` wraps it
+    (``VectorEnv``, ``parallel_env``)."""
+
+    def __new__(
+        cls,
+        scenario: _ScenarioLike,
+        variant: Optional[str],
+        num_envs: int,
+        seed: Optional[int],
+        autoreset: bool,
+        threads: int,
+        max_memory: Optional[int],
+        patch: int,
+        patch_cell: Optional[float],
+        max_others: Optional[int],
+        others_range: Optional[float],
+        reward: str,
+        builtin: List[Tuple[int, str]],
+        steps: Optional[int],
+        log_dir: Optional[str],
+        infeasible: str,
+    ) -> _VectorEnv: ...
+    @property
+    def variant(self) -> str: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def reward_kind(self) -> str: ...
+    @property
+    def learners(self) -> List[int]: ...
+    @property
+    def dims(self) -> Tuple[int, int, int, int, int]: ...
+    @property
+    def term_names(self) -> List[str]: ...
+    @property
+    def metric_names(self) -> List[str]: ...
+    @property
+    def region(self) -> Tuple[float, float, float]: ...
+    @property
+    def scenario_name(self) -> str: ...
+    def reset(self, seed: Optional[int] = None) -> Tuple[Dict[str, npt.NDArray[Any]], Dict[str, npt.NDArray[Any]]]: ...
+    def step(self, actions: _IntArray) -> Tuple[Dict[str, npt.NDArray[Any]], Dict[str, npt.NDArray[Any]]]: ...
+    def team_map(self, i: int) -> _FloatArray: ...
+    def poses(self, i: int) -> _FloatArray: ...
+    def flush(self) -> None: ...
 
 def load(source: _PathLike, overrides: _Overrides = None) -> Scenario: ...
 def run(

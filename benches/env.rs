@@ -1,0 +1,97 @@
+//! The learning environment (`coop_core::search::env`): one step of a
+//! `VecEnv` batch of `high_uncertainty_5` copies with random feasible
+//! actions, observations (11 x 11 patches unless said) included, on one and
+//! on two threads; and the patch size's cost. Throughput is in
+//! vehicle-steps (5 per copy). The copies auto-reset, so the steps sampled
+//! run through whole episodes of the scenario's 2000 steps.
+//! Run: `cargo bench -p coop-benches --bench env`
+
+use coop_core::search::env::{Batch, Buffers, EnvConfig, VecEnv};
+use coop_core::Scenario;
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+fn scenario() -> Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/high_uncertainty_5.toml");
+    Scenario::load(&std::fs::read_to_string(path).expect("scenario"), &[]).expect("loads")
+}
+
+/// A batch of `envs` copies with `patch`-cell patches on `threads` threads,
+/// its buffers, and an action picker (a fixed-seed LCG over the feasible
+/// candidates, so every run samples the same moves).
+fn batch(envs: usize, patch: usize, threads: usize) -> (VecEnv, Buffers) {
+    let sc = scenario();
+    let Scenario::Search(o) = &sc else {
+        unreachable!()
+    };
+    let mut config = EnvConfig::new(o);
+    config.patch = patch;
+    let b = Batch {
+        num_envs: envs,
+        seed: 0,
+        autoreset: true,
+        threads,
+        max_memory: None,
+    };
+    let mut v = VecEnv::new(&sc, "cooperative", config, &b).expect("a batch");
+    let mut buf = Buffers::new(v.layout(), envs);
+    v.reset(None, buf.out()).expect("reset");
+    (v, buf)
+}
+
+fn random_actions(buf: &Buffers, m: usize, state: &mut u64, out: &mut Vec<i64>) {
+    out.clear();
+    for row in buf.action_mask.chunks(m) {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let feasible = row.iter().filter(|&&f| f == 1).count().max(1);
+        let pick = ((*state >> 33) as usize) % feasible;
+        let j = row
+            .iter()
+            .enumerate()
+            .filter(|(_, &f)| f == 1)
+            .nth(pick)
+            .map_or(0, |(j, _)| j);
+        out.push(j as i64);
+    }
+}
+
+fn bench_batch(c: &mut Criterion) {
+    let mut group = c.benchmark_group("env_step");
+    group.sample_size(20);
+    for (envs, threads) in [(1usize, 1usize), (16, 1), (256, 1), (256, 2)] {
+        let (mut v, mut buf) = batch(envs, 11, threads);
+        let m = v.layout().m;
+        group.throughput(Throughput::Elements((envs * v.layout().n) as u64));
+        let (mut state, mut actions) = (1u64, Vec::new());
+        group.bench_function(
+            BenchmarkId::new(format!("{threads}_threads"), format!("{envs}_envs")),
+            |b| {
+                b.iter(|| {
+                    random_actions(&buf, m, &mut state, &mut actions);
+                    v.step(&actions, buf.out()).expect("a step");
+                })
+            },
+        );
+    }
+    group.finish();
+    let mut group = c.benchmark_group("env_patch");
+    group.sample_size(20);
+    for patch in [1usize, 11, 31, 63] {
+        let (mut v, mut buf) = batch(64, patch, 2);
+        let m = v.layout().m;
+        group.throughput(Throughput::Elements((64 * v.layout().n) as u64));
+        let (mut state, mut actions) = (1u64, Vec::new());
+        group.bench_function(BenchmarkId::new("64_envs_2_threads", patch), |b| {
+            b.iter(|| {
+                random_actions(&buf, m, &mut state, &mut actions);
+                v.step(&actions, buf.out()).expect("a step");
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_batch);
+criterion_main!(benches);

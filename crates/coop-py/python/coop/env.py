@@ -1,0 +1,508 @@
+"""Multi-agent learning environments over coop's search variants.
+
+Two interfaces over one Rust engine (``coop_core::search::env``):
+
+- :func:`parallel_env` returns a PettingZoo ``ParallelEnv``: agents
+  ``vehicle_0 ... vehicle_{N-1}`` (those not left to a built-in strategy),
+  each with a ``Discrete(m)`` action (the m candidate moves, infeasible ones
+  masked by ``action_mask`` in the observation) and a ``Dict`` observation.
+- :class:`VectorEnv` steps ``num_envs`` copies at once in Rust (rayon, the
+  GIL released), taking an ``(num_envs, N)`` action array and returning
+  stacked numpy arrays, with Gymnasium's next-step autoreset.
+
+Each agent observes (see docs/rl.md for the full description):
+
+``map``  (P, P) float32
+    its own search map's certainty around the pose it chooses from,
+    rotated into its heading (row 0 ahead, column 0 to its left), cells
+    ``patch_cell`` metres apart, 0 outside the region;
+``pose`` (3,) float32
+    x, y and heading (radians) of that pose (p(k+q) when the variant plans
+    q steps ahead: the move chosen now is flown q steps later);
+``others`` (K, 4) float32, ``others_mask`` (K,) int8
+    the plan points it knows of the others within ``others_range``, nearest
+    first: ahead and left offsets in its frame, relative heading, distance;
+``raw_terms``, ``terms`` (m, T) float32
+    the candidates' cost terms, raw and normalised as the planner
+    normalises them (0 for infeasible candidates);
+``action_mask`` (m,) int8
+    the candidates the boundary rule allows.
+
+The reward, shared by the team, is each step's reduction of the team's
+uncertainty in percentage points of the region (``reward="uncertainty"``),
+or its gain in target probability found (``"target_gain"``; the default
+where the scenario has a target prior). ``infos`` carry the metrics
+``coop run`` reports, the step, the seed and ``planner_action``: the
+chapter's planner's choice, so that playing it reproduces the planner.
+
+Needs the ``rl`` extra: ``pip install "coop-sim[rl]"`` (gymnasium and
+pettingzoo).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import numbers
+import os
+from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
+
+import numpy as np
+
+from . import _coop
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as e:  # pragma: no cover - depends on the install
+    raise ImportError(
+        "coop.env needs gymnasium and pettingzoo: pip install 'coop-sim[rl]' "
+        "(from a checkout: pip install './crates/coop-py[rl]')"
+    ) from e
+
+__all__ = ["VectorEnv", "SearchParallelEnv", "parallel_env", "BUILTIN_STRATEGIES", "OPTIONS"]
+
+#: The strategies a vehicle can be left to (``builtin={"vehicle_2": "zamboni"}``).
+BUILTIN_STRATEGIES = ("planner", "random", "zamboni", "lawnmower", "greedy")
+
+#: Every option the environments take, with its default.
+OPTIONS: Dict[str, Any] = {
+    "patch": 11,
+    "patch_cell": None,
+    "max_others": None,
+    "others_range": None,
+    "reward": "auto",
+    "builtin": None,
+    "steps": None,
+    "log_dir": None,
+    "infeasible": "nearest",
+}
+
+ObsDict = Dict[str, np.ndarray]
+
+
+def _agent_index(key: Any, what: str) -> int:
+    """The vehicle index of ``key`` (``"vehicle_3"`` or 3); the engine
+    checks that the vehicle exists."""
+    if isinstance(key, str) and key.startswith("vehicle_") and key[8:].isdigit():
+        return int(key[8:])
+    if isinstance(key, numbers.Integral) and not isinstance(key, bool) and key >= 0:
+        return int(key)
+    raise ValueError(f"{what}: {key!r} is not an agent (a name such as 'vehicle_0', or a vehicle index)")
+
+
+def _check_options(options: Mapping[str, Any]) -> Dict[str, Any]:
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise TypeError(
+            f"unknown option{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
+            f"the options are {', '.join(OPTIONS)}"
+        )
+    out = dict(OPTIONS)
+    out.update(options)
+    return out
+
+
+class _Core:
+    """The Rust batch and what the Python interfaces need of it."""
+
+    def __init__(
+        self,
+        scenario: Any,
+        variant: Optional[str],
+        num_envs: int,
+        seed: Optional[int],
+        autoreset: bool,
+        threads: Optional[int],
+        max_memory: Optional[int],
+        options: Mapping[str, Any],
+    ) -> None:
+        o = _check_options(options)
+        builtin: List[Tuple[int, str]] = []
+        if o["builtin"] is not None and not isinstance(o["builtin"], Mapping):
+            raise TypeError(f"builtin must be a dict from agent to strategy name (got {type(o['builtin']).__name__})")
+        for key, name in dict(o["builtin"] or {}).items():
+            i = _agent_index(key, "builtin")
+            if not isinstance(name, str):
+                raise TypeError(f"builtin: vehicle_{i}'s strategy must be a name such as 'planner' (got {name!r})")
+            builtin.append((i, name))
+        for key in ("patch", "max_others", "steps"):
+            v = o[key]
+            if v is not None and (isinstance(v, bool) or not isinstance(v, numbers.Integral)):
+                raise TypeError(f"{key} must be an integer (got {v!r})")
+        for key in ("patch_cell", "others_range"):
+            v = o[key]
+            if v is not None and (isinstance(v, bool) or not isinstance(v, numbers.Real)):
+                raise TypeError(f"{key} must be a number (got {v!r})")
+        if not isinstance(o["reward"], str):
+            raise TypeError(f"reward must be 'auto', 'uncertainty' or 'target_gain' (got {o['reward']!r})")
+        for key, v in (("patch", o["patch"]), ("max_others", o["max_others"]), ("steps", o["steps"])):
+            if v is not None and v < 0:
+                raise ValueError(f"`{key}` must be >= 0 (got {v})")
+        if isinstance(num_envs, bool) or not isinstance(num_envs, numbers.Integral) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer (got {num_envs!r})")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0):
+            raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, numbers.Integral) or threads < 0):
+            raise ValueError(f"threads must be a non-negative integer (got {threads!r})")
+        self.raw = _coop._VectorEnv(
+            scenario,
+            variant,
+            int(num_envs),
+            None if seed is None else int(seed),
+            bool(autoreset),
+            0 if threads is None else int(threads),
+            max_memory,
+            int(o["patch"]),
+            None if o["patch_cell"] is None else float(o["patch_cell"]),
+            None if o["max_others"] is None else int(o["max_others"]),
+            None if o["others_range"] is None else float(o["others_range"]),
+            o["reward"],
+            builtin,
+            None if o["steps"] is None else int(o["steps"]),
+            None if o["log_dir"] is None else os.fspath(o["log_dir"]),
+            str(o["infeasible"]),
+        )
+        self.n, self.m, self.t, self.p, self.k = self.raw.dims
+        self.num_envs = int(num_envs)
+        self.learners: List[int] = list(self.raw.learners)
+        self.term_names: List[str] = list(self.raw.term_names)
+        self.metric_names: List[str] = list(self.raw.metric_names)
+        self.width, self.height, self.cell = self.raw.region
+        self.agent_space = self._agent_space()
+
+    def _agent_space(self) -> spaces.Dict:
+        p, k, m, t = self.p, self.k, self.m, self.t
+        f32 = np.float32
+        pi = f32(math.pi)
+        return spaces.Dict(
+            {
+                "map": spaces.Box(0.0, 1.0, (p, p), f32),
+                "pose": spaces.Box(
+                    np.array([0.0, 0.0, -pi], f32), np.array([self.width, self.height, pi], f32), dtype=f32
+                ),
+                "others": spaces.Box(-np.inf, np.inf, (k, 4), f32),
+                "others_mask": spaces.Box(0, 1, (k,), np.int8),
+                "raw_terms": spaces.Box(-np.inf, np.inf, (m, t), f32),
+                "terms": spaces.Box(-np.inf, np.inf, (m, t), f32),
+                "action_mask": spaces.Box(0, 1, (m,), np.int8),
+            }
+        )
+
+    def actions_array(self, actions: Any) -> np.ndarray:
+        """``actions`` as the (num_envs, N) int64 array the engine takes."""
+        a = np.asarray(actions)
+        want = (self.num_envs, self.n)
+        if a.dtype.kind not in "iu":
+            if a.dtype == object and a.size and all(
+                isinstance(x, numbers.Integral) and not isinstance(x, bool) for x in a.flat
+            ):
+                a = a.astype(np.int64)
+            else:
+                raise TypeError(f"actions must be integers (candidate indices), shape {want}; got dtype {a.dtype}")
+        if a.shape != want:
+            if self.num_envs == 1 and a.shape == (self.n,):
+                a = a.reshape(want)
+            else:
+                raise ValueError(
+                    f"actions must have shape {want} (num_envs, vehicles), one candidate index per vehicle; got {a.shape}"
+                )
+        if a.dtype.kind == "u" and a.size and a.max() > np.iinfo(np.int64).max:
+            raise ValueError("actions hold a value out of range")
+        return np.ascontiguousarray(a, dtype=np.int64)
+
+
+class VectorEnv:
+    """``num_envs`` copies of one search variant, stepped at once in Rust.
+
+    Rows follow the vehicles (N of them, built-in ones included: their
+    actions are ignored). ``step(actions)`` takes an ``(num_envs, N)``
+    integer array and returns ``(observations, rewards, terminations,
+    truncations, infos)``: a dict of ``(num_envs, N, ...)`` arrays, then
+    ``(num_envs, N)`` arrays (the reward is the team's, on every row), then
+    a dict of arrays: every metric ``coop run`` reports ``(num_envs,)``,
+    ``step``, ``seed``, ``planner_action`` ``(num_envs, N)``.
+
+    Copy i's first episode has seed ``seed + i`` and its j-th
+    ``seed + i + j * num_envs``. A copy whose episode ended (truncated at
+    ``steps``, or every vehicle stopped) is reset at the next ``step``,
+    whose actions for it are ignored and whose reward for it is 0
+    (Gymnasium's next-step autoreset; ``autoreset=False`` turns it off).
+    Results do not depend on ``threads`` (default: one per core).
+
+    Options (keywords): ``patch`` (P, default 11), ``patch_cell`` (metres,
+    default the map's cell), ``max_others`` (K, default N - 1),
+    ``others_range`` (metres, default the channel's range), ``reward``
+    (``"auto"``, ``"uncertainty"``, ``"target_gain"``), ``builtin`` (a dict
+    from agent to one of :data:`BUILTIN_STRATEGIES`), ``steps`` (per
+    episode, default the scenario's), ``log_dir`` (write each episode to an
+    MCAP log there), ``infeasible`` (what a masked candidate given as an
+    action does: ``"nearest"``, the default, flies the feasible candidate
+    nearest in turn to it, so that samplers ignoring the mask still move;
+    ``"error"`` refuses the step, naming the agent).
+    """
+
+    metadata = {"autoreset_mode": "NextStep"}
+
+    def __init__(
+        self,
+        scenario: Any,
+        num_envs: int,
+        variant: Optional[str] = None,
+        *,
+        seed: Optional[int] = None,
+        threads: Optional[int] = None,
+        autoreset: bool = True,
+        max_memory: Optional[int] = None,
+        **options: Any,
+    ) -> None:
+        self._core = _Core(scenario, variant, num_envs, seed, autoreset, threads, max_memory, options)
+        c = self._core
+        self.num_envs: int = c.num_envs
+        self.num_vehicles: int = c.n
+        self.agents: List[str] = [f"vehicle_{i}" for i in range(c.n)]
+        self.learners: List[int] = c.learners
+        self.term_names: List[str] = c.term_names
+        self.metric_names: List[str] = c.metric_names
+        self.variant: str = c.raw.variant
+        self.steps: int = c.raw.steps
+        self.reward: str = c.raw.reward_kind
+        #: One vehicle's observation and action.
+        self.single_observation_space: spaces.Dict = c.agent_space
+        self.single_action_space = spaces.Discrete(c.m)
+        #: The batch's: (num_envs, N, ...) arrays and (num_envs, N) actions.
+        self.observation_space = spaces.Dict(
+            {
+                key: spaces.Box(
+                    np.broadcast_to(s.low, (c.num_envs, c.n) + s.shape),
+                    np.broadcast_to(s.high, (c.num_envs, c.n) + s.shape),
+                    dtype=s.dtype,
+                )
+                for key, s in c.agent_space.spaces.items()
+            }
+        )
+        self.action_space = spaces.MultiDiscrete(np.full((c.num_envs, c.n), c.m))
+        self._closed = False
+
+    def _infos(self, rest: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
+        infos = {name: rest["metrics"][:, j] for j, name in enumerate(self.metric_names)}
+        infos["step"] = rest["step"]
+        infos["seed"] = rest["seed"]
+        infos["planner_action"] = rest["planner_action"]
+        return infos
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[Mapping[str, Any]] = None
+    ) -> Tuple[ObsDict, Dict[str, np.ndarray]]:
+        """Resets every copy (copy i to ``seed + i`` when given, else to its
+        next episode); returns ``(observations, infos)``."""
+        if options:
+            raise TypeError(f"reset takes no options (got {sorted(options)})")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0):
+            raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
+        obs, rest = self._core.raw.reset(None if seed is None else int(seed))
+        return obs, self._infos(rest)
+
+    def step(
+        self, actions: Any
+    ) -> Tuple[ObsDict, np.ndarray, np.ndarray, np.ndarray, Dict[str, np.ndarray]]:
+        """Steps every copy; see the class."""
+        a = self._core.actions_array(actions)
+        obs, rest = self._core.raw.step(a)
+        truncated = np.repeat(rest["truncated"][:, None], self.num_vehicles, axis=1)
+        return obs, rest["reward"], rest["terminated"], truncated, self._infos(rest)
+
+    def team_map(self, i: int = 0) -> np.ndarray:
+        """Copy ``i``'s team map (rows, cols), row 0 at y = 0."""
+        return self._core.raw.team_map(i)
+
+    def poses(self, i: int = 0) -> np.ndarray:
+        """Copy ``i``'s vehicles' poses p(k), (N, 3)."""
+        return self._core.raw.poses(i)
+
+    def close(self) -> None:
+        """Writes the logs of the episodes in progress (when logging)."""
+        if not self._closed:
+            self._closed = True
+            self._core.raw.flush()
+
+    def __repr__(self) -> str:
+        return f"VectorEnv({self.num_envs} copies of {self.variant!r}, {self.num_vehicles} vehicles)"
+
+
+def render_frame(team_map: np.ndarray, poses: np.ndarray, cell: float, learners: List[int], scale: Optional[int] = None) -> np.ndarray:
+    """An (H, W, 3) uint8 frame: the team map in grey (white certain, north
+    up) and each vehicle as a square with a heading tick (learners orange,
+    built-in vehicles blue)."""
+    rows, cols = team_map.shape
+    if scale is None:
+        scale = max(1, 512 // max(rows, cols))
+    grey = (np.clip(team_map[::-1], 0.0, 1.0) * 255).astype(np.uint8)
+    img = np.repeat(np.repeat(grey, scale, axis=0), scale, axis=1)
+    frame = np.stack([img, img, img], axis=-1)
+    h, w = frame.shape[:2]
+    r = max(2, scale * 2)
+    for i, (x, y, heading) in enumerate(poses):
+        colour = (255, 120, 0) if i in learners else (40, 90, 255)
+        px, py = x / cell * scale, h - y / cell * scale
+        for t in np.linspace(0.0, 3.0 * r, num=6 * r):
+            qx, qy = int(px + t * math.cos(heading)), int(py - t * math.sin(heading))
+            if 0 <= qx < w and 0 <= qy < h:
+                frame[qy, qx] = colour
+        x0, x1 = int(max(px - r, 0)), int(min(px + r + 1, w))
+        y0, y1 = int(max(py - r, 0)), int(min(py + r + 1, h))
+        frame[y0:y1, x0:x1] = colour
+    return frame
+
+
+try:
+    from pettingzoo import ParallelEnv as _ParallelEnv
+except ImportError:  # pragma: no cover - depends on the install
+    _ParallelEnv = object  # type: ignore[misc, assignment]
+    _HAVE_PETTINGZOO = False
+else:
+    _HAVE_PETTINGZOO = True
+
+
+class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
+    """A PettingZoo ``ParallelEnv`` over one search variant (see
+    :func:`parallel_env`)."""
+
+    metadata = {"name": "coop_search_v0", "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 10}
+
+    def __init__(self, scenario: Any, variant: Optional[str] = None, render_mode: Optional[str] = None, **options: Any) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
+        threads = options.pop("threads", 1)
+        seed = options.pop("seed", None)
+        self._core = _Core(scenario, variant, 1, seed, False, threads, None, options)
+        c = self._core
+        self.render_mode = render_mode
+        self.possible_agents: List[str] = [f"vehicle_{i}" for i in c.learners]
+        if not self.possible_agents:
+            raise ValueError("builtin: every vehicle is left to a built-in strategy; no agent is left to learn")
+        self.agents: List[str] = []
+        self._index = {a: i for a, i in zip(self.possible_agents, c.learners)}
+        self._action_space = spaces.Discrete(c.m)
+        self.variant: str = c.raw.variant
+        self.steps: int = c.raw.steps
+        self.term_names: List[str] = c.term_names
+        self.max_cycles = self.steps
+        self._obs: Optional[ObsDict] = None
+        self._closed = False
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent: str) -> spaces.Dict:
+        self._check_agent(agent)
+        return self._core.agent_space
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent: str) -> spaces.Discrete:
+        self._check_agent(agent)
+        return self._action_space
+
+    def _check_agent(self, agent: Any) -> int:
+        if agent not in self._index:
+            raise ValueError(
+                f"{agent!r} is not an agent of this environment (agents: {', '.join(self.possible_agents)})"
+            )
+        return self._index[agent]
+
+    def _split(self, obs: ObsDict, rest: Dict[str, np.ndarray], agents: List[str]):
+        observations = {}
+        for a in agents:
+            i = self._index[a]
+            observations[a] = {key: arr[0, i] for key, arr in obs.items()}
+        # As `coop run --json` gives them: null (None) where they do not apply.
+        metrics: Dict[str, Optional[float]] = {}
+        for j, name in enumerate(self._core.metric_names):
+            x = float(rest["metrics"][0, j])
+            metrics[name] = None if x != x else x
+        step, seed = int(rest["step"][0]), int(rest["seed"][0])
+        infos = {}
+        for a in agents:
+            info = dict(metrics)
+            info["step"] = step
+            info["seed"] = seed
+            info["planner_action"] = int(rest["planner_action"][0, self._index[a]])
+            infos[a] = info
+        return observations, infos
+
+    def reset(self, seed: Optional[int] = None, options: Optional[Mapping[str, Any]] = None):
+        """Starts an episode with master seed ``seed`` (default: the first
+        episode's seed, then one more each episode); returns
+        ``(observations, infos)``."""
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0):
+            raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
+        obs, rest = self._core.raw.reset(None if seed is None else int(seed))
+        self.agents = list(self.possible_agents)
+        self._obs = obs
+        return self._split(obs, rest, self.agents)
+
+    def step(self, actions: Mapping[str, Any]):
+        """Steps with one candidate index per live agent; returns
+        ``(observations, rewards, terminations, truncations, infos)``."""
+        if not self.agents:
+            raise ValueError("the episode is over (no live agents): call reset()")
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"actions must be a dict from agent to candidate index (got {type(actions).__name__})")
+        c = self._core
+        row = np.full((1, c.n), -1, dtype=np.int64)
+        for agent, a in actions.items():
+            if agent not in self._index:
+                raise ValueError(f"{agent!r} is not an agent of this environment (agents: {', '.join(self.possible_agents)})")
+            if agent not in self.agents:
+                raise ValueError(f"{agent}: it is done (terminated or truncated) and takes no more actions")
+            if isinstance(a, np.ndarray) and a.shape == ():
+                a = a.item()
+            if isinstance(a, bool) or not isinstance(a, numbers.Integral):
+                raise TypeError(f"{agent}: the action must be a candidate index in 0..{c.m} (got {a!r})")
+            row[0, self._index[agent]] = int(a)
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"no action for {', '.join(missing)} (every live agent acts each step)")
+        obs, rest = c.raw.step(row)
+        self._obs = obs
+        live = list(self.agents)
+        observations, infos = self._split(obs, rest, live)
+        reward = float(rest["reward"][0, 0])
+        truncated = bool(rest["truncated"][0])
+        rewards = {a: reward for a in live}
+        terminations = {a: bool(rest["terminated"][0, self._index[a]]) for a in live}
+        truncations = {a: truncated for a in live}
+        self.agents = [a for a in live if not (terminations[a] or truncations[a])]
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self) -> Optional[np.ndarray]:
+        """With ``render_mode="rgb_array"``, the team map and the vehicles
+        as an (H, W, 3) uint8 frame."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without a render_mode: pass render_mode='rgb_array'")
+            return None
+        c = self._core
+        return render_frame(c.raw.team_map(0), c.raw.poses(0), c.cell, c.learners)
+
+    def state(self) -> np.ndarray:
+        """The team's map (rows, cols): what the metrics read."""
+        return self._core.raw.team_map(0)
+
+    def close(self) -> None:
+        """Writes the log of the episode in progress (when logging)."""
+        if not self._closed:
+            self._closed = True
+            self._core.raw.flush()
+
+
+def parallel_env(scenario: Any, variant: Optional[str] = None, **options: Any) -> SearchParallelEnv:
+    """A PettingZoo ``ParallelEnv`` over variant ``variant`` (default: the
+    first) of ``scenario`` (a ``coop.Scenario`` or a path).
+
+    Options: those of :class:`VectorEnv` (``patch``, ``patch_cell``,
+    ``max_others``, ``others_range``, ``reward``, ``builtin``, ``steps``,
+    ``log_dir``, ``infeasible``), plus ``render_mode`` (None or ``"rgb_array"``), ``seed``
+    (the first episode's, default the scenario's) and ``threads`` (1).
+    """
+    if not _HAVE_PETTINGZOO:
+        raise ImportError("coop.env.parallel_env needs pettingzoo: pip install 'coop-sim[rl]'")
+    render_mode = options.pop("render_mode", None)
+    return SearchParallelEnv(scenario, variant, render_mode=render_mode, **options)

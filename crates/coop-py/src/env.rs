@@ -1,0 +1,410 @@
+//! `coop._coop._VectorEnv`: the core's batch of learning environments
+//! (`coop_core::search::env::VecEnv`), stepped with the GIL released and
+//! written straight into fresh numpy arrays. `coop.env` (Python) builds the
+//! PettingZoo and Gymnasium interfaces on it.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use coop_core::search::env::{
+    Batch, EnvConfig, EnvError, Infeasible, Out, Reward, VecEnv, OTHER_FEATURES,
+};
+use coop_core::search::options::Strategy;
+use coop_core::Scenario;
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray2};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::{coop_error, scenario_problem};
+use crate::scenario::{as_scenario, PyScenario};
+
+/// Fresh numpy arrays for one batch's outputs.
+struct Arrays<'py> {
+    patch: Bound<'py, PyArrayDyn<f32>>,
+    pose: Bound<'py, PyArrayDyn<f32>>,
+    others: Bound<'py, PyArrayDyn<f32>>,
+    others_mask: Bound<'py, PyArrayDyn<i8>>,
+    raw_terms: Bound<'py, PyArrayDyn<f32>>,
+    terms: Bound<'py, PyArrayDyn<f32>>,
+    action_mask: Bound<'py, PyArrayDyn<i8>>,
+    planner_action: Bound<'py, PyArrayDyn<i64>>,
+    reward: Bound<'py, PyArrayDyn<f64>>,
+    terminated: Bound<'py, PyArrayDyn<bool>>,
+    truncated: Bound<'py, PyArrayDyn<bool>>,
+    metrics: Bound<'py, PyArrayDyn<f64>>,
+    step: Bound<'py, PyArrayDyn<u64>>,
+    seed: Bound<'py, PyArrayDyn<u64>>,
+}
+
+impl<'py> Arrays<'py> {
+    fn new(py: Python<'py>, env: &VecEnv) -> Self {
+        let l = env.layout();
+        let (e, n, m, t, p, k) = (env.len(), l.n, l.m, l.t, l.patch, l.k);
+        // Zeroed rather than uninitialised: every element is written, but
+        // zeroing costs little next to a step and rules out stale memory.
+        Self {
+            patch: PyArrayDyn::zeros(py, vec![e, n, p, p], false),
+            pose: PyArrayDyn::zeros(py, vec![e, n, 3], false),
+            others: PyArrayDyn::zeros(py, vec![e, n, k, OTHER_FEATURES], false),
+            others_mask: PyArrayDyn::zeros(py, vec![e, n, k], false),
+            raw_terms: PyArrayDyn::zeros(py, vec![e, n, m, t], false),
+            terms: PyArrayDyn::zeros(py, vec![e, n, m, t], false),
+            action_mask: PyArrayDyn::zeros(py, vec![e, n, m], false),
+            planner_action: PyArrayDyn::zeros(py, vec![e, n], false),
+            reward: PyArrayDyn::zeros(py, vec![e, n], false),
+            terminated: PyArrayDyn::zeros(py, vec![e, n], false),
+            truncated: PyArrayDyn::zeros(py, vec![e], false),
+            metrics: PyArrayDyn::zeros(py, vec![e, l.metric_names.len()], false),
+            step: PyArrayDyn::zeros(py, vec![e], false),
+            seed: PyArrayDyn::zeros(py, vec![e], false),
+        }
+    }
+
+    /// Runs `f` on views of the arrays with the GIL released.
+    fn fill<R: Send>(&self, py: Python<'_>, f: impl for<'a> FnOnce(Out<'a>) -> R + Send) -> R {
+        // SAFETY: the arrays were just created here, are contiguous and are
+        // not yet visible to any Python code, so nothing else reads or
+        // writes them while `f` runs.
+        unsafe {
+            let out = Out {
+                patch: self.patch.as_slice_mut().expect("contiguous"),
+                pose: self.pose.as_slice_mut().expect("contiguous"),
+                others: self.others.as_slice_mut().expect("contiguous"),
+                others_mask: self.others_mask.as_slice_mut().expect("contiguous"),
+                raw_terms: self.raw_terms.as_slice_mut().expect("contiguous"),
+                terms: self.terms.as_slice_mut().expect("contiguous"),
+                action_mask: self.action_mask.as_slice_mut().expect("contiguous"),
+                planner_action: self.planner_action.as_slice_mut().expect("contiguous"),
+                reward: self.reward.as_slice_mut().expect("contiguous"),
+                terminated: self.terminated.as_slice_mut().expect("contiguous"),
+                truncated: self.truncated.as_slice_mut().expect("contiguous"),
+                metrics: self.metrics.as_slice_mut().expect("contiguous"),
+                step: self.step.as_slice_mut().expect("contiguous"),
+                seed: self.seed.as_slice_mut().expect("contiguous"),
+            };
+            py.detach(move || f(out))
+        }
+    }
+
+    /// `(observations, results)`: the observation arrays by key, and the
+    /// rest (reward, terminated, truncated, metrics, step, seed,
+    /// planner_action) by key.
+    fn into_dicts(self, py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let obs = PyDict::new(py);
+        obs.set_item("map", self.patch)?;
+        obs.set_item("pose", self.pose)?;
+        obs.set_item("others", self.others)?;
+        obs.set_item("others_mask", self.others_mask)?;
+        obs.set_item("raw_terms", self.raw_terms)?;
+        obs.set_item("terms", self.terms)?;
+        obs.set_item("action_mask", self.action_mask)?;
+        let rest = PyDict::new(py);
+        rest.set_item("reward", self.reward)?;
+        rest.set_item("terminated", self.terminated)?;
+        rest.set_item("truncated", self.truncated)?;
+        rest.set_item("metrics", self.metrics)?;
+        rest.set_item("step", self.step)?;
+        rest.set_item("seed", self.seed)?;
+        rest.set_item("planner_action", self.planner_action)?;
+        Ok((obs, rest))
+    }
+}
+
+/// The Python exception for an environment's refusal.
+fn env_error(py: Python<'_>, e: EnvError) -> PyErr {
+    match e {
+        EnvError::Action { .. } | EnvError::Setup(_) => PyValueError::new_err(e.to_string()),
+        EnvError::Log { .. } => coop_error(py, e.to_string()),
+    }
+}
+
+fn strategy(name: &str, agent: &str) -> PyResult<Strategy> {
+    Ok(match name {
+        "planner" => Strategy::Planner,
+        "random" => Strategy::Random,
+        "zamboni" => Strategy::Zamboni,
+        "lawnmower" => Strategy::Lawnmower,
+        "greedy" => Strategy::Greedy,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "builtin: {agent} cannot be left to `{other}`: expected one of planner, random, \
+                 zamboni, lawnmower, greedy"
+            )))
+        }
+    })
+}
+
+/// A batch of learning environments over one search variant (see
+/// `coop.env.VectorEnv`, which wraps it).
+#[pyclass(name = "_VectorEnv", module = "coop._coop")]
+pub struct PyVecEnv {
+    inner: Mutex<VecEnv>,
+    scenario: Scenario,
+    #[pyo3(get)]
+    variant: String,
+    #[pyo3(get)]
+    num_envs: usize,
+    #[pyo3(get)]
+    steps: u64,
+    #[pyo3(get)]
+    reward_kind: &'static str,
+    #[pyo3(get)]
+    learners: Vec<usize>,
+}
+
+#[pymethods]
+impl PyVecEnv {
+    #[new]
+    #[pyo3(signature = (
+        scenario, variant, num_envs, seed, autoreset, threads, max_memory,
+        patch, patch_cell, max_others, others_range, reward, builtin, steps, log_dir,
+        infeasible
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        scenario: &Bound<'_, PyAny>,
+        variant: Option<String>,
+        num_envs: usize,
+        seed: Option<u64>,
+        autoreset: bool,
+        threads: usize,
+        max_memory: Option<u64>,
+        patch: usize,
+        patch_cell: Option<f64>,
+        max_others: Option<usize>,
+        others_range: Option<f64>,
+        reward: &str,
+        builtin: Vec<(usize, String)>,
+        steps: Option<u64>,
+        log_dir: Option<PathBuf>,
+        infeasible: &str,
+    ) -> PyResult<Self> {
+        let bound = as_scenario(py, scenario)?;
+        let sc: &PyScenario = bound.get();
+        let Scenario::Search(o) = &sc.inner else {
+            return Err(PyValueError::new_err(
+                "the learning environment runs search scenarios; this one is a swarm",
+            ));
+        };
+        let names = sc.inner.variant_names();
+        let variant = match variant {
+            Some(v) if names.contains(&v) => v,
+            Some(v) => {
+                return Err(scenario_problem(
+                    py,
+                    &format!("variants.{v}"),
+                    format!(
+                        "unknown variant `{v}`, expected one of {}",
+                        names.join(", ")
+                    ),
+                    false,
+                    sc.origin(),
+                ))
+            }
+            None => names
+                .first()
+                .cloned()
+                .ok_or_else(|| coop_error(py, "the scenario has no variants"))?,
+        };
+        let mut config = EnvConfig::new(o);
+        config.patch = patch;
+        if let Some(c) = patch_cell {
+            config.patch_cell = c;
+        }
+        if let Some(k) = max_others {
+            config.max_others = k;
+        }
+        if let Some(r) = others_range {
+            config.others_range = r;
+        }
+        config.reward = match reward {
+            "auto" => config.reward,
+            "uncertainty" => Reward::Uncertainty,
+            "target_gain" => Reward::TargetGain,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "reward must be \"auto\", \"uncertainty\" or \"target_gain\" (got {other:?})"
+                )))
+            }
+        };
+        let n = config.strategies.len();
+        for (i, s) in &builtin {
+            let agent = format!("vehicle_{i}");
+            if *i >= n {
+                return Err(PyValueError::new_err(format!(
+                    "builtin: there is no {agent} (the scenario has vehicle_0 to vehicle_{})",
+                    n.saturating_sub(1)
+                )));
+            }
+            config.strategies[*i] = Some(strategy(s, &agent)?);
+        }
+        if let Some(s) = steps {
+            config.steps = s;
+        }
+        config.log_dir = log_dir;
+        config.infeasible = match infeasible {
+            "nearest" => Infeasible::Nearest,
+            "error" => Infeasible::Error,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "infeasible must be \"nearest\" or \"error\" (got {other:?})"
+                )))
+            }
+        };
+        let learners = (0..n).filter(|&i| config.strategies[i].is_none()).collect();
+        let seed = seed.unwrap_or_else(|| sc.inner.seed());
+        let steps = config.steps;
+        let reward_kind = config.reward.name();
+        let scenario = sc.inner.clone();
+        let inner = py
+            .detach(|| {
+                let batch = Batch {
+                    num_envs,
+                    seed,
+                    autoreset,
+                    threads,
+                    max_memory: max_memory.or_else(coop_cli::available_memory),
+                };
+                VecEnv::new(&scenario, &variant, config, &batch)
+            })
+            .map_err(|e| env_error(py, e))?;
+        Ok(Self {
+            inner: Mutex::new(inner),
+            scenario,
+            variant,
+            num_envs,
+            steps,
+            reward_kind,
+            learners,
+        })
+    }
+
+    /// (N, m, T, P, K): vehicles, candidates, terms, patch side, others.
+    #[getter]
+    fn dims(&self) -> (usize, usize, usize, usize, usize) {
+        let v = self.lock();
+        let l = v.layout();
+        (l.n, l.m, l.t, l.patch, l.k)
+    }
+
+    /// The terms' names (the last axis of `terms`).
+    #[getter]
+    fn term_names(&self) -> Vec<String> {
+        let v = self.lock();
+        v.layout()
+            .term_names
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect()
+    }
+
+    /// The metrics' names (the columns of `metrics`).
+    #[getter]
+    fn metric_names(&self) -> Vec<String> {
+        self.lock().layout().metric_names.clone()
+    }
+
+    /// (width, height, cell size) of the region.
+    #[getter]
+    fn region(&self) -> (f64, f64, f64) {
+        let v = self.lock();
+        let g = v.env(0).sim().geometry();
+        (g.width(), g.height(), g.cell)
+    }
+
+    /// The scenario's name.
+    #[getter]
+    fn scenario_name(&self) -> String {
+        self.scenario.name().to_owned()
+    }
+
+    /// Resets every copy (copy i to `seed + i` when given); returns
+    /// `(observations, results)` dicts of stacked arrays.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(
+        &self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let mut v = self.lock();
+        let arrays = Arrays::new(py, &v);
+        let env: &mut VecEnv = &mut v;
+        arrays
+            .fill(py, |out| env.reset(seed, out))
+            .map_err(|e| env_error(py, e))?;
+        arrays.into_dicts(py)
+    }
+
+    /// Steps every copy with `actions`, an (num_envs, N) int64 array.
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let actions: PyReadonlyArray2<'py, i64> = actions.extract().map_err(|_| {
+            PyTypeError::new_err("actions must be a 2-D int64 numpy array (num_envs, N)")
+        })?;
+        let a = actions
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("actions must be a contiguous array"))?
+            .to_vec();
+        let mut v = self.lock();
+        let arrays = Arrays::new(py, &v);
+        let env: &mut VecEnv = &mut v;
+        arrays
+            .fill(py, |out| env.step(&a, out))
+            .map_err(|e| env_error(py, e))?;
+        arrays.into_dicts(py)
+    }
+
+    /// Copy `i`'s team map (rows, cols): the certainty the metrics read.
+    fn team_map<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
+        let v = self.lock();
+        self.check_copy(i)?;
+        let sim = v.env(i).sim();
+        let g = sim.geometry();
+        let values = coop_core::map::SearchMap::values(sim.team_map()).to_vec();
+        Ok(PyArray1::from_vec(py, values)
+            .reshape([g.rows, g.cols])?
+            .into_any())
+    }
+
+    /// Copy `i`'s vehicles' poses p(k) (N, 3): x, y, heading (radians).
+    fn poses<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
+        let v = self.lock();
+        self.check_copy(i)?;
+        let sim = v.env(i).sim();
+        let n = sim.vehicles.len();
+        let data: Vec<f64> = sim
+            .vehicles
+            .iter()
+            .flat_map(|v| [v.pose.pos.x, v.pose.pos.y, v.pose.heading])
+            .collect();
+        Ok(PyArray1::from_vec(py, data).reshape([n, 3])?.into_any())
+    }
+
+    /// Writes the logs of the episodes in progress (when logging).
+    fn flush(&self, py: Python<'_>) -> PyResult<()> {
+        let mut v = self.lock();
+        v.flush().map_err(|e| env_error(py, e))
+    }
+}
+
+impl PyVecEnv {
+    fn lock(&self) -> std::sync::MutexGuard<'_, VecEnv> {
+        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn check_copy(&self, i: usize) -> PyResult<()> {
+        if i >= self.num_envs {
+            return Err(PyValueError::new_err(format!(
+                "env {i}: there are {} copies (0 to {})",
+                self.num_envs,
+                self.num_envs - 1
+            )));
+        }
+        Ok(())
+    }
+}

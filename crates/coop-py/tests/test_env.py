@@ -321,3 +321,22 @@ def test_an_episode_closed_midway_is_logged(tmp_path):
     assert logs == ["episode_00001_env_0_seed_0.mcap", "episode_00001_env_1_seed_1.mcap"]
     assert coop.read_log(tmp_path / logs[1])[v.variant].trajectories.shape == (5, 8, 2)
     assert not list(tmp_path.glob("*.tmp*"))
+
+
+def test_the_documented_comparison_runs(capsys):
+    # docs/rl.md's example (scripts/rl_compare.py), shortened.
+    import runpy
+    import sys
+
+    argv = sys.argv
+    sys.argv = ["rl_compare.py", "--seeds", "2", "--steps", "30", "--scenario", FIVE]
+    try:
+        runpy.run_path(str(REPO / "scripts" / "rl_compare.py"), run_name="__main__")
+    finally:
+        sys.argv = argv
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.startswith("| ") and "±" in line][1:]
+    assert len(rows) == 5
+    # The planner through the environment and built in: the same numbers.
+    through, built_in = (r.split("|")[2:4] for r in rows[2:4])
+    assert through == built_in

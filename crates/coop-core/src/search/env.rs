@@ -29,6 +29,7 @@
 //! stops moving for good (lost, or engaged on a target).
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
@@ -40,7 +41,8 @@ use crate::{check_seed, RunError};
 
 use super::observe::Observation;
 use super::options::{SearchOptions, Strategy};
-use super::sim::{Recorder, SearchSim};
+use super::sim::{Knowledge, Prior, Recorder, SearchSim};
+use crate::map::AnyMap;
 
 /// What the team is rewarded for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -338,6 +340,8 @@ pub struct SearchEnv {
     /// This episode's number, from 1 (an episode replaced before its first
     /// step is not counted), for log names.
     episode: u64,
+    /// The map's set-up, shared by a batch's copies.
+    prior: Arc<Prior<AnyMap>>,
     /// This copy's index in a batch (log names).
     index: usize,
 }
@@ -361,7 +365,9 @@ impl SearchEnv {
         config: EnvConfig,
         seed: u64,
     ) -> Result<Self, EnvError> {
-        Self::build(scenario, variant, config, seed, 0)
+        let o = search_options(scenario)?;
+        let prior = Arc::new(Prior::new(o, None).expect("no cancel flag").with_planning());
+        Self::build(scenario, variant, config, seed, 0, prior)
     }
 
     fn build(
@@ -370,6 +376,7 @@ impl SearchEnv {
         config: EnvConfig,
         seed: u64,
         index: usize,
+        prior: Arc<Prior<AnyMap>>,
     ) -> Result<Self, EnvError> {
         let o = search_options(scenario)?;
         if !o.variants.contains_key(variant) {
@@ -381,11 +388,11 @@ impl SearchEnv {
         }
         config.check(o).map_err(EnvError::Setup)?;
         let seed = check_seed(seed)?;
-        let sim = Self::build_sim(o, variant, &config, seed);
+        let mut sim = Self::build_sim(o, variant, &config, seed, &prior);
         let n = sim.vehicles.len();
+        // Observing step 0 now changes nothing: every step begins so.
         let mut obs = Observation::default();
-        let mut probe = SearchSim::driven(o, variant, seed);
-        probe.observe_into(&mut obs);
+        sim.observe_into(&mut obs);
         let layout = Layout {
             n,
             m: obs.m,
@@ -393,9 +400,8 @@ impl SearchEnv {
             patch: config.patch,
             k: config.max_others,
             term_names: obs.term_names.clone(),
-            metric_names: probe.final_metrics().keys().cloned().collect(),
+            metric_names: sim.final_metrics().keys().cloned().collect(),
         };
-        drop(probe);
         let mut env = Self {
             scenario: scenario.clone(),
             variant: variant.to_owned(),
@@ -405,19 +411,29 @@ impl SearchEnv {
             seed,
             obs,
             external: o.variants[variant].strategy == Strategy::External,
-            observed: false,
+            observed: true,
             actions: vec![-1; n],
             recorder: None,
             episode: 1,
             index,
+            prior,
             config,
         };
         env.begin_episode();
         Ok(env)
     }
 
-    fn build_sim(o: &SearchOptions, variant: &str, config: &EnvConfig, seed: u64) -> SearchSim {
-        let mut sim = SearchSim::driven(o, variant, seed);
+    fn build_sim(
+        o: &SearchOptions,
+        variant: &str,
+        config: &EnvConfig,
+        seed: u64,
+        prior: &Prior<AnyMap>,
+    ) -> SearchSim {
+        // From the prior set up once: an episode's set-up is then a copy.
+        let mut sim =
+            SearchSim::build_from(o, variant, seed, Knowledge::Auto, true, None, prior.clone())
+                .expect("no cancel flag");
         for (i, s) in config.strategies.iter().enumerate() {
             if let Some(s) = s {
                 sim.set_strategy(o, i, *s);
@@ -460,7 +476,7 @@ impl SearchEnv {
         if self.sim.step_index() > 0 {
             self.episode += 1;
         }
-        self.sim = Self::build_sim(o, &self.variant, &self.config, seed);
+        self.sim = Self::build_sim(o, &self.variant, &self.config, seed, &self.prior);
         self.observed = false;
         self.seed = seed;
         self.begin_episode();
@@ -855,13 +871,25 @@ impl VecEnv {
             )?;
         }
         // One thread: no pool, every copy steps on the calling thread (a
-        // pool of one would cost two thread switches a call).
+        // pool of one would cost two thread switches a call), unless the
+        // team is large enough to decide in parallel (it would then use
+        // rayon's global pool).
+        let o = search_options(scenario)?;
+        let large = o.vehicles.count as usize >= super::sim::PARALLEL_FROM;
         let pool = match threads {
-            1 => None,
-            t => Some(crate::run::pool(t)?).filter(|p| p.current_num_threads() > 1),
+            1 if !large => None,
+            t => Some(crate::run::pool(t)?).filter(|p| large || p.current_num_threads() > 1),
         };
+        let prior = Arc::new(Prior::new(o, None).expect("no cancel flag").with_planning());
         let envs = map_on(pool.as_ref(), (0..num_envs).collect(), |i| {
-            SearchEnv::build(scenario, variant, config.clone(), seed + i as u64, i)
+            SearchEnv::build(
+                scenario,
+                variant,
+                config.clone(),
+                seed + i as u64,
+                i,
+                prior.clone(),
+            )
         })
         .into_iter()
         .collect::<Result<Vec<_>, _>>()?;

@@ -126,6 +126,11 @@ impl Pending {
 
     /// Pending visits of the cell at (`row`, `col`).
     pub fn count(&self, row: usize, col: u32) -> usize {
+        // Outside the box of every pending footprint: none (and no look
+        // at each footprint).
+        if row < self.rows.0 || row >= self.rows.1 || col < self.cols.0 || col >= self.cols.1 {
+            return 0;
+        }
         self.steps.iter().filter(|s| s.contains(row, col)).count()
     }
 

@@ -43,7 +43,7 @@ use super::vehicle::{Candidate, Kinematics, Pose};
 use crate::record::foxglove::LOG_START_NS;
 
 /// Vehicle counts from which decisions run in parallel.
-const PARALLEL_FROM: usize = 32;
+pub(crate) const PARALLEL_FROM: usize = 32;
 
 const NOBODY: u32 = u32::MAX;
 
@@ -143,6 +143,41 @@ impl Params {
     }
 }
 
+/// The part of a variant's set-up that no seed changes: the target field
+/// and the prior map (the polygons drawn, and with `planning` its planning
+/// sums too).
+#[derive(Clone, Debug)]
+pub struct Prior<M> {
+    target_p: Vec<f64>,
+    map: M,
+    planning: Option<M>,
+}
+
+impl<M: LearningMap> Prior<M> {
+    /// The prior of `o`'s map, stopping soon after `cancel` is set.
+    pub fn new(
+        o: &SearchOptions,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<Self, prior::Cancelled> {
+        let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
+        let target_p = prior::target_field(&geometry, &o.map, cancel)?;
+        let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
+        let map = M::from_prior(geometry, theta0, &o.map);
+        Ok(Self {
+            target_p,
+            map,
+            planning: None,
+        })
+    }
+
+    /// The same, keeping the planning map built too (for sims that read
+    /// region sums: cloned, it saves their set-up the prefix sums).
+    pub fn with_planning(mut self) -> Self {
+        self.planning = Some(self.map.clone().for_planning());
+        self
+    }
+}
+
 /// A search variant in progress, generic over the map kind (by default the
 /// one `map.kind` names).
 #[derive(Debug)]
@@ -223,6 +258,22 @@ impl<M: LearningMap> SearchSim<M> {
         driven: bool,
         cancel: Option<&std::sync::atomic::AtomicBool>,
     ) -> Result<Self, prior::Cancelled> {
+        let prior = Prior::new(o, cancel)?;
+        Self::build_from(o, variant, seed, knowledge, driven, cancel, prior)
+    }
+
+    /// As [`SearchSim::build_with`], from `prior` (built for `o`): many
+    /// episodes of one scenario (the learning environment's) set up their
+    /// map once.
+    pub(crate) fn build_from(
+        o: &SearchOptions,
+        variant: &str,
+        seed: u64,
+        knowledge: Knowledge,
+        driven: bool,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+        prior: Prior<M>,
+    ) -> Result<Self, prior::Cancelled> {
         let stop = || match cancel {
             Some(c) if c.load(std::sync::atomic::Ordering::Relaxed) => Err(prior::Cancelled),
             _ => Ok(()),
@@ -255,8 +306,11 @@ impl<M: LearningMap> SearchSim<M> {
             Vec::new()
         };
         let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
-        let target_p = prior::target_field(&geometry, &o.map, cancel)?;
-        let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
+        let Prior {
+            target_p,
+            map: prior_map,
+            planning: planned,
+        } = prior;
         let var = &o.variants[variant];
         let weights = var.weights.as_ref().unwrap_or(&o.planner.weights);
         let spec_of = |oi: &SearchOptions| Spec {
@@ -269,7 +323,6 @@ impl<M: LearningMap> SearchSim<M> {
         } else {
             own.iter().map(spec_of).collect()
         };
-        let prior_map = M::from_prior(geometry.clone(), theta0.clone(), &o.map);
         stop()?;
         let team = prior_map.clone();
         let use_shared = knowledge == Knowledge::Auto
@@ -296,10 +349,10 @@ impl<M: LearningMap> SearchSim<M> {
                 o.rivaling.max_distance,
             )
         } else {
-            let planning = if reads_map {
-                prior_map.for_planning()
-            } else {
-                prior_map
+            let planning = match (reads_map, planned) {
+                (true, Some(p)) => p,
+                (true, None) => prior_map.for_planning(),
+                (false, _) => prior_map,
             };
             stop()?;
             if use_shared {

@@ -3,7 +3,8 @@
 copies stepped with random feasible actions (drawn in numpy from the action
 mask, as a learner's sampler would), observations included, against
 ``num_envs``, the patch size and the threads; and the per-step time of the
-PettingZoo ``ParallelEnv`` against a one-copy ``VectorEnv``.
+PettingZoo ``ParallelEnv`` against a one-copy ``VectorEnv`` and the engine
+stepping the cooperative variant by itself.
 
     python scripts/bench_env.py [--quick]
 
@@ -53,6 +54,20 @@ def parallel_step_time(seconds=2.0):
     return (time.perf_counter() - t0) / steps
 
 
+def engine_step_time(steps=2000):
+    """The raw engine: the cooperative variant stepping itself (the planner
+    deciding, no observation), one call for all the steps."""
+    import coop
+
+    best = float("inf")
+    for _ in range(3):
+        sim = coop.Simulation(SCENARIO, "cooperative")
+        t = time.perf_counter()
+        sim.step(steps)
+        best = min(best, (time.perf_counter() - t) / steps)
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="shorter timings")
@@ -69,10 +84,12 @@ def main() -> None:
     for p in (1, 5, 11, 21, 31, 63):
         rate, _ = vector_rate(256, patch=p, threads=2, seconds=s)
         print(f"| {p} x {p} | {rate:,.0f} |", flush=True)
+    raw = engine_step_time()
     one = vector_rate(1, threads=1, seconds=s)[1]
     par = parallel_step_time(seconds=s)
     print("\n| interface (one copy, 5 agents) | time per step |")
     print("|---|---|")
+    print(f"| the engine alone (Simulation.step(2000), the planner deciding) | {raw * 1e6:.1f} µs |")
     print(f"| VectorEnv(num_envs=1).step | {one * 1e6:.1f} µs |")
     print(f"| ParallelEnv.step (dicts per agent) | {par * 1e6:.1f} µs |")
 

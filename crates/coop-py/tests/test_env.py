@@ -234,6 +234,9 @@ def test_bad_input_gets_clear_errors():
         cenv.VectorEnv(scenario_path("swarm_async"), 1)
     with pytest.raises(ValueError, match="num_envs"):
         cenv.VectorEnv(FIVE, 0)
+    # A batch that cannot fit is refused up front, with an estimate.
+    with pytest.raises(ValueError, match=r"this would hold about .* copies: `num_envs`"):
+        cenv.VectorEnv(scenario_path("large_team"), 5000)
 
 
 def test_an_infeasible_candidate_is_refused_naming_the_agent():

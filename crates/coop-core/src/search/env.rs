@@ -870,13 +870,14 @@ impl VecEnv {
                 limit,
             )?;
         }
-        // One thread: no pool, every copy steps on the calling thread (a
-        // pool of one would cost two thread switches a call), unless the
-        // team is large enough to decide in parallel (it would then use
-        // rayon's global pool).
+        // One thread (or one copy): no pool, every copy steps on the
+        // calling thread (a pool would cost two thread switches a call for
+        // nothing), unless the team is large enough to decide in parallel
+        // (it would then use rayon's global pool).
         let o = search_options(scenario)?;
         let large = o.vehicles.count as usize >= super::sim::PARALLEL_FROM;
         let pool = match threads {
+            _ if num_envs == 1 && !large => None,
             1 if !large => None,
             t => Some(crate::run::pool(t)?).filter(|p| large || p.current_num_threads() > 1),
         };

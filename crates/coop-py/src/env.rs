@@ -16,7 +16,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::{coop_error, scenario_problem};
+use crate::errors::coop_error;
 use crate::scenario::{as_scenario, PyScenario};
 
 /// Fresh numpy arrays for one batch's outputs.
@@ -188,26 +188,7 @@ impl PyVecEnv {
                 "the learning environment runs search scenarios; this one is a swarm",
             ));
         };
-        let names = sc.inner.variant_names();
-        let variant = match variant {
-            Some(v) if names.contains(&v) => v,
-            Some(v) => {
-                return Err(scenario_problem(
-                    py,
-                    &format!("variants.{v}"),
-                    format!(
-                        "unknown variant `{v}`, expected one of {}",
-                        names.join(", ")
-                    ),
-                    false,
-                    sc.origin(),
-                ))
-            }
-            None => names
-                .first()
-                .cloned()
-                .ok_or_else(|| coop_error(py, "the scenario has no variants"))?,
-        };
+        let variant = sc.variant_or_first(py, variant)?;
         let mut config = EnvConfig::new(o);
         config.patch = patch;
         if let Some(c) = patch_cell {

@@ -168,6 +168,31 @@ pub fn load(
     }
 }
 
+impl PyScenario {
+    /// `variant` if the scenario has it (else a `ScenarioError` naming
+    /// `variants.<name>`), or its first variant.
+    pub fn variant_or_first(&self, py: Python<'_>, variant: Option<String>) -> PyResult<String> {
+        let names = self.inner.variant_names();
+        match variant {
+            Some(v) if names.contains(&v) => Ok(v),
+            Some(v) => Err(crate::errors::scenario_problem(
+                py,
+                &format!("variants.{v}"),
+                format!(
+                    "unknown variant `{v}`, expected one of {}",
+                    names.join(", ")
+                ),
+                false,
+                self.origin(),
+            )),
+            None => names
+                .first()
+                .cloned()
+                .ok_or_else(|| crate::errors::coop_error(py, "the scenario has no variants")),
+        }
+    }
+}
+
 /// A scenario argument: a `Scenario`, or anything `coop.load` takes.
 pub fn as_scenario<'py>(
     py: Python<'py>,

@@ -21,7 +21,7 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use pyo3::PyTraverseError;
 
 use crate::conv;
-use crate::errors::{coop_error, run_error, run_failure, scenario_problem};
+use crate::errors::{coop_error, run_error, run_failure};
 use crate::interrupt::cancellable;
 use crate::policy::{actions_from_py, call_decide, check_policy, policy_raised, PyObservation};
 use crate::scenario::{as_scenario, PyScenario};
@@ -312,26 +312,7 @@ impl PySimulation {
     ) -> PyResult<Self> {
         let bound = as_scenario(py, scenario)?;
         let sc: &PyScenario = bound.get();
-        let names = sc.inner.variant_names();
-        let variant = match variant {
-            Some(v) if names.contains(&v) => v,
-            Some(v) => {
-                return Err(scenario_problem(
-                    py,
-                    &format!("variants.{v}"),
-                    format!(
-                        "unknown variant `{v}`, expected one of {}",
-                        names.join(", ")
-                    ),
-                    false,
-                    sc.origin(),
-                ))
-            }
-            None => names
-                .first()
-                .cloned()
-                .ok_or_else(|| coop_error(py, "the scenario has no variants"))?,
-        };
+        let variant = sc.variant_or_first(py, variant)?;
         let policy = policy.filter(|p| !p.is_none());
         if let Some(p) = &policy {
             if let Scenario::Swarm(_) = sc.inner {

@@ -27,7 +27,8 @@ from conftest import scenario_path  # noqa: E402
 REPO = Path(__file__).resolve().parents[3]
 FIVE = scenario_path("high_uncertainty_5")
 # Every shipped search scenario, with steps enough for its episode to end
-# inside the tests (large_team's 500 vehicles on 4000^2 take a few).
+# inside the tests (large_team's 500 vehicles on 4000^2 take a few: its seed
+# test, two environments, takes about 15 s with the dev-profile wheel).
 SEARCH = {
     "high_uncertainty_2": 40,
     "high_uncertainty_5": 40,
@@ -45,7 +46,7 @@ def test_pettingzoo_parallel_api(name):
     env.close()
 
 
-@pytest.mark.parametrize("name", sorted(n for n in SEARCH if n != "large_team"))
+@pytest.mark.parametrize("name", sorted(SEARCH))
 def test_pettingzoo_seed_test(name):
     parallel_seed_test(lambda: cenv.parallel_env(scenario_path(name), steps=SEARCH[name]), num_cycles=SEARCH[name])
 

@@ -14,7 +14,8 @@ the book chapter *Cooperative Control Design for Uninhabited Air Vehicles*
 Everything `coop run --json` prints is `Result.summary()`; arrays come as
 numpy arrays; `coop.sweep` runs many seeds in parallel inside Rust;
 `coop.distributed.sweep` runs them on a Dask cluster; `coop.plot` draws the
-chapter's figures.
+chapter's figures; `coop.env` (with the ``rl`` extra) holds the PettingZoo
+and Gymnasium learning environments (docs/rl.md).
 """
 
 from __future__ import annotations

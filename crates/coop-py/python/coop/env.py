@@ -409,22 +409,23 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
         return self._index[agent]
 
     def _split(self, obs: ObsDict, rest: Dict[str, np.ndarray], agents: List[str]):
+        # Views of copy 0's rows, one dict per agent.
+        rows = {key: arr[0] for key, arr in obs.items()}
         observations = {}
         for a in agents:
             i = self._index[a]
-            observations[a] = {key: arr[0, i] for key, arr in obs.items()}
+            observations[a] = {key: arr[i] for key, arr in rows.items()}
         # As `coop run --json` gives them: null (None) where they do not apply.
-        metrics: Dict[str, Optional[float]] = {}
-        for j, name in enumerate(self._core.metric_names):
-            x = float(rest["metrics"][0, j])
-            metrics[name] = None if x != x else x
-        step, seed = int(rest["step"][0]), int(rest["seed"][0])
+        metrics: Dict[str, Optional[float]] = {
+            name: (None if x != x else x) for name, x in zip(self._core.metric_names, rest["metrics"][0].tolist())
+        }
+        metrics["step"] = int(rest["step"][0])
+        metrics["seed"] = int(rest["seed"][0])
+        planner = rest["planner_action"][0].tolist()
         infos = {}
         for a in agents:
             info = dict(metrics)
-            info["step"] = step
-            info["seed"] = seed
-            info["planner_action"] = int(rest["planner_action"][0, self._index[a]])
+            info["planner_action"] = planner[self._index[a]]
             infos[a] = info
         return observations, infos
 
@@ -468,7 +469,8 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
         reward = float(rest["reward"][0, 0])
         truncated = bool(rest["truncated"][0])
         rewards = {a: reward for a in live}
-        terminations = {a: bool(rest["terminated"][0, self._index[a]]) for a in live}
+        term = rest["terminated"][0].tolist()
+        terminations = {a: term[self._index[a]] for a in live}
         truncations = {a: truncated for a in live}
         self.agents = [a for a in live if not (terminations[a] or truncations[a])]
         return observations, rewards, terminations, truncations, infos

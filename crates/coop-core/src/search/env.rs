@@ -34,7 +34,6 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::geom::wrap_angle;
-use crate::map::SearchMap;
 use crate::record::{RunResult, VariantResult};
 use crate::scenario::Scenario;
 use crate::{check_seed, RunError};
@@ -682,6 +681,7 @@ impl SearchEnv {
             let map = self.sim.known_map(i);
             let (sin, cos) = hd.sin_cos();
             let patch = &mut out.patch[i * p * p..(i + 1) * p * p];
+            let (cols, rows, cell) = (g.cols, g.rows, g.cell);
             for r in 0..p {
                 let ahead = (half - r as f64) * s;
                 let (bx, by) = (x + ahead * cos, y + ahead * sin);
@@ -689,9 +689,9 @@ impl SearchEnv {
                     let left = (half - c as f64) * s;
                     let (px, py) = (bx - left * sin, by + left * cos);
                     patch[r * p + c] = if px >= 0.0 && px < w && py >= 0.0 && py < h {
-                        let col = ((px / g.cell) as usize).min(g.cols - 1);
-                        let row = ((py / g.cell) as usize).min(g.rows - 1);
-                        map.certainty(row * g.cols + col) as f32
+                        let col = ((px / cell) as usize).min(cols - 1);
+                        let row = ((py / cell) as usize).min(rows - 1);
+                        map.certainty_rc(row, col, cols) as f32
                     } else {
                         0.0
                     };

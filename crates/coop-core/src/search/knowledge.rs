@@ -854,6 +854,18 @@ impl<M: LearningMap> LedgerView<'_, M> {
 }
 
 impl<M: LearningMap> KnownMap<'_, M> {
+    /// The certainty of the cell at (`row`, `col`), of a grid `cols` wide:
+    /// [`SearchMap::certainty`] without dividing the cell index back.
+    #[inline]
+    pub fn certainty_rc(&self, row: usize, col: usize, cols: usize) -> f64 {
+        match self {
+            KnownMap::Shared { base, pending } => {
+                base.certainty_after(row * cols + col, pending.count(row, col as u32))
+            }
+            _ => self.certainty(row * cols + col),
+        }
+    }
+
     /// The whole map, row-major.
     pub fn to_vec(&self) -> Vec<f64> {
         if let KnownMap::Ledger(l) = self {

@@ -140,7 +140,6 @@ fn strategy(name: &str, agent: &str) -> PyResult<Strategy> {
 #[pyclass(name = "_VectorEnv", module = "coop._coop")]
 pub struct PyVecEnv {
     inner: Mutex<VecEnv>,
-    scenario: Scenario,
     #[pyo3(get)]
     variant: String,
     #[pyo3(get)]
@@ -253,7 +252,6 @@ impl PyVecEnv {
             .map_err(|e| env_error(py, e))?;
         Ok(Self {
             inner: Mutex::new(inner),
-            scenario,
             variant,
             num_envs,
             steps,
@@ -293,12 +291,6 @@ impl PyVecEnv {
         let v = self.lock();
         let g = v.env(0).sim().geometry();
         (g.width(), g.height(), g.cell)
-    }
-
-    /// The scenario's name.
-    #[getter]
-    fn scenario_name(&self) -> String {
-        self.scenario.name().to_owned()
     }
 
     /// Resets every copy (copy i to `seed + i` when given); returns

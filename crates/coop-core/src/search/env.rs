@@ -330,8 +330,6 @@ pub struct SearchEnv {
     /// The score the reward differences (uncertainty or gain, points).
     score: f64,
     obs: Observation,
-    /// The variant's strategy is `external` (-1 is no move for it).
-    external: bool,
     /// Whether `obs` is the current step's.
     observed: bool,
     actions: Vec<i64>,
@@ -355,6 +353,12 @@ fn search_options(scenario: &Scenario) -> Result<&SearchOptions, EnvError> {
     }
 }
 
+/// `o`'s map set up once, planning sums included (every copy is driven,
+/// so its vehicles read region sums), for every episode of every copy.
+fn prior_of(o: &SearchOptions) -> Arc<Prior<AnyMap>> {
+    Arc::new(Prior::new(o, None).expect("no cancel flag").with_planning())
+}
+
 impl SearchEnv {
     /// Variant `variant` of `scenario` under `config`, at step 0 of an
     /// episode with master seed `seed`.
@@ -364,8 +368,7 @@ impl SearchEnv {
         config: EnvConfig,
         seed: u64,
     ) -> Result<Self, EnvError> {
-        let o = search_options(scenario)?;
-        let prior = Arc::new(Prior::new(o, None).expect("no cancel flag").with_planning());
+        let prior = prior_of(search_options(scenario)?);
         Self::build(scenario, variant, config, seed, 0, prior)
     }
 
@@ -409,7 +412,6 @@ impl SearchEnv {
             sim,
             seed,
             obs,
-            external: o.variants[variant].strategy == Strategy::External,
             observed: true,
             actions: vec![-1; n],
             recorder: None,
@@ -555,70 +557,42 @@ impl SearchEnv {
             ));
         }
         self.fill_actions(actions);
-        // Against the observation's candidates, as `check_actions` would.
-        let m = self.layout.m;
-        for i in 0..n {
-            let a = self.actions[i];
-            if a == -1 && self.config.strategies[i].is_none() && self.sim.moves(i) {
-                let feasible = &self.obs.feasible[i * m..(i + 1) * m];
-                if self.external && feasible.iter().any(|&f| f) {
-                    return Err(fail(
-                        Some(i),
-                        "-1 leaves the move to the variant's own strategy, but it is \
-                         `external`: give a feasible candidate index"
-                            .into(),
-                    ));
-                }
-            } else if a != -1 {
-                if a < 0 || a >= m as i64 {
-                    return Err(fail(
-                        Some(i),
-                        format!("action {a} is not a candidate index in 0..{m} (or -1)"),
-                    ));
-                }
-                if !self.obs.feasible[i * m + a as usize] {
-                    let ok: Vec<usize> = (0..m).filter(|&j| self.obs.feasible[i * m + j]).collect();
-                    if self.config.infeasible == Infeasible::Nearest {
-                        let turn = &self.obs.turn[i * m..(i + 1) * m];
-                        let want = turn[a as usize];
-                        let key = |j: usize| ((turn[j] - want).abs(), turn[j].abs(), j);
-                        let near = ok
-                            .iter()
-                            .copied()
-                            .min_by(|&x, &y| {
-                                let (a, b) = (key(x), key(y));
-                                a.0.total_cmp(&b.0)
-                                    .then(a.1.total_cmp(&b.1))
-                                    .then(a.2.cmp(&b.2))
-                            })
-                            .expect("a feasible candidate (none leaves -1)");
-                        self.actions[i] = near as i64;
-                        continue;
-                    }
-                    return Err(fail(
-                        Some(i),
-                        format!(
-                            "candidate {a} is not feasible (the boundary rule); feasible: {ok:?}"
-                        ),
-                    ));
-                }
-            }
-        }
-        Ok(())
+        self.sim
+            .check_actions(&self.actions)
+            .map_err(|e| fail(e.vehicle, e.message))
     }
 
     /// The actions the simulation gets: -1 for built-in vehicles, stopped
-    /// ones and those with nothing feasible.
+    /// ones and those with nothing feasible; with [`Infeasible::Nearest`], a
+    /// masked candidate becomes the feasible one nearest in turn to it
+    /// (ties to the smaller turn, then the earlier index).
     fn fill_actions(&mut self, actions: &[i64]) {
         let m = self.layout.m;
         if !self.observed {
             self.sim.observe_into(&mut self.obs);
             self.observed = true;
         }
+        let nearest = self.config.infeasible == Infeasible::Nearest;
         for (i, (a, &given)) in self.actions.iter_mut().zip(actions).enumerate() {
-            let any = self.obs.feasible[i * m..(i + 1) * m].iter().any(|&f| f);
-            *a = if self.config.strategies[i].is_some() || !self.sim.moves(i) || !any {
+            let feasible = &self.obs.feasible[i * m..(i + 1) * m];
+            *a = if self.config.strategies[i].is_some()
+                || !self.sim.moves(i)
+                || !feasible.iter().any(|&f| f)
+            {
                 -1
+            } else if nearest && (0..m as i64).contains(&given) && !feasible[given as usize] {
+                let turn = &self.obs.turn[i * m..(i + 1) * m];
+                let want = turn[given as usize];
+                let key = |j: usize| ((turn[j] - want).abs(), turn[j].abs(), j);
+                (0..m)
+                    .filter(|&j| feasible[j])
+                    .min_by(|&x, &y| {
+                        let (a, b) = (key(x), key(y));
+                        a.0.total_cmp(&b.0)
+                            .then(a.1.total_cmp(&b.1))
+                            .then(a.2.cmp(&b.2))
+                    })
+                    .expect("a feasible candidate") as i64
             } else {
                 given
             };
@@ -698,8 +672,9 @@ impl SearchEnv {
                 }
             }
             // The others it knows of, nearest first.
+            let plans = self.sim.known_plans(i);
             near.clear();
-            for (j, known) in self.sim.known_plans(i).iter().enumerate() {
+            for (j, known) in plans.iter().enumerate() {
                 if let (true, Some(kp)) = (j != i, known) {
                     let d = ((kp.point.x - x).powi(2) + (kp.point.y - y).powi(2)).sqrt();
                     if d <= self.config.others_range {
@@ -712,7 +687,6 @@ impl SearchEnv {
             let mask = &mut out.others_mask[i * k..(i + 1) * k];
             rows.fill(0.0);
             mask.fill(0);
-            let plans = self.sim.known_plans(i);
             for (slot, &(d, j)) in near.iter().take(k).enumerate() {
                 let kp = plans[j].expect("a known plan");
                 let (dx, dy) = (kp.point.x - x, kp.point.y - y);
@@ -771,7 +745,10 @@ impl SearchEnv {
         crate::record::file::write_atomically(&path, None, |w| {
             crate::record::mcap::write_log(w, &result).map_err(|e| e.to_string())
         })
-        .map_err(|e| fail(format!("{e:?}")))
+        .map_err(|e| match e {
+            crate::record::file::WriteError::Failed(m) => fail(m),
+            crate::record::file::WriteError::Cancelled => fail("cancelled".into()),
+        })
     }
 
     /// Writes the log of the episode in progress (if it logs and took a
@@ -876,12 +853,13 @@ impl VecEnv {
         // (it would then use rayon's global pool).
         let o = search_options(scenario)?;
         let large = o.vehicles.count as usize >= super::sim::PARALLEL_FROM;
-        let pool = match threads {
-            _ if num_envs == 1 && !large => None,
-            1 if !large => None,
-            t => Some(crate::run::pool(t)?).filter(|p| large || p.current_num_threads() > 1),
+        let pool = if large || (num_envs > 1 && threads != 1) {
+            let p = crate::run::pool(threads)?;
+            (large || p.current_num_threads() > 1).then_some(p)
+        } else {
+            None
         };
-        let prior = Arc::new(Prior::new(o, None).expect("no cancel flag").with_planning());
+        let prior = prior_of(o);
         let envs = map_on(pool.as_ref(), (0..num_envs).collect(), |i| {
             SearchEnv::build(
                 scenario,

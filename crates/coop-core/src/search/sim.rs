@@ -143,6 +143,43 @@ impl Params {
     }
 }
 
+/// How many metrics [`SearchSim::metrics`] reports.
+const METRICS: usize = 10;
+
+/// One metric's value, typed as `coop run --json` writes it.
+#[derive(Clone, Copy, Debug)]
+enum Metric {
+    /// A number.
+    Value(f64),
+    /// A number, or null where it does not apply.
+    Maybe(Option<f64>),
+    /// A count.
+    Count(u64),
+    /// A count (a step), or null.
+    MaybeCount(Option<u64>),
+}
+
+impl Metric {
+    fn json(self) -> Value {
+        match self {
+            Metric::Value(x) => json!(x),
+            Metric::Maybe(x) => json!(x),
+            Metric::Count(x) => json!(x),
+            Metric::MaybeCount(x) => json!(x),
+        }
+    }
+
+    /// As a float: NaN for null.
+    fn value(self) -> f64 {
+        match self {
+            Metric::Value(x) => x,
+            Metric::Maybe(x) => x.unwrap_or(f64::NAN),
+            Metric::Count(x) => x as f64,
+            Metric::MaybeCount(x) => x.map_or(f64::NAN, |x| x as f64),
+        }
+    }
+}
+
 /// The part of a variant's set-up that no seed changes: the target field
 /// and the prior map (the polygons drawn, and with `planning` its planning
 /// sums too).
@@ -850,24 +887,42 @@ impl<M: LearningMap> SearchSim<M> {
 
     /// The metrics at the current step.
     pub fn metrics(&self) -> IndexMap<String, Value> {
-        let mut m = IndexMap::new();
-        m.insert("uncertainty_pct".into(), json!(self.uncertainty_pct()));
-        m.insert("target_gain_pct".into(), json!(self.target_gain_pct()));
-        m.insert("overlap_pct".into(), json!(self.overlap_pct()));
-        m.insert("targets_detected".into(), json!(self.targets_detected()));
-        m.insert("false_alarms".into(), json!(self.false_alarms()));
-        m.insert(
-            "first_detection_step".into(),
-            json!(self.objects.as_ref().and_then(|t| t.first_detection_step())),
-        );
-        m.insert("targets_engaged".into(), json!(self.targets_engaged()));
-        m.insert(
-            "duplicate_engagements".into(),
-            json!(self.duplicate_engagements()),
-        );
-        m.insert("fuel_left_min".into(), json!(self.fuel_left_min()));
-        m.insert("vehicles_lost".into(), json!(self.vehicles_lost()));
-        m
+        let all = self.metric_list();
+        all[..METRICS]
+            .iter()
+            .map(|(k, v)| ((*k).to_owned(), v.json()))
+            .collect()
+    }
+
+    /// Every metric of [`SearchSim::final_metrics`], in its order: those of
+    /// [`SearchSim::metrics`] (the first [`METRICS`]), then the channel's.
+    fn metric_list(&self) -> [(&'static str, Metric); METRICS + 3] {
+        let (sent, dropped) = self.message_counts();
+        let vehicle_steps = (self.vehicles.len() as f64 * self.step as f64).max(1.0);
+        [
+            ("uncertainty_pct", Metric::Value(self.uncertainty_pct())),
+            ("target_gain_pct", Metric::Maybe(self.target_gain_pct())),
+            ("overlap_pct", Metric::Value(self.overlap_pct())),
+            ("targets_detected", Metric::Count(self.targets_detected())),
+            ("false_alarms", Metric::Count(self.false_alarms())),
+            (
+                "first_detection_step",
+                Metric::MaybeCount(self.objects.as_ref().and_then(|t| t.first_detection_step())),
+            ),
+            ("targets_engaged", Metric::Count(self.targets_engaged())),
+            (
+                "duplicate_engagements",
+                Metric::Count(self.duplicate_engagements()),
+            ),
+            ("fuel_left_min", Metric::Maybe(self.fuel_left_min())),
+            ("vehicles_lost", Metric::Count(self.vehicles_lost())),
+            ("messages_sent", Metric::Count(sent)),
+            ("messages_dropped", Metric::Count(dropped)),
+            (
+                "bytes_sent",
+                Metric::Value(self.bytes_sent() as f64 / vehicle_steps),
+            ),
+        ]
     }
 
     /// Real targets engaged at least once (0 without targets).
@@ -974,46 +1029,18 @@ impl<M: LearningMap> SearchSim<M> {
     /// and the channel's `messages_sent`, `messages_dropped` and
     /// `bytes_sent` (bytes per vehicle-step).
     pub fn final_metrics(&self) -> IndexMap<String, Value> {
-        let mut m = self.metrics();
-        let (sent, dropped) = self.message_counts();
-        m.insert("messages_sent".into(), json!(sent));
-        m.insert("messages_dropped".into(), json!(dropped));
-        let vehicle_steps = (self.vehicles.len() as f64 * self.step as f64).max(1.0);
-        m.insert(
-            "bytes_sent".into(),
-            json!(self.bytes_sent() as f64 / vehicle_steps),
-        );
-        m
+        self.metric_list()
+            .iter()
+            .map(|(k, v)| ((*k).to_owned(), v.json()))
+            .collect()
     }
 
     /// [`SearchSim::final_metrics`]' values in its order, into `out` (NaN
     /// where it has null), without building the map: the learning
     /// environment writes them every step.
     pub fn final_metric_values(&self, out: &mut [f64]) {
-        let o = |x: Option<f64>| x.unwrap_or(f64::NAN);
-        let (sent, dropped) = self.message_counts();
-        let vehicle_steps = (self.vehicles.len() as f64 * self.step as f64).max(1.0);
-        let values = [
-            self.uncertainty_pct(),
-            o(self.target_gain_pct()),
-            self.overlap_pct(),
-            self.targets_detected() as f64,
-            self.false_alarms() as f64,
-            o(self
-                .objects
-                .as_ref()
-                .and_then(|t| t.first_detection_step())
-                .map(|k| k as f64)),
-            self.targets_engaged() as f64,
-            self.duplicate_engagements() as f64,
-            o(self.fuel_left_min()),
-            self.vehicles_lost() as f64,
-            sent as f64,
-            dropped as f64,
-            self.bytes_sent() as f64 / vehicle_steps,
-        ];
-        for (dst, v) in out.iter_mut().zip(values) {
-            *dst = v;
+        for (dst, (_, v)) in out.iter_mut().zip(self.metric_list()) {
+            *dst = v.value();
         }
     }
 

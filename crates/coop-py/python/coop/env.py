@@ -81,12 +81,22 @@ OPTIONS: Dict[str, Any] = {
 ObsDict = Dict[str, np.ndarray]
 
 
+def _is_int(x: Any) -> bool:
+    """Whether ``x`` is an integer (numpy's included), not a bool."""
+    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
+
+
+def _check_seed(seed: Any) -> None:
+    if seed is not None and not (_is_int(seed) and seed >= 0):
+        raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
+
+
 def _agent_index(key: Any, what: str) -> int:
     """The vehicle index of ``key`` (``"vehicle_3"`` or 3); the engine
     checks that the vehicle exists."""
     if isinstance(key, str) and key.startswith("vehicle_") and key[8:].isdigit():
         return int(key[8:])
-    if isinstance(key, numbers.Integral) and not isinstance(key, bool) and key >= 0:
+    if _is_int(key) and key >= 0:
         return int(key)
     raise ValueError(f"{what}: {key!r} is not an agent (a name such as 'vehicle_0', or a vehicle index)")
 
@@ -128,7 +138,7 @@ class _Core:
             builtin.append((i, name))
         for key in ("patch", "max_others", "steps"):
             v = o[key]
-            if v is not None and (isinstance(v, bool) or not isinstance(v, numbers.Integral)):
+            if v is not None and not _is_int(v):
                 raise TypeError(f"{key} must be an integer (got {v!r})")
         for key in ("patch_cell", "others_range"):
             v = o[key]
@@ -139,11 +149,10 @@ class _Core:
         for key, v in (("patch", o["patch"]), ("max_others", o["max_others"]), ("steps", o["steps"])):
             if v is not None and v < 0:
                 raise ValueError(f"`{key}` must be >= 0 (got {v})")
-        if isinstance(num_envs, bool) or not isinstance(num_envs, numbers.Integral) or num_envs < 1:
+        if not (_is_int(num_envs) and num_envs >= 1):
             raise ValueError(f"num_envs must be a positive integer (got {num_envs!r})")
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0):
-            raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
-        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, numbers.Integral) or threads < 0):
+        _check_seed(seed)
+        if threads is not None and not (_is_int(threads) and threads >= 0):
             raise ValueError(f"threads must be a non-negative integer (got {threads!r})")
         self.raw = _coop._VectorEnv(
             scenario,
@@ -195,7 +204,7 @@ class _Core:
         want = (self.num_envs, self.n)
         if a.dtype.kind not in "iu":
             if a.dtype == object and a.size and all(
-                isinstance(x, numbers.Integral) and not isinstance(x, bool) for x in a.flat
+                _is_int(x) for x in a.flat
             ):
                 a = a.astype(np.int64)
             else:
@@ -298,8 +307,7 @@ class VectorEnv:
         next episode); returns ``(observations, infos)``."""
         if options:
             raise TypeError(f"reset takes no options (got {sorted(options)})")
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0):
-            raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
+        _check_seed(seed)
         obs, rest = self._core.raw.reset(None if seed is None else int(seed))
         return obs, self._infos(rest)
 
@@ -433,8 +441,7 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
         """Starts an episode with master seed ``seed`` (default: the first
         episode's seed, then one more each episode); returns
         ``(observations, infos)``."""
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0):
-            raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
+        _check_seed(seed)
         obs, rest = self._core.raw.reset(None if seed is None else int(seed))
         self.agents = list(self.possible_agents)
         self._obs = obs
@@ -456,7 +463,7 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
                 raise ValueError(f"{agent}: it is done (terminated or truncated) and takes no more actions")
             if isinstance(a, np.ndarray) and a.shape == ():
                 a = a.item()
-            if isinstance(a, bool) or not isinstance(a, numbers.Integral):
+            if not _is_int(a):
                 raise TypeError(f"{agent}: the action must be a candidate index in 0..{c.m} (got {a!r})")
             row[0, self._index[agent]] = int(a)
         missing = [a for a in self.agents if a not in actions]

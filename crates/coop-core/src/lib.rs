@@ -21,6 +21,7 @@
 pub(crate) mod fixed;
 pub mod geom;
 pub mod map;
+mod prefetch;
 pub mod record;
 pub mod rng;
 mod run;

@@ -3,7 +3,9 @@
 //! `run_variant` is monomorphic over the kind instead, so a run pays no
 //! dispatch.
 
-use super::{Grid, GridGeometry, LearningMap, MapKind, MapOptions, RbfMap, SearchMap, Spans};
+use super::{
+    Grid, GridGeometry, LearningMap, MapKind, MapOptions, RbfMap, SearchMap, Spans, StateGrid,
+};
 
 /// A [`Grid`] or an [`RbfMap`].
 // One per vehicle and the team's: the few hundred bytes between the
@@ -15,6 +17,8 @@ pub enum AnyMap {
     Grid(Grid),
     /// `map.kind = "rbf"`.
     Rbf(RbfMap),
+    /// A grid held as states ([`AnyMap::compact`]).
+    States(StateGrid),
 }
 
 macro_rules! each {
@@ -22,8 +26,22 @@ macro_rules! each {
         match $s {
             AnyMap::Grid($m) => $e,
             AnyMap::Rbf($m) => $e,
+            AnyMap::States($m) => $e,
         }
     };
+}
+
+impl AnyMap {
+    /// The same map held as a [`StateGrid`] where that is possible (a grid
+    /// that does not decay, with few enough states): the same bits after
+    /// any visits, in an eighth of a [`Grid`]'s memory and without its
+    /// prefix sums. For many copies of one map; otherwise `self`.
+    pub fn compact(self) -> Self {
+        match &self {
+            AnyMap::Grid(g) => StateGrid::from_grid(g).map_or(self, AnyMap::States),
+            _ => self,
+        }
+    }
 }
 
 impl SearchMap for AnyMap {
@@ -63,6 +81,7 @@ impl LearningMap for AnyMap {
         match self {
             AnyMap::Grid(m) => AnyMap::Grid(m.for_planning()),
             AnyMap::Rbf(m) => AnyMap::Rbf(m.for_planning()),
+            AnyMap::States(m) => AnyMap::States(m.for_planning()),
         }
     }
     fn refresh(&mut self) {
@@ -89,6 +108,12 @@ impl LearningMap for AnyMap {
     #[inline]
     fn certainty_after_next(&self, cell: usize, certainty: f64, visits: usize) -> f64 {
         each!(self, m => m.certainty_after_next(cell, certainty, visits))
+    }
+    fn prefetch(&self, rows: std::ops::Range<usize>, cols: std::ops::Range<usize>) {
+        each!(self, m => m.prefetch(rows, cols))
+    }
+    fn certainties_after(&self, cells: &[u32], visits: &[u16], out: &mut [f32]) {
+        each!(self, m => m.certainties_after(cells, visits, out))
     }
     #[inline]
     fn gain_after(&self, cell: usize, visits: usize) -> f64 {

@@ -14,6 +14,7 @@ mod options;
 pub mod prior;
 mod rbf;
 mod spans;
+mod states;
 
 pub use any::AnyMap;
 pub(crate) use grid::centre_range;
@@ -21,6 +22,7 @@ pub use grid::{Grid, GridGeometry};
 pub use options::{MapKind, MapOptions, PolygonOptions, TargetOptions};
 pub use rbf::{RbfMap, RbfOptions};
 pub use spans::Spans;
+pub use states::{StateGrid, MAX_STATES};
 
 /// Fractional bits of the fixed-point uncertainty sums.
 ///
@@ -126,6 +128,23 @@ pub trait LearningMap: SearchMap + Clone + Send + Sync + std::fmt::Debug {
     fn certainty_after_next(&self, cell: usize, certainty: f64, visits: usize) -> f64 {
         let _ = certainty;
         self.certainty_after(cell, visits + 1)
+    }
+    /// [`LearningMap::certainty_after`] of each of `cells` (row-major
+    /// indices, `u32::MAX` for none, which gives 0) after `visits` of it,
+    /// as `f32`, into `out`: for many cells at once (one dispatch).
+    fn certainties_after(&self, cells: &[u32], visits: &[u16], out: &mut [f32]) {
+        for ((o, &c), &k) in out.iter_mut().zip(cells).zip(visits) {
+            *o = if c == u32::MAX {
+                0.0
+            } else {
+                self.certainty_after(c as usize, k as usize) as f32
+            };
+        }
+    }
+    /// Hints that the cells of rows `rows`, columns `cols` will be read
+    /// soon ([`crate::prefetch`]); changes nothing.
+    fn prefetch(&self, rows: std::ops::Range<usize>, cols: std::ops::Range<usize>) {
+        let _ = (rows, cols);
     }
     /// The gain one more visit would give `cell` after `visits` more.
     fn gain_after(&self, cell: usize, visits: usize) -> f64 {

@@ -38,6 +38,7 @@ use crate::record::{RunResult, VariantResult};
 use crate::scenario::Scenario;
 use crate::{check_seed, RunError};
 
+use super::knowledge::CellScratch;
 use super::observe::Observation;
 use super::options::{SearchOptions, Strategy};
 use super::sim::{Knowledge, Prior, Recorder, SearchSim};
@@ -341,6 +342,55 @@ pub struct SearchEnv {
     prior: Arc<Prior<AnyMap>>,
     /// This copy's index in a batch (log names).
     index: usize,
+    scratch: Scratch,
+    /// How far a step reads the map ([`SearchSim::prefetch`]'s `ahead`,
+    /// `spread` and `around`).
+    reach: [f64; 3],
+}
+
+/// Buffers reused by every step's observation.
+#[derive(Debug, Default)]
+struct Scratch {
+    /// The patch's cells (row, column; `u32::MAX` outside).
+    cells: Vec<[u32; 2]>,
+    /// For reading their certainties.
+    cell: CellScratch,
+}
+
+/// The cells of a `p` x `p` patch `s` apart about (x, y) heading
+/// (sin, cos), into `out`: row r lies (half - r) cells ahead, column c
+/// (half - c) to the left, half = (p - 1) / 2. Each is the row and column
+/// of the map cell holding the point, or a row of `u32::MAX` outside the
+/// region. `UNIT`: the cells are of side 1 (dividing by it, which changes
+/// nothing, is skipped).
+fn patch_cells<const UNIT: bool>(
+    g: &crate::map::GridGeometry,
+    [x, y, sin, cos]: [f64; 4],
+    p: usize,
+    s: f64,
+    out: &mut [[u32; 2]],
+) {
+    let (w, h, cell) = (g.width(), g.height(), g.cell);
+    let (last_col, last_row) = ((g.cols - 1) as u32, (g.rows - 1) as u32);
+    let half = (p as f64 - 1.0) / 2.0;
+    for (r, row) in out.chunks_exact_mut(p).enumerate() {
+        let ahead = (half - r as f64) * s;
+        let (bx, by) = (x + ahead * cos, y + ahead * sin);
+        for (c, rc) in row.iter_mut().enumerate() {
+            let left = (half - c as f64) * s;
+            let (px, py) = (bx - left * sin, by + left * cos);
+            // Without branches: both sides of each test are computed.
+            let inside = (px >= 0.0) & (px < w) & (py >= 0.0) & (py < h);
+            let (cx, cy) = if UNIT {
+                (px, py)
+            } else {
+                (px / cell, py / cell)
+            };
+            // Saturating casts: what lies outside is not used.
+            let (row, col) = ((cy as u32).min(last_row), (cx as u32).min(last_col));
+            *rc = [if inside { row } else { u32::MAX }, col];
+        }
+    }
 }
 
 /// The search options of `scenario`, or why it has none.
@@ -353,10 +403,10 @@ fn search_options(scenario: &Scenario) -> Result<&SearchOptions, EnvError> {
     }
 }
 
-/// `o`'s map set up once, planning sums included (every copy is driven,
-/// so its vehicles read region sums), for every episode of every copy.
+/// `o`'s map set up once, for every episode of every copy, as
+/// [`Prior::for_batch`] holds it.
 fn prior_of(o: &SearchOptions) -> Arc<Prior<AnyMap>> {
-    Arc::new(Prior::new(o, None).expect("no cancel flag").with_planning())
+    Arc::new(Prior::new(o, None).expect("no cancel flag").for_batch())
 }
 
 impl SearchEnv {
@@ -419,6 +469,19 @@ impl SearchEnv {
             index,
             prior,
             config,
+            scratch: Scratch::default(),
+            reach: [0.0; 3],
+        };
+        env.reach = {
+            // The S2 triangle from a candidate a step ahead (and the next
+            // pose's, a step further); the patch's corners and the swath.
+            let step = o.vehicles.speed * o.vehicles.dt;
+            let half_patch = (env.config.patch as f64 + 1.0) / 2.0 * env.config.patch_cell;
+            [
+                o.planner.ahead_length + 3.0 * step,
+                (o.planner.ahead_half_angle_deg + o.vehicles.turn_limit_deg).to_radians(),
+                (half_patch * std::f64::consts::SQRT_2).max(o.vehicles.swath / 2.0) + 2.0 * step,
+            ]
         };
         env.begin_episode();
         Ok(env)
@@ -625,6 +688,11 @@ impl SearchEnv {
     /// Writes the metrics, then the observation of the current step, into
     /// `out` (one environment's rows), with `reward` on every row.
     pub fn write(&mut self, reward: f64, out: &mut Out<'_>) {
+        self.write_ahead(reward, out, None);
+    }
+
+    /// [`SearchEnv::write`], prefetching `next`'s vehicles one by one.
+    fn write_ahead(&mut self, reward: f64, out: &mut Out<'_>, next: Option<&SearchEnv>) {
         // The metrics first: observing delivers the step's messages, which
         // `coop run` (whose metrics these are) never does after its last step.
         self.sim.final_metric_values(out.metrics);
@@ -639,8 +707,6 @@ impl SearchEnv {
         let (n, m, t, p, k) = (l.n, l.m, l.t, l.patch, l.k);
         let o = &self.obs;
         let g = self.sim.geometry();
-        let (w, h) = (g.width(), g.height());
-        let half = (p as f64 - 1.0) / 2.0;
         let s = self.config.patch_cell;
         let mut near: Vec<(f64, usize)> = Vec::with_capacity(n);
         for i in 0..n {
@@ -652,25 +718,19 @@ impl SearchEnv {
             out.pose[i * 3 + 2] = hd as f32;
             // The patch: row r lies (half - r) cells ahead, column c
             // (half - c) cells to the left.
-            let map = self.sim.known_map(i);
             let (sin, cos) = hd.sin_cos();
-            let patch = &mut out.patch[i * p * p..(i + 1) * p * p];
-            let (cols, rows, cell) = (g.cols, g.rows, g.cell);
-            for r in 0..p {
-                let ahead = (half - r as f64) * s;
-                let (bx, by) = (x + ahead * cos, y + ahead * sin);
-                for c in 0..p {
-                    let left = (half - c as f64) * s;
-                    let (px, py) = (bx - left * sin, by + left * cos);
-                    patch[r * p + c] = if px >= 0.0 && px < w && py >= 0.0 && py < h {
-                        let col = ((px / cell) as usize).min(cols - 1);
-                        let row = ((py / cell) as usize).min(rows - 1);
-                        map.certainty_rc(row, col, cols) as f32
-                    } else {
-                        0.0
-                    };
-                }
+            let cells = &mut self.scratch.cells;
+            cells.resize(p * p, [0, 0]);
+            if g.cell == 1.0 {
+                patch_cells::<true>(g, [x, y, sin, cos], p, s, cells);
+            } else {
+                patch_cells::<false>(g, [x, y, sin, cos], p, s, cells);
             }
+            self.sim.known_map(i).certainties_into(
+                cells,
+                &mut self.scratch.cell,
+                &mut out.patch[i * p * p..(i + 1) * p * p],
+            );
             // The others it knows of, nearest first.
             let plans = self.sim.known_plans(i);
             near.clear();
@@ -712,7 +772,17 @@ impl SearchEnv {
                 }
             }
             out.planner_action[i] = o.planner_action(i);
+            if let Some(e) = next {
+                e.prefetch(i);
+            }
         }
+    }
+
+    /// Hints that this copy will step next: vehicle `i`'s map rows are
+    /// asked for ([`SearchSim::prefetch`]). Changes nothing.
+    pub fn prefetch(&self, i: usize) {
+        let [ahead, spread, around] = self.reach;
+        self.sim.prefetch(i, ahead, spread, around);
     }
 
     /// Writes the episode's log, if it logs and took a step since the last.
@@ -790,6 +860,37 @@ fn map_on<T: Send, R: Send>(
         Some(p) => p.install(|| items.into_par_iter().map(f).collect()),
         None => items.into_iter().map(f).collect(),
     }
+}
+
+/// `f` over `items` in order, on `pool` when there is one, as one run of
+/// neighbouring items per thread; `f` gets the next item of its run too
+/// (to prefetch its memory).
+fn map_ahead<T: Send, R: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    items: Vec<T>,
+    f: impl Fn(T, Option<&T>) -> R + Sync + Send,
+) -> Vec<R> {
+    let run = |items: Vec<T>| {
+        let mut out = Vec::with_capacity(items.len());
+        let mut items = items.into_iter().peekable();
+        while let Some(x) = items.next() {
+            out.push(f(x, items.peek()));
+        }
+        out
+    };
+    let Some(p) = pool else {
+        return run(items);
+    };
+    let per = items.len().div_ceil(p.current_num_threads().max(1)).max(1);
+    let mut runs = Vec::new();
+    let mut items = items.into_iter().peekable();
+    while items.peek().is_some() {
+        runs.push(items.by_ref().take(per).collect::<Vec<T>>());
+    }
+    p.install(|| runs.into_par_iter().map(run).collect::<Vec<Vec<R>>>())
+        .into_iter()
+        .flatten()
+        .collect()
 }
 
 /// How many copies a [`VecEnv`] holds and how it steps them.
@@ -1019,7 +1120,7 @@ impl VecEnv {
         let layout = self.layout().clone();
         let outs = out.split(&layout, e);
         let work: Vec<_> = self.envs.iter_mut().zip(outs).zip(seeds).collect();
-        let done = map_on(self.pool.as_ref(), work, |((env, mut out), seed)| {
+        let done = map_ahead(self.pool.as_ref(), work, |((env, mut out), seed), next| {
             let reward = match seed {
                 Some(s) => {
                     env.reset(s)?;
@@ -1028,7 +1129,10 @@ impl VecEnv {
                 // Checked above.
                 None => env.apply()?,
             };
-            env.write(reward, &mut out);
+            // The next copy's memory is asked for a vehicle at a time,
+            // while this one's observation is written.
+            let next = next.map(|((e, _), _)| &**e);
+            env.write_ahead(reward, &mut out, next);
             Ok(autoreset && env.done())
         })
         .into_iter()

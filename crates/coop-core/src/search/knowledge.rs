@@ -31,6 +31,7 @@
 //! combination can be built. It is generic over the map ([`LearningMap`]).
 
 use std::collections::VecDeque;
+use std::ops::Range;
 
 use crate::geom::Vec2;
 use crate::map::{to_fixed, GridGeometry, LearningMap, SearchMap, Spans};
@@ -132,6 +133,40 @@ impl Pending {
             return 0;
         }
         self.steps.iter().filter(|s| s.contains(row, col)).count()
+    }
+
+    /// Whether any visit is pending.
+    pub fn any(&self) -> bool {
+        !self.steps.is_empty()
+    }
+
+    /// Adds the pending visits of each cell of the box `rows` x `cols` to
+    /// `counts` (row-major over the box, `cols.len()` wide).
+    pub fn add_counts(&self, rows: Range<usize>, cols: Range<u32>, counts: &mut [u16]) {
+        if rows.start >= self.rows.1
+            || self.rows.0 >= rows.end
+            || cols.start >= self.cols.1
+            || self.cols.0 >= cols.end
+        {
+            return;
+        }
+        let width = (cols.end - cols.start) as usize;
+        for step in &self.steps {
+            let (r0, r1) = (
+                step.rows().start.max(rows.start),
+                step.rows().end.min(rows.end),
+            );
+            for r in r0..r1 {
+                let (a, b) = step.span(r);
+                let (a, b) = (a.max(cols.start), b.min(cols.end));
+                if a < b {
+                    let at = (r - rows.start) * width;
+                    let row =
+                        &mut counts[at + (a - cols.start) as usize..at + (b - cols.start) as usize];
+                    row.iter_mut().for_each(|k| *k += 1);
+                }
+            }
+        }
     }
 
     /// Pending visits in all.
@@ -567,6 +602,17 @@ impl<M: LearningMap> TeamKnowledge<M> {
         }
     }
 
+    /// The map vehicle `i`'s knowledge is held on (the shared one, or its
+    /// own dense one), for [`LearningMap::prefetch`]: the ledger's windows
+    /// are its own and give none.
+    pub fn map_of(&self, i: usize) -> Option<&M> {
+        match self {
+            TeamKnowledge::Shared(s) => Some(&s.base),
+            TeamKnowledge::Ledger(_) => None,
+            TeamKnowledge::Dense(d) => Some(&d.own[i].map),
+        }
+    }
+
     /// The last plan point vehicle `i` knows of each vehicle, by id.
     pub fn known_slice(&self, i: usize) -> &[Option<KnownPath>] {
         match self {
@@ -751,6 +797,14 @@ impl<M: LearningMap> Slot<'_, M> {
     }
 }
 
+/// Buffers for [`KnownMap::certainties_into`], reused from call to call.
+#[derive(Clone, Debug, Default)]
+pub struct CellScratch {
+    index: Vec<u32>,
+    visits: Vec<u16>,
+    counts: Vec<u16>,
+}
+
 /// A vehicle's map as the planner reads it.
 #[derive(Debug)]
 pub enum KnownMap<'a, M> {
@@ -864,6 +918,62 @@ impl<M: LearningMap> KnownMap<'_, M> {
             }
             _ => self.certainty(row * cols + col),
         }
+    }
+
+    /// The certainty of each cell of `cells` (row and column; a row of
+    /// `u32::MAX` for none, which gives 0) as `f32`, into `out`. The values of [`SearchMap::certainty`],
+    /// with the pending visits of the shared view counted once over the
+    /// cells' box rather than cell by cell.
+    pub fn certainties_into(&self, cells: &[[u32; 2]], scratch: &mut CellScratch, out: &mut [f32]) {
+        let CellScratch {
+            index,
+            visits,
+            counts,
+        } = scratch;
+        let cols = self.geometry().cols;
+        index.clear();
+        index.extend(cells.iter().map(|&[r, c]| {
+            if r == u32::MAX {
+                u32::MAX
+            } else {
+                r * cols as u32 + c
+            }
+        }));
+        let KnownMap::Shared { base, pending } = self else {
+            for (o, &c) in out.iter_mut().zip(index.iter()) {
+                *o = if c == u32::MAX {
+                    0.0
+                } else {
+                    self.certainty(c as usize) as f32
+                };
+            }
+            return;
+        };
+        visits.clear();
+        visits.resize(cells.len(), 0);
+        if pending.any() {
+            // The pending visits over the box of the cells.
+            let (mut r0, mut r1, mut c0, mut c1) = (u32::MAX, 0, u32::MAX, 0);
+            for &[r, c] in cells {
+                let inside = r != u32::MAX;
+                r0 = if inside { r0.min(r) } else { r0 };
+                r1 = if inside { r1.max(r + 1) } else { r1 };
+                c0 = if inside { c0.min(c) } else { c0 };
+                c1 = if inside { c1.max(c + 1) } else { c1 };
+            }
+            if r0 < r1 {
+                let width = (c1 - c0) as usize;
+                counts.clear();
+                counts.resize((r1 - r0) as usize * width, 0);
+                pending.add_counts(r0 as usize..r1 as usize, c0..c1, counts);
+                for (k, &[r, c]) in visits.iter_mut().zip(cells) {
+                    if r != u32::MAX {
+                        *k = counts[(r - r0) as usize * width + (c - c0) as usize];
+                    }
+                }
+            }
+        }
+        base.certainties_after(index, visits, out);
     }
 
     /// The whole map, row-major.

@@ -81,6 +81,13 @@ pub struct Vehicle {
     held: Option<Held>,
     /// Its strategy is `external`: it moves only as told.
     external: bool,
+    /// `cands`, `others` and `observed_force` are this step's, as
+    /// [`SearchSim::observe_into`] left them (and `eval` holds their
+    /// terms): a driven step then reuses them rather than recompute them.
+    observed: bool,
+    observed_force: Vec2,
+    /// The terms of the last observation, with its S1 rectangles.
+    eval: Evaluation,
 }
 
 /// A decision a vehicle holds until its next one.
@@ -200,6 +207,13 @@ impl<M: LearningMap> Prior<M> {
         let target_p = prior::target_field(&geometry, &o.map, cancel)?;
         let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
         let map = M::from_prior(geometry, theta0, &o.map);
+        // Read only with a target prior: otherwise all zeros, and not kept
+        // (a sim's sums over it are then 0 either way).
+        let target_p = if o.map.targets.is_some() {
+            target_p
+        } else {
+            Vec::new()
+        };
         Ok(Self {
             target_p,
             map,
@@ -212,6 +226,24 @@ impl<M: LearningMap> Prior<M> {
     pub fn with_planning(mut self) -> Self {
         self.planning = Some(self.map.clone().for_planning());
         self
+    }
+}
+
+impl Prior<AnyMap> {
+    /// The prior for many copies of one scenario whose vehicles read region
+    /// sums (the learning environment's): held as [`AnyMap::compact`]
+    /// makes it where it can be, each copy then a fraction of the memory
+    /// with the same bits (and the map its own planning map); else with
+    /// the planning map built ([`Prior::with_planning`]).
+    pub fn for_batch(self) -> Self {
+        match self.map.compact() {
+            map @ AnyMap::States(_) => Self {
+                target_p: self.target_p,
+                map,
+                planning: None,
+            },
+            map => Self { map, ..self }.with_planning(),
+        }
     }
 }
 
@@ -476,6 +508,9 @@ impl<M: LearningMap> SearchSim<M> {
                     others: Vec::new(),
                     held: None,
                     external: var.strategy == Strategy::External,
+                    observed: false,
+                    observed_force: Vec2::zeros(),
+                    eval: Evaluation::default(),
                 }
             })
             .collect();
@@ -708,10 +743,15 @@ impl<M: LearningMap> SearchSim<M> {
                     "action {a} is not a candidate index in 0..{m} (or -1)"
                 )));
             }
-            self.params
-                .spec(v.id)
-                .kin
-                .candidates(v.origin(), &mut cands);
+            let cands = if v.observed {
+                &v.cands
+            } else {
+                self.params
+                    .spec(v.id)
+                    .kin
+                    .candidates(v.origin(), &mut cands);
+                &cands
+            };
             let any = cands.iter().any(|c| c.feasible);
             if a >= 0 && !cands[a as usize].feasible {
                 return Err(fail(format!(
@@ -766,7 +806,6 @@ impl<M: LearningMap> SearchSim<M> {
         o.weights.clear();
         o.force.clear();
         let p = &self.params;
-        let mut eval = Evaluation::default();
         let mut feasible = Vec::new();
         for (i, v) in self.vehicles.iter_mut().enumerate() {
             let origin = v.origin();
@@ -776,6 +815,10 @@ impl<M: LearningMap> SearchSim<M> {
             self.knowledge
                 .others(v.id, origin.pos, &mut v.near, &mut v.others);
             let force = p.rivaling.total(origin.pos, origin.heading, &v.others);
+            v.observed = true;
+            v.observed_force = force;
+            let eval = &mut v.eval;
+            eval.scratch.swept = false;
             let map = self.knowledge.map(v.id);
             let targets = self.objects.as_ref().map(|t| t.vehicle(v.id));
             feasible.clear();
@@ -788,7 +831,7 @@ impl<M: LearningMap> SearchSim<M> {
                     origin,
                     force,
                 };
-                spec.objective.evaluate(&x, &feasible, true, &mut eval);
+                spec.objective.evaluate(&x, &feasible, true, eval);
                 for (j, c) in feasible.iter().enumerate() {
                     for k in 0..t {
                         let at = (i * m + c.index) * t + k;
@@ -830,6 +873,11 @@ impl<M: LearningMap> SearchSim<M> {
                 let targets = objects.map(|t| t.vehicle(v.id));
                 decide_and_sense(params, geometry, k, action, v, slot, targets);
             });
+        // An observation is of one step only (a vehicle that stopped did
+        // not use its own).
+        for v in &mut self.vehicles {
+            v.observed = false;
+        }
         for v in &mut self.vehicles {
             let id = v.id as u32;
             if let Some(t) = &mut self.objects {
@@ -1009,6 +1057,50 @@ impl<M: LearningMap> SearchSim<M> {
         self.knowledge.known_paths(i)
     }
 
+    /// Hints that the next step will read the map rows around vehicle `i`
+    /// ([`crate::prefetch`]): its own map `ahead` units ahead of the pose it
+    /// decides from, within `spread` radians of its heading, and `around`
+    /// units about it; the team map and the first visits about the pose it
+    /// flies from, as far as it senses. A batch of copies asks for the next
+    /// copy's while it steps one. Changes nothing.
+    pub fn prefetch(&self, i: usize, ahead: f64, spread: f64, around: f64) {
+        let g = &self.geometry;
+        let (cell, cols) = (g.cell, g.cols);
+        let cells = |lo: f64, hi: f64, n: usize| {
+            let a = (lo / cell).floor().clamp(0.0, n as f64) as usize;
+            let b = ((hi / cell).floor() + 1.0).clamp(0.0, n as f64) as usize;
+            a..b
+        };
+        let Some(v) = self.vehicles.get(i).filter(|v| self.flying[v.id]) else {
+            return;
+        };
+        let o = v.origin();
+        let (mut lo, mut hi) = (o.pos.add_scalar(-around), o.pos.add_scalar(around));
+        for a in [-spread, 0.0, spread] {
+            let tip = o.pos + crate::geom::unit(o.heading + a) * ahead;
+            lo = lo.inf(&tip);
+            hi = hi.sup(&tip);
+        }
+        if let Some(m) = self.knowledge.map_of(v.id) {
+            m.prefetch(cells(lo.y, hi.y, g.rows), cells(lo.x, hi.x, cols));
+        }
+        let spec = self.params.spec(v.id);
+        let r = spec.swath / 2.0 + spec.kin.step;
+        let p = v.pose.pos;
+        let (rows, cs) = (
+            cells(p.y - r, p.y + r, g.rows),
+            cells(p.x - r, p.x + r, cols),
+        );
+        self.team.prefetch(rows.clone(), cs.clone());
+        if !cs.is_empty() {
+            for r in rows {
+                crate::prefetch::prefetch(
+                    &self.first_visitor[r * cols + cs.start..r * cols + cs.end],
+                );
+            }
+        }
+    }
+
     /// The last plan point vehicle `i` knows of each vehicle, by id (its
     /// own entry included, `None` where it has heard nothing).
     pub fn known_plans(&self, i: usize) -> &[Option<KnownPath>] {
@@ -1165,7 +1257,12 @@ fn decide_and_sense<M: LearningMap>(
     slot.refresh(origin.pos, origin.heading);
     let spec = p.spec(v.id);
     let kin = &spec.kin;
-    kin.candidates(origin, &mut v.cands);
+    // An observation of this step computed the candidates, the others and
+    // the force from the same origin, with the same bits.
+    let observed = std::mem::take(&mut v.observed);
+    if !observed {
+        kin.candidates(origin, &mut v.cands);
+    }
     let own = action < 0;
     // Between decisions (T_d > T_m) the vehicle holds its last choice's
     // turn, where that is still feasible; otherwise it decides now.
@@ -1186,7 +1283,9 @@ fn decide_and_sense<M: LearningMap>(
         None
     };
     let decides = own && held.is_none();
-    let force = if v.reads_force {
+    let force = if v.reads_force && observed {
+        v.observed_force
+    } else if v.reads_force {
         slot.others(v.id, origin.pos, &mut v.near, &mut v.others);
         p.rivaling.total(origin.pos, origin.heading, &v.others)
     } else {
@@ -1226,7 +1325,27 @@ fn decide_and_sense<M: LearningMap>(
         Move::Pose(pose) => pose,
     };
     let mut sweep = v.spare.pop().unwrap_or_default();
-    if decides && v.policy.take_sweep(&mut sweep) {
+    let taken = if decides {
+        v.policy.take_sweep(&mut sweep)
+    } else if observed && action >= 0 && v.eval.scratch.swept {
+        // The observation's S1 rectangle of the candidate given (the
+        // sweeps are those of the feasible candidates, in order).
+        let j = v.cands[..action as usize]
+            .iter()
+            .filter(|c| c.feasible)
+            .count();
+        v.eval.scratch.swept = false;
+        match v.eval.scratch.sweeps.get_mut(j) {
+            Some(s) => {
+                std::mem::swap(s, &mut sweep);
+                true
+            }
+            None => false,
+        }
+    } else {
+        false
+    };
+    if taken {
         v.plan_sweeps.push_back(Some(sweep));
     } else {
         v.spare.push(sweep);

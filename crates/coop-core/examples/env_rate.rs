@@ -1,0 +1,94 @@
+//! Vehicle-steps per second of a learning-environment batch: `envs` copies
+//! of a search scenario's `cooperative` variant with random feasible
+//! actions, observations included, the best of `reps` timed runs of
+//! `steps` batch steps each (the machine's noise only ever slows a run).
+//! A measurement for docs/performance.md, not a test.
+//!
+//! `cargo run --release -p coop-core --example env_rate -- SCENARIO ENVS THREADS [STEPS REPS PATCH]`
+
+use std::process::ExitCode;
+
+use coop_core::search::env::{Batch, Buffers, EnvConfig, VecEnv};
+use coop_core::Scenario;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.len() < 3 {
+        eprintln!("usage: env_rate SCENARIO ENVS THREADS [STEPS REPS PATCH]");
+        return ExitCode::from(2);
+    }
+    let num = |i: usize, default: usize| -> Option<usize> {
+        args.get(i).map_or(Some(default), |a| a.parse().ok())
+    };
+    let (Some(envs), Some(threads), Some(steps), Some(reps), Some(patch)) =
+        (num(1, 0), num(2, 0), num(3, 200), num(4, 5), num(5, 11))
+    else {
+        eprintln!("error: ENVS, THREADS, STEPS, REPS and PATCH are whole numbers");
+        return ExitCode::from(2);
+    };
+    let sc = match std::fs::read_to_string(&args[0])
+        .map_err(|e| e.to_string())
+        .and_then(|t| Scenario::load(&t, &[]).map_err(|e| e.to_string()))
+    {
+        Ok(sc) => sc,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let Scenario::Search(o) = &sc else {
+        eprintln!("error: not a search scenario");
+        return ExitCode::from(2);
+    };
+    let mut config = EnvConfig::new(o);
+    config.patch = patch;
+    let batch = Batch {
+        num_envs: envs,
+        seed: 0,
+        autoreset: true,
+        threads,
+        max_memory: None,
+    };
+    let mut v = match VecEnv::new(&sc, "cooperative", config, &batch) {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let (n, m) = (v.layout().n, v.layout().m);
+    let mut buf = Buffers::new(v.layout(), envs);
+    v.reset(None, buf.out()).expect("reset");
+    // A fixed-seed LCG over the feasible candidates.
+    let mut state = 1u64;
+    let mut actions = Vec::with_capacity(envs * n);
+    let mut step = |v: &mut VecEnv, buf: &mut Buffers| {
+        actions.clear();
+        for row in buf.action_mask.chunks(m) {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let feasible: Vec<usize> = (0..m).filter(|&j| row[j] == 1).collect();
+            let pick = feasible
+                .get((state >> 33) as usize % feasible.len().max(1))
+                .copied()
+                .unwrap_or(0);
+            actions.push(pick as i64);
+        }
+        v.step(&actions, buf.out()).expect("a step");
+    };
+    for _ in 0..steps {
+        step(&mut v, &mut buf);
+    }
+    let mut best = 0.0f64;
+    for _ in 0..reps {
+        let t = std::time::Instant::now();
+        for _ in 0..steps {
+            step(&mut v, &mut buf);
+        }
+        let rate = (steps * envs * n) as f64 / t.elapsed().as_secs_f64();
+        best = best.max(rate);
+    }
+    println!("{:.0}", best);
+    ExitCode::SUCCESS
+}

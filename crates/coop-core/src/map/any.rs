@@ -4,7 +4,8 @@
 //! dispatch.
 
 use super::{
-    Grid, GridGeometry, LearningMap, MapKind, MapOptions, RbfMap, SearchMap, Spans, StateGrid,
+    BoxCounts, Grid, GridGeometry, LearningMap, MapKind, MapOptions, RbfMap, SearchMap, Spans,
+    StateGrid,
 };
 
 /// A [`Grid`] or an [`RbfMap`].
@@ -112,7 +113,12 @@ impl LearningMap for AnyMap {
     fn prefetch(&self, rows: std::ops::Range<usize>, cols: std::ops::Range<usize>) {
         each!(self, m => m.prefetch(rows, cols))
     }
-    fn certainties_after(&self, cells: &[u32], visits: &[u16], out: &mut [f32]) {
+    fn certainties_after(
+        &self,
+        cells: &[[u32; 2]],
+        visits: Option<BoxCounts<'_>>,
+        out: &mut [f32],
+    ) {
         each!(self, m => m.certainties_after(cells, visits, out))
     }
     #[inline]

@@ -55,6 +55,28 @@ pub fn from_fixed(s: i64) -> f64 {
     s as f64 / FIXED_ONE
 }
 
+/// Visit counts over a box of cells (row-major, `width` wide), for
+/// [`LearningMap::certainties_after`].
+#[derive(Clone, Copy, Debug)]
+pub struct BoxCounts<'a> {
+    /// The counts.
+    pub counts: &'a [u16],
+    /// The box's first row.
+    pub row0: u32,
+    /// Its first column.
+    pub col0: u32,
+    /// Its width.
+    pub width: u32,
+}
+
+impl BoxCounts<'_> {
+    /// The count of the cell at (`row`, `col`), inside the box.
+    #[inline]
+    pub fn at(&self, row: u32, col: u32) -> usize {
+        self.counts[((row - self.row0) * self.width + col - self.col0) as usize] as usize
+    }
+}
+
 /// A search map: certainty per map cell, learnt from visits.
 pub trait SearchMap {
     /// The cell layout.
@@ -129,15 +151,23 @@ pub trait LearningMap: SearchMap + Clone + Send + Sync + std::fmt::Debug {
         let _ = certainty;
         self.certainty_after(cell, visits + 1)
     }
-    /// [`LearningMap::certainty_after`] of each of `cells` (row-major
-    /// indices, `u32::MAX` for none, which gives 0) after `visits` of it,
-    /// as `f32`, into `out`: for many cells at once (one dispatch).
-    fn certainties_after(&self, cells: &[u32], visits: &[u16], out: &mut [f32]) {
-        for ((o, &c), &k) in out.iter_mut().zip(cells).zip(visits) {
-            *o = if c == u32::MAX {
+    /// [`LearningMap::certainty_after`] of each of `cells` (row and
+    /// column; a row of `u32::MAX` for none, which gives 0) after the
+    /// visits `visits` counts for it (none without), as `f32`, into `out`:
+    /// for many cells at once, in one dispatch.
+    fn certainties_after(
+        &self,
+        cells: &[[u32; 2]],
+        visits: Option<BoxCounts<'_>>,
+        out: &mut [f32],
+    ) {
+        let cols = self.geometry().cols;
+        for (o, &[r, c]) in out.iter_mut().zip(cells) {
+            *o = if r == u32::MAX {
                 0.0
             } else {
-                self.certainty_after(c as usize, k as usize) as f32
+                let k = visits.map_or(0, |v| v.at(r, c));
+                self.certainty_after(r as usize * cols + c as usize, k) as f32
             };
         }
     }

@@ -22,7 +22,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use super::{to_fixed, Grid, GridGeometry, LearningMap, MapOptions, SearchMap, Spans};
+use super::{to_fixed, BoxCounts, Grid, GridGeometry, LearningMap, MapOptions, SearchMap, Spans};
 
 /// The most states a [`StateGrid`] holds (one byte a cell).
 pub const MAX_STATES: usize = 256;
@@ -120,6 +120,21 @@ impl StateGrid {
     }
 }
 
+/// The sum of the fixed-point values of `cells`' states, four at a time
+/// (integers: the order of the additions changes nothing).
+#[inline]
+fn row_sum(fixed: &[i64; MAX_STATES], cells: &[u8]) -> i64 {
+    let mut acc = [0i64; 4];
+    let mut quads = cells.chunks_exact(4);
+    for q in &mut quads {
+        for (a, &c) in acc.iter_mut().zip(q) {
+            *a += fixed[c as usize];
+        }
+    }
+    let rest: i64 = quads.remainder().iter().map(|&c| fixed[c as usize]).sum();
+    acc.iter().sum::<i64>() + rest
+}
+
 impl SearchMap for StateGrid {
     fn geometry(&self) -> &GridGeometry {
         &self.geometry
@@ -141,9 +156,7 @@ impl SearchMap for StateGrid {
         let mut s = 0;
         let mut at = region.row0 * cols;
         for &(a, b) in &region.cols {
-            for &c in &self.cell[at + a as usize..at + b as usize] {
-                s += fixed[c as usize];
-            }
+            s += row_sum(fixed, &self.cell[at + a as usize..at + b as usize]);
             at += cols;
         }
         s
@@ -199,6 +212,24 @@ impl LearningMap for StateGrid {
         }
         for r in rows {
             crate::prefetch::prefetch(&self.cell[r * w + cols.start..r * w + cols.end]);
+        }
+    }
+
+    fn certainties_after(
+        &self,
+        cells: &[[u32; 2]],
+        visits: Option<BoxCounts<'_>>,
+        out: &mut [f32],
+    ) {
+        let (cols, theta) = (self.geometry.cols, &self.states.theta);
+        for (o, &[r, c]) in out.iter_mut().zip(cells) {
+            *o = if r == u32::MAX {
+                0.0
+            } else {
+                let s = self.cell[r as usize * cols + c as usize];
+                let k = visits.map_or(0, |v| v.at(r, c));
+                theta[self.after(s, k) as usize] as f32
+            };
         }
     }
 

@@ -355,6 +355,8 @@ struct Scratch {
     cells: Vec<[u32; 2]>,
     /// For reading their certainties.
     cell: CellScratch,
+    /// The patch's column offsets.
+    offsets: Vec<[f64; 2]>,
 }
 
 /// The cells of a `p` x `p` patch `s` apart about (x, y) heading
@@ -362,23 +364,29 @@ struct Scratch {
 /// (half - c) to the left, half = (p - 1) / 2. Each is the row and column
 /// of the map cell holding the point, or a row of `u32::MAX` outside the
 /// region. `UNIT`: the cells are of side 1 (dividing by it, which changes
-/// nothing, is skipped).
+/// nothing, is skipped). `offsets` is scratch.
 fn patch_cells<const UNIT: bool>(
     g: &crate::map::GridGeometry,
     [x, y, sin, cos]: [f64; 4],
     p: usize,
     s: f64,
+    offsets: &mut Vec<[f64; 2]>,
     out: &mut [[u32; 2]],
 ) {
     let (w, h, cell) = (g.width(), g.height(), g.cell);
     let (last_col, last_row) = ((g.cols - 1) as u32, (g.rows - 1) as u32);
     let half = (p as f64 - 1.0) / 2.0;
+    // Each column's offsets, the same for every row.
+    offsets.clear();
+    offsets.extend((0..p).map(|c| {
+        let left = (half - c as f64) * s;
+        [left * sin, left * cos]
+    }));
     for (r, row) in out.chunks_exact_mut(p).enumerate() {
         let ahead = (half - r as f64) * s;
         let (bx, by) = (x + ahead * cos, y + ahead * sin);
-        for (c, rc) in row.iter_mut().enumerate() {
-            let left = (half - c as f64) * s;
-            let (px, py) = (bx - left * sin, by + left * cos);
+        for (rc, &[ls, lc]) in row.iter_mut().zip(offsets.iter()) {
+            let (px, py) = (bx - ls, by + lc);
             // Without branches: both sides of each test are computed.
             let inside = (px >= 0.0) & (px < w) & (py >= 0.0) & (py < h);
             let (cx, cy) = if UNIT {
@@ -722,9 +730,9 @@ impl SearchEnv {
             let cells = &mut self.scratch.cells;
             cells.resize(p * p, [0, 0]);
             if g.cell == 1.0 {
-                patch_cells::<true>(g, [x, y, sin, cos], p, s, cells);
+                patch_cells::<true>(g, [x, y, sin, cos], p, s, &mut self.scratch.offsets, cells);
             } else {
-                patch_cells::<false>(g, [x, y, sin, cos], p, s, cells);
+                patch_cells::<false>(g, [x, y, sin, cos], p, s, &mut self.scratch.offsets, cells);
             }
             self.sim.known_map(i).certainties_into(
                 cells,

@@ -34,7 +34,7 @@ use std::collections::VecDeque;
 use std::ops::Range;
 
 use crate::geom::Vec2;
-use crate::map::{to_fixed, GridGeometry, LearningMap, SearchMap, Spans};
+use crate::map::{to_fixed, BoxCounts, GridGeometry, LearningMap, SearchMap, Spans};
 
 use super::comms::IdealChannel;
 use super::gossip::{message_bytes, Gossip, Heard};
@@ -800,8 +800,6 @@ impl<M: LearningMap> Slot<'_, M> {
 /// Buffers for [`KnownMap::certainties_into`], reused from call to call.
 #[derive(Clone, Debug, Default)]
 pub struct CellScratch {
-    index: Vec<u32>,
-    visits: Vec<u16>,
     counts: Vec<u16>,
 }
 
@@ -908,51 +906,24 @@ impl<M: LearningMap> LedgerView<'_, M> {
 }
 
 impl<M: LearningMap> KnownMap<'_, M> {
-    /// The certainty of the cell at (`row`, `col`), of a grid `cols` wide:
-    /// [`SearchMap::certainty`] without dividing the cell index back.
-    #[inline]
-    pub fn certainty_rc(&self, row: usize, col: usize, cols: usize) -> f64 {
-        match self {
-            KnownMap::Shared { base, pending } => {
-                base.certainty_after(row * cols + col, pending.count(row, col as u32))
-            }
-            _ => self.certainty(row * cols + col),
-        }
-    }
-
     /// The certainty of each cell of `cells` (row and column; a row of
-    /// `u32::MAX` for none, which gives 0) as `f32`, into `out`. The values of [`SearchMap::certainty`],
-    /// with the pending visits of the shared view counted once over the
-    /// cells' box rather than cell by cell.
+    /// `u32::MAX` for none, which gives 0) as `f32`, into `out`: the values
+    /// of [`SearchMap::certainty`], with the pending visits of the shared
+    /// view counted once over the cells' box rather than cell by cell.
     pub fn certainties_into(&self, cells: &[[u32; 2]], scratch: &mut CellScratch, out: &mut [f32]) {
-        let CellScratch {
-            index,
-            visits,
-            counts,
-        } = scratch;
         let cols = self.geometry().cols;
-        index.clear();
-        index.extend(cells.iter().map(|&[r, c]| {
-            if r == u32::MAX {
-                u32::MAX
-            } else {
-                r * cols as u32 + c
-            }
-        }));
         let KnownMap::Shared { base, pending } = self else {
-            for (o, &c) in out.iter_mut().zip(index.iter()) {
-                *o = if c == u32::MAX {
+            for (o, &[r, c]) in out.iter_mut().zip(cells) {
+                *o = if r == u32::MAX {
                     0.0
                 } else {
-                    self.certainty(c as usize) as f32
+                    self.certainty(r as usize * cols + c as usize) as f32
                 };
             }
             return;
         };
-        visits.clear();
-        visits.resize(cells.len(), 0);
+        let mut visits = None;
         if pending.any() {
-            // The pending visits over the box of the cells.
             let (mut r0, mut r1, mut c0, mut c1) = (u32::MAX, 0, u32::MAX, 0);
             for &[r, c] in cells {
                 let inside = r != u32::MAX;
@@ -962,18 +933,19 @@ impl<M: LearningMap> KnownMap<'_, M> {
                 c1 = if inside { c1.max(c + 1) } else { c1 };
             }
             if r0 < r1 {
-                let width = (c1 - c0) as usize;
+                let counts = &mut scratch.counts;
                 counts.clear();
-                counts.resize((r1 - r0) as usize * width, 0);
+                counts.resize(((r1 - r0) * (c1 - c0)) as usize, 0);
                 pending.add_counts(r0 as usize..r1 as usize, c0..c1, counts);
-                for (k, &[r, c]) in visits.iter_mut().zip(cells) {
-                    if r != u32::MAX {
-                        *k = counts[(r - r0) as usize * width + (c - c0) as usize];
-                    }
-                }
+                visits = Some(BoxCounts {
+                    counts,
+                    row0: r0,
+                    col0: c0,
+                    width: c1 - c0,
+                });
             }
         }
-        base.certainties_after(index, visits, out);
+        base.certainties_after(cells, visits, out);
     }
 
     /// The whole map, row-major.
@@ -1072,8 +1044,15 @@ mod tests {
     fn region_sums_of_the_shared_view_equal_those_of_a_dense_map() {
         let g = GridGeometry::new(60.0, 50.0, 1.0);
         let mut rng = Stream::derive(5, "pending", 0);
-        for lambda in [0.5, 0.37, 1.0] {
-            let theta: Vec<f64> = (0..g.len()).map(|_| rng.range(0.0, 1.0)).collect();
+        // The last prior takes three values, as polygons give: it can be
+        // held as states.
+        for (lambda, few) in [(0.5, false), (0.37, false), (1.0, false), (0.5, true)] {
+            let theta: Vec<f64> = (0..g.len())
+                .map(|_| match few {
+                    true => [0.0, 0.5, 1.0][rng.below(3) as usize],
+                    false => rng.range(0.0, 1.0),
+                })
+                .collect();
             let mut base = Grid::new(g.clone(), theta.clone(), lambda, 0.0).with_prefix();
             let mut dense = Grid::new(g.clone(), theta, lambda, 0.0).with_prefix();
             let mut pending = Pending::default();
@@ -1120,6 +1099,43 @@ mod tests {
                     pending: &pending,
                 };
                 assert_eq!(view.certainty(c), dense.certainty(c));
+            }
+            // Many cells at once (some outside: 0), on the grid and on the
+            // same map held as states.
+            let cells: Vec<[u32; 2]> = (0..400)
+                .map(|i| match i % 37 {
+                    0 => [u32::MAX, 0],
+                    _ => [
+                        rng.below(g.rows as u64) as u32,
+                        rng.below(g.cols as u64) as u32,
+                    ],
+                })
+                .collect();
+            let want: Vec<f32> = cells
+                .iter()
+                .map(|&[r, c]| match r {
+                    u32::MAX => 0.0,
+                    _ => dense.certainty(r as usize * g.cols + c as usize) as f32,
+                })
+                .collect();
+            let states = crate::map::StateGrid::from_grid(&base);
+            assert_eq!(states.is_some(), few);
+            let mut scratch = CellScratch::default();
+            let mut got = vec![f32::NAN; cells.len()];
+            let view = KnownMap::Shared {
+                base: &base,
+                pending: &pending,
+            };
+            view.certainties_into(&cells, &mut scratch, &mut got);
+            assert_eq!(got, want, "lambda {lambda}");
+            if let Some(states) = &states {
+                got.fill(f32::NAN);
+                let view = KnownMap::Shared {
+                    base: states,
+                    pending: &pending,
+                };
+                view.certainties_into(&cells, &mut scratch, &mut got);
+                assert_eq!(got, want, "lambda {lambda}, states");
             }
             // Delivering the rest leaves nothing pending and the same map.
             pending.send();

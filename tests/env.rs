@@ -147,14 +147,20 @@ fn batch(sc: &Scenario, envs: usize, threads: usize, steps: u64) -> Vec<Buffers>
         max_memory: None,
     };
     let mut v = VecEnv::new(sc, "cooperative", config(sc, steps), &batch).unwrap();
+    assert_eq!(
+        v.threads(),
+        threads,
+        "{envs} copies step on {threads} threads"
+    );
     let l = v.layout().clone();
     let mut b = Buffers::new(&l, envs);
     // A fresh batch's first reset starts the first episodes; a second one
-    // the next (seeds 11 + 3 + i); start again from seed 11.
+    // the next (seeds 11 + envs + i); start again from seed 11.
+    let seeds = |from: u64| (from..from + envs as u64).collect::<Vec<u64>>();
     v.reset(None, b.out()).unwrap();
-    assert_eq!(b.seed, vec![11, 12, 13]);
+    assert_eq!(b.seed, seeds(11));
     v.reset(None, b.out()).unwrap();
-    assert_eq!(b.seed, vec![14, 15, 16]);
+    assert_eq!(b.seed, seeds(11 + envs as u64));
     v.reset(Some(11), b.out()).unwrap();
     let mut all = vec![b.clone()];
     // Two episodes and a bit: the autoreset steps are in.
@@ -170,15 +176,18 @@ fn batch(sc: &Scenario, envs: usize, threads: usize, steps: u64) -> Vec<Buffers>
 fn a_batch_is_the_same_on_one_and_two_threads_and_equals_single_envs() {
     let sc = load("high_uncertainty_5.toml", &[("comms.loss", "0.3")]);
     let steps = 12;
-    let one = batch(&sc, 3, 1, steps);
-    let two = batch(&sc, 3, 2, steps);
+    // Enough copies for a pool (fewer step on the calling thread), in runs
+    // of uneven length.
+    let envs = coop_core::search::env::POOL_FROM + 1;
+    let one = batch(&sc, envs, 1, steps);
+    let two = batch(&sc, envs, 2, steps);
     assert!(same(&one, &two));
     let n = 5;
-    for i in 0..3 {
-        // Copy i's episodes have seeds 11 + i, then 11 + i + 3, ...
+    for i in [0, 1, envs / 2, envs - 1] {
+        // Copy i's episodes have seeds 11 + i, then 11 + i + envs, ...
         let mut at = 0;
         for episode in 0..2u64 {
-            let seed = 11 + i as u64 + 3 * episode;
+            let seed = 11 + i as u64 + envs as u64 * episode;
             let mut env = SearchEnv::new(&sc, "cooperative", config(&sc, steps), seed).unwrap();
             let single = play(&mut env, |b| b.planner_action.clone());
             for s in &single {

@@ -399,9 +399,23 @@ pub(crate) fn check_env_memory(
     log: bool,
     copies: usize,
     limit: u64,
+    compact: bool,
 ) -> Result<(), RunError> {
     let variants = scenario.variant_names().len().max(1) as f64;
     let mut parts = memory_parts(scenario, steps, log, 1);
+    // Maps held as states (`Prior::for_batch`): a byte a cell for the
+    // team's map and for the shared one, four for the first visitors and,
+    // with targets, eight for the target field (measured: 280 kB a copy of
+    // high_uncertainty_5's 40 000 cells, against 1.5 MB as grids).
+    if let (true, Scenario::Search(o)) = (compact, scenario) {
+        let r = &o.region;
+        let cells = (r.width / r.cell_size).round() * (r.height / r.cell_size).round();
+        let per_cell = if o.map.targets.is_some() { 14.0 } else { 6.0 };
+        for p in parts.iter_mut().filter(|p| p.0.starts_with("`region` of")) {
+            p.0 = format!("{}, held as a byte a cell", p.0);
+            p.1 = per_cell * cells;
+        }
+    }
     // The per-step part counts every variant; a copy runs one.
     parts[0].1 /= variants;
     parts[0].0 = format!("`steps` = {steps}: each copy's per-step series");

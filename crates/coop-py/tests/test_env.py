@@ -105,11 +105,13 @@ def _same(a, b):
 def test_one_and_two_threads_give_the_same_bytes():
     # A lossy channel, so that every vehicle keeps its own map; through two
     # autoresets.
+    # 17 copies: from 16 they step on a pool (fewer, on the calling thread).
     sc = coop.load(FIVE, overrides={"comms.loss": 0.3})
-    one = _play(cenv.VectorEnv(sc, 4, seed=9, threads=1, steps=12), 30)
-    two = _play(cenv.VectorEnv(sc, 4, seed=9, threads=2, steps=12), 30)
+    one = _play(cenv.VectorEnv(sc, 17, seed=9, threads=1, steps=12), 30)
+    two = _play(cenv.VectorEnv(sc, 17, seed=9, threads=2, steps=12), 30)
     _same(one, two)
-    assert sorted(set(one[-1][2]["seed"])) == [17, 18, 19, 20]  # the third episodes: 9 + i + 2 * 4
+    # The third episodes: 9 + i + 2 * 17.
+    assert sorted(set(one[-1][2]["seed"])) == list(range(43, 60))
 
 
 def test_vector_copy_i_is_the_single_env_with_seed_i():

@@ -66,6 +66,12 @@ impl SearchMap for AnyMap {
     fn uncertainty_sum(&self, region: &Spans) -> f64 {
         each!(self, m => m.uncertainty_sum(region))
     }
+    fn certainties(&self, start: usize, out: &mut [f64]) {
+        each!(self, m => m.certainties(start, out))
+    }
+    fn uncertainty_total(&self) -> f64 {
+        each!(self, m => m.uncertainty_total())
+    }
     fn values(&self) -> std::borrow::Cow<'_, [f64]> {
         each!(self, m => SearchMap::values(m))
     }

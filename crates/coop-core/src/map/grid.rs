@@ -393,6 +393,10 @@ impl SearchMap for Grid {
         self.lambda * self.uncertainty_sum(region)
     }
 
+    fn certainties(&self, start: usize, out: &mut [f64]) {
+        out.copy_from_slice(&self.theta[start..start + out.len()]);
+    }
+
     fn values(&self) -> std::borrow::Cow<'_, [f64]> {
         std::borrow::Cow::Borrowed(&self.theta)
     }

@@ -99,6 +99,18 @@ pub trait SearchMap {
     fn uncertainty_sum(&self, region: &Spans) -> f64 {
         from_fixed(self.uncertainty_fixed(region))
     }
+    /// The certainties of the cells `start..start + out.len()` (row-major),
+    /// into `out`: [`SearchMap::values`]' slice, without building it.
+    fn certainties(&self, start: usize, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.certainty(start + i);
+        }
+    }
+    /// The sum of 1 - S over every cell, row-major, one addition at a time
+    /// (a float sum: its order is this one).
+    fn uncertainty_total(&self) -> f64 {
+        self.values().iter().map(|t| 1.0 - t).sum()
+    }
     /// Every cell's certainty, row-major.
     fn values(&self) -> std::borrow::Cow<'_, [f64]> {
         (0..self.geometry().len())

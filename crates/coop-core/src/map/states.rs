@@ -68,8 +68,16 @@ impl StateGrid {
         let mut count = 0usize;
         let mut chain = Vec::new();
         let mut cell = Vec::with_capacity(grid.geometry().len());
+        // Neighbours mostly share a value (a polygon's): the last one
+        // found is tried before the table.
+        let mut last: Option<(u64, u8)> = None;
         for &t in grid.values().iter() {
+            if let Some((_, s)) = last.filter(|l| l.0 == t.to_bits()) {
+                cell.push(s);
+                continue;
+            }
             if let Some(&s) = ids.get(&t.to_bits()) {
+                last = Some((t.to_bits(), s));
                 cell.push(s);
                 continue;
             }
@@ -95,6 +103,7 @@ impl StateGrid {
                 states.next[w[0] as usize] = w[1];
             }
             states.next[*chain.last().expect("a new value") as usize] = end;
+            last = Some((t.to_bits(), chain[0]));
             cell.push(chain[0]);
         }
         Some(Self {
@@ -165,6 +174,19 @@ impl SearchMap for StateGrid {
     fn gain_sum(&self, region: &Spans) -> f64 {
         // As the Grid computes it: lambda times the uncertainty sum.
         self.states.lambda * self.uncertainty_sum(region)
+    }
+
+    fn certainties(&self, start: usize, out: &mut [f64]) {
+        let (theta, n) = (&self.states.theta, out.len());
+        for (o, &s) in out.iter_mut().zip(&self.cell[start..start + n]) {
+            *o = theta[s as usize];
+        }
+    }
+
+    fn uncertainty_total(&self) -> f64 {
+        // The same additions in the same order as over `values()`.
+        let theta = &self.states.theta;
+        self.cell.iter().map(|&s| 1.0 - theta[s as usize]).sum()
     }
 
     fn values(&self) -> std::borrow::Cow<'_, [f64]> {

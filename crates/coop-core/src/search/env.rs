@@ -481,14 +481,15 @@ impl SearchEnv {
             reach: [0.0; 3],
         };
         env.reach = {
-            // The S2 triangle from a candidate a step ahead (and the next
-            // pose's, a step further); the patch's corners and the swath.
+            // The next step decides from a pose a step on: the S2 triangles
+            // from its candidates, a step further still, and the patch's
+            // corners about it (a cell's width more).
             let step = o.vehicles.speed * o.vehicles.dt;
-            let half_patch = (env.config.patch as f64 + 1.0) / 2.0 * env.config.patch_cell;
+            let half_patch = (env.config.patch as f64 - 1.0) / 2.0 * env.config.patch_cell;
             [
-                o.planner.ahead_length + 3.0 * step,
+                o.planner.ahead_length + 2.0 * step,
                 (o.planner.ahead_half_angle_deg + o.vehicles.turn_limit_deg).to_radians(),
-                (half_patch * std::f64::consts::SQRT_2).max(o.vehicles.swath / 2.0) + 2.0 * step,
+                half_patch * std::f64::consts::SQRT_2 + o.region.cell_size + step,
             ]
         };
         env.begin_episode();
@@ -889,7 +890,12 @@ fn map_ahead<T: Send, R: Send>(
     let Some(p) = pool else {
         return run(items);
     };
-    let per = items.len().div_ceil(p.current_num_threads().max(1)).max(1);
+    // A few runs per thread, so that a thread slowed down can hand some to
+    // the other (rayon steals whole runs; their order is kept).
+    let per = items
+        .len()
+        .div_ceil(4 * p.current_num_threads().max(1))
+        .max(1);
     let mut runs = Vec::new();
     let mut items = items.into_iter().peekable();
     while items.peek().is_some() {
@@ -910,12 +916,18 @@ pub struct Batch {
     pub seed: u64,
     /// Reset a copy whose episode ended at the next step.
     pub autoreset: bool,
-    /// The pool's threads (0: one per core).
+    /// The pool's threads (0: one per core); a batch of fewer than
+    /// [`POOL_FROM`] copies of a small team steps on the calling thread.
     pub threads: usize,
     /// Refuse the batch when the estimate of its memory is above this
     /// (bytes).
     pub max_memory: Option<u64>,
 }
+
+/// Copies from which a batch of a small team steps on a pool of threads
+/// (fewer step on the calling thread: measured in docs/performance.md,
+/// waking the pool cost more than it saved).
+pub const POOL_FROM: usize = 16;
 
 /// The most copies a batch may hold.
 pub const MAX_ENVS: usize = 1 << 16;
@@ -947,28 +959,37 @@ impl VecEnv {
                 crate::MAX_SEED
             ))
         })?;
-        if let Some(limit) = max_memory {
-            crate::run::check_env_memory(
+        let o = search_options(scenario)?;
+        // What a copy holds depends on how its map is held, known once the
+        // map is set up: a batch too large even with maps held as states
+        // is refused before that (on a large map it takes seconds).
+        let check = |compact: bool| match max_memory {
+            Some(limit) => crate::run::check_env_memory(
                 scenario,
                 config.steps,
                 config.log_dir.is_some(),
                 num_envs,
                 limit,
-            )?;
+                compact,
+            ),
+            None => Ok(()),
+        };
+        check(true)?;
+        let prior = prior_of(o);
+        if !prior.is_compact() {
+            check(false)?;
         }
-        // One thread (or one copy): no pool, every copy steps on the
-        // calling thread (a pool would cost two thread switches a call for
-        // nothing), unless the team is large enough to decide in parallel
-        // (it would then use rayon's global pool).
-        let o = search_options(scenario)?;
+        // One thread, or fewer than POOL_FROM copies: no pool, every copy
+        // steps on the calling thread (waking a pool's threads costs more
+        // than a few copies' steps), unless the team is large enough to
+        // decide in parallel (it would then use rayon's global pool).
         let large = o.vehicles.count as usize >= super::sim::PARALLEL_FROM;
-        let pool = if large || (num_envs > 1 && threads != 1) {
+        let pool = if large || (num_envs >= POOL_FROM && threads != 1) {
             let p = crate::run::pool(threads)?;
             (large || p.current_num_threads() > 1).then_some(p)
         } else {
             None
         };
-        let prior = prior_of(o);
         let envs = map_on(pool.as_ref(), (0..num_envs).collect(), |i| {
             SearchEnv::build(
                 scenario,
@@ -1005,6 +1026,11 @@ impl VecEnv {
     /// The copies' observation layout.
     pub fn layout(&self) -> &Layout {
         self.envs[0].layout()
+    }
+
+    /// The threads its copies step on (1: the calling thread).
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
     }
 
     /// Copies.

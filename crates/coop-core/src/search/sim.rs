@@ -230,6 +230,11 @@ impl<M: LearningMap> Prior<M> {
 }
 
 impl Prior<AnyMap> {
+    /// Whether the map is held as states ([`Prior::for_batch`]).
+    pub fn is_compact(&self) -> bool {
+        matches!(self.map, AnyMap::States(_))
+    }
+
     /// The prior for many copies of one scenario whose vehicles read region
     /// sums (the learning environment's): held as [`AnyMap::compact`]
     /// makes it where it can be, each copy then a fraction of the memory
@@ -516,7 +521,7 @@ impl<M: LearningMap> SearchSim<M> {
             .collect();
         stop()?;
         // The map's own values: an RBF network's fit of the prior is smooth.
-        let uncertainty_sum = team.values().iter().map(|t| 1.0 - t).sum();
+        let uncertainty_sum = team.uncertainty_total();
         let target_total: f64 = target_p.iter().sum();
         let objects = o.targets.as_ref().map(|t| {
             let prior: &[f64] = if o.map.targets.is_some() {

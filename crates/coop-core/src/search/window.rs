@@ -323,10 +323,9 @@ impl Window {
             }
         }
         let theta = &mut self.theta[s * CELLS..(s + 1) * CELLS];
-        let values = prior.values();
         for r in 0..rows {
             let at = (r0 + r) * gcols + c0;
-            theta[r * TILE..r * TILE + cols].copy_from_slice(&values[at..at + cols]);
+            prior.certainties(at, &mut theta[r * TILE..r * TILE + cols]);
             for c in 0..cols {
                 let k = count[r * TILE + c];
                 if k > 0 {

@@ -237,7 +237,9 @@ class VectorEnv:
     ``steps``, or every vehicle stopped) is reset at the next ``step``,
     whose actions for it are ignored and whose reward for it is 0
     (Gymnasium's next-step autoreset; ``autoreset=False`` turns it off).
-    Results do not depend on ``threads`` (default: one per core).
+    Results do not depend on ``threads`` (default: one per core); a batch
+    of fewer than 16 copies of a small team steps on the calling thread,
+    where a pool would cost more than it saves.
 
     Options (keywords): ``patch`` (P, default 11), ``patch_cell`` (metres,
     default the map's cell), ``max_others`` (K, default N - 1),

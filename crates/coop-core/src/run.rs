@@ -265,6 +265,18 @@ pub fn memory_parts(
     log: bool,
     at_once: usize,
 ) -> Vec<(String, f64)> {
+    parts_of(scenario, steps, log, at_once, false)
+}
+
+/// [`memory_parts`], with `compact` for maps held as states
+/// (`Prior::for_batch`, the learning environment's copies).
+fn parts_of(
+    scenario: &Scenario,
+    steps: u64,
+    log: bool,
+    at_once: usize,
+    compact: bool,
+) -> Vec<(String, f64)> {
     let variants = scenario.variant_names().len() as f64;
     let at_once = at_once.max(1) as f64;
     let steps = steps as f64 + 1.0;
@@ -280,9 +292,21 @@ pub fn memory_parts(
                 (r.height / r.cell_size).round(),
             );
             let cells = cols * rows;
-            let per_cell = if o.map.targets.is_some() { 44.0 } else { 36.0 };
+            let targets = o.map.targets.is_some();
+            // As states: a byte a cell for the team's map and for the shared
+            // one, four for the first visitors, eight for a target field
+            // (measured: 280 kB a copy of high_uncertainty_5, against 1.5 MB
+            // as grids).
+            let (per_cell, held) = match (compact, targets) {
+                (false, false) => (36.0, ""),
+                (false, true) => (44.0, ""),
+                (true, false) => (6.0, ", held as a byte a cell"),
+                (true, true) => (14.0, ", held as a byte a cell"),
+            };
             parts.push((
-                format!("`region` of {cols} x {rows} cells: the team's map, its prior and sums"),
+                format!(
+                    "`region` of {cols} x {rows} cells: the team's map, its prior and sums{held}"
+                ),
                 per_cell * cells * at_once,
             ));
             let plans = o.variants.values().any(|v| v.strategy.reads_map());
@@ -392,7 +416,8 @@ pub fn memory_parts(
 
 /// Refuses `copies` copies of one variant of `scenario` (a learning
 /// environment's batch), each holding `steps` steps (and their log when
-/// `log`), when the estimate is above `limit`.
+/// `log`), when the estimate is above `limit`; `compact`: their maps are
+/// held as states.
 pub(crate) fn check_env_memory(
     scenario: &Scenario,
     steps: u64,
@@ -402,20 +427,7 @@ pub(crate) fn check_env_memory(
     compact: bool,
 ) -> Result<(), RunError> {
     let variants = scenario.variant_names().len().max(1) as f64;
-    let mut parts = memory_parts(scenario, steps, log, 1);
-    // Maps held as states (`Prior::for_batch`): a byte a cell for the
-    // team's map and for the shared one, four for the first visitors and,
-    // with targets, eight for the target field (measured: 280 kB a copy of
-    // high_uncertainty_5's 40 000 cells, against 1.5 MB as grids).
-    if let (true, Scenario::Search(o)) = (compact, scenario) {
-        let r = &o.region;
-        let cells = (r.width / r.cell_size).round() * (r.height / r.cell_size).round();
-        let per_cell = if o.map.targets.is_some() { 14.0 } else { 6.0 };
-        for p in parts.iter_mut().filter(|p| p.0.starts_with("`region` of")) {
-            p.0 = format!("{}, held as a byte a cell", p.0);
-            p.1 = per_cell * cells;
-        }
-    }
+    let mut parts = parts_of(scenario, steps, log, 1, compact);
     // The per-step part counts every variant; a copy runs one.
     parts[0].1 /= variants;
     parts[0].0 = format!("`steps` = {steps}: each copy's per-step series");

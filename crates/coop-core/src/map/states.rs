@@ -39,6 +39,8 @@ struct States {
     gain: [f64; MAX_STATES],
     /// The state after one more visit.
     next: [u8; MAX_STATES],
+    /// The states in use (the table's first entries).
+    count: usize,
 }
 
 /// A [`Grid`] without decay, one byte a cell (see the module's docs).
@@ -63,9 +65,9 @@ impl StateGrid {
             fixed: [0; MAX_STATES],
             gain: [0.0; MAX_STATES],
             next: [0; MAX_STATES],
+            count: 0,
         };
         let mut ids: HashMap<u64, u8> = HashMap::new();
-        let mut count = 0usize;
         let mut chain = Vec::new();
         let mut cell = Vec::with_capacity(grid.geometry().len());
         // Neighbours mostly share a value (a polygon's): the last one
@@ -86,16 +88,16 @@ impl StateGrid {
             chain.clear();
             let mut x = t;
             while !ids.contains_key(&x.to_bits()) {
-                if count == MAX_STATES {
+                let s = states.count;
+                if s == MAX_STATES {
                     return None;
                 }
-                let s = count as u8;
-                ids.insert(x.to_bits(), s);
-                states.theta[count] = x;
-                states.fixed[count] = to_fixed(1.0 - x);
-                states.gain[count] = grid.gain_at(x);
-                chain.push(s);
-                count += 1;
+                ids.insert(x.to_bits(), s as u8);
+                states.theta[s] = x;
+                states.fixed[s] = to_fixed(1.0 - x);
+                states.gain[s] = grid.gain_at(x);
+                chain.push(s as u8);
+                states.count += 1;
                 x = grid.learned(x);
             }
             let end = ids[&x.to_bits()];
@@ -113,11 +115,9 @@ impl StateGrid {
         })
     }
 
-    /// The states the cells can be in (at most [`MAX_STATES`]).
+    /// The states its cells can be in (at most [`MAX_STATES`]).
     pub fn state_count(&self) -> usize {
-        // The states are numbered in order of discovery; the unused
-        // entries of the table are zero and never reached.
-        1 + self.cell.iter().fold(0u8, |m, &s| m.max(s)) as usize
+        self.states.count
     }
 
     #[inline]
@@ -363,8 +363,20 @@ mod tests {
         assert!(StateGrid::from_grid(&grid(0.5, 0.01)).is_none());
         // A slow learning rate takes thousands of visits to its fixed point.
         assert!(StateGrid::from_grid(&grid(0.01, 0.0)).is_none());
-        // lambda = 0.5: 0 -> 0.5 -> ... -> 1 in about 55 states.
+        // lambda = 0.5 from 0: 1 - 2^-k for k = 0 to 53, then 1 (L(1 -
+        // 2^-53) rounds to it), whose successor is itself.
+        let g = GridGeometry::new(4.0, 3.0, 1.0);
+        let zeros = Grid::new(g.clone(), vec![0.0; g.len()], 0.5, 0.0);
+        let s = StateGrid::from_grid(&zeros).expect("few states");
+        assert_eq!(s.state_count(), 55);
+        assert_eq!(s.certainty_after(0, 54), 1.0);
+        assert_eq!(s.certainty_after(0, 53), 1.0 - 2f64.powi(-53));
+        // The other priors' chains add their own states, 0.5 and 1 none.
         let s = StateGrid::from_grid(&grid(0.5, 0.0)).expect("few states");
-        assert!((50..=110).contains(&s.state_count()), "{}", s.state_count());
+        assert!(
+            (56..=MAX_STATES).contains(&s.state_count()),
+            "{}",
+            s.state_count()
+        );
     }
 }

@@ -462,6 +462,16 @@ impl SearchEnv {
             term_names: obs.term_names.clone(),
             metric_names: sim.final_metrics().keys().cloned().collect(),
         };
+        // How far the next step reads: it decides from a pose a step on,
+        // so the S2 triangles from its candidates a step further still, and
+        // the patch's corners about it (a cell's width more).
+        let step = o.vehicles.speed * o.vehicles.dt;
+        let half_patch = (config.patch as f64 - 1.0) / 2.0 * config.patch_cell;
+        let reach = [
+            o.planner.ahead_length + 2.0 * step,
+            (o.planner.ahead_half_angle_deg + o.vehicles.turn_limit_deg).to_radians(),
+            half_patch * std::f64::consts::SQRT_2 + o.region.cell_size + step,
+        ];
         let mut env = Self {
             scenario: scenario.clone(),
             variant: variant.to_owned(),
@@ -478,19 +488,7 @@ impl SearchEnv {
             prior,
             config,
             scratch: Scratch::default(),
-            reach: [0.0; 3],
-        };
-        env.reach = {
-            // The next step decides from a pose a step on: the S2 triangles
-            // from its candidates, a step further still, and the patch's
-            // corners about it (a cell's width more).
-            let step = o.vehicles.speed * o.vehicles.dt;
-            let half_patch = (env.config.patch as f64 - 1.0) / 2.0 * env.config.patch_cell;
-            [
-                o.planner.ahead_length + 2.0 * step,
-                (o.planner.ahead_half_angle_deg + o.vehicles.turn_limit_deg).to_radians(),
-                half_patch * std::f64::consts::SQRT_2 + o.region.cell_size + step,
-            ]
+            reach,
         };
         env.begin_episode();
         Ok(env)
@@ -871,9 +869,9 @@ fn map_on<T: Send, R: Send>(
     }
 }
 
-/// `f` over `items` in order, on `pool` when there is one, as one run of
-/// neighbouring items per thread; `f` gets the next item of its run too
-/// (to prefetch its memory).
+/// `f` over `items` in order, on `pool` when there is one, in runs of
+/// neighbouring items (four per thread); `f` gets the next item of its run
+/// too (to prefetch its memory).
 fn map_ahead<T: Send, R: Send>(
     pool: Option<&rayon::ThreadPool>,
     items: Vec<T>,

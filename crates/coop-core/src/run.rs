@@ -294,14 +294,17 @@ fn parts_of(
             let cells = cols * rows;
             let targets = o.map.targets.is_some();
             // As states: a byte a cell for the team's map and for the shared
-            // one, four for the first visitors, eight for a target field
-            // (measured: 280 kB a copy of high_uncertainty_5, against 1.5 MB
-            // as grids).
+            // one, the first visitors (a byte a cell up to 254 vehicles, two
+            // up to 65534, else four), eight for a target field (measured:
+            // 160 kB a copy of high_uncertainty_5, against 1.5 MB as grids).
+            let visitors =
+                crate::search::visitors::FirstVisitors::bytes_per_cell(o.vehicles.count as usize)
+                    as f64;
             let (per_cell, held) = match (compact, targets) {
-                (false, false) => (36.0, ""),
-                (false, true) => (44.0, ""),
-                (true, false) => (6.0, ", held as a byte a cell"),
-                (true, true) => (14.0, ", held as a byte a cell"),
+                (false, false) => (32.0 + visitors, ""),
+                (false, true) => (40.0 + visitors, ""),
+                (true, false) => (2.0 + visitors, ", held as a byte a cell"),
+                (true, true) => (10.0 + visitors, ", held as a byte a cell"),
             };
             parts.push((
                 format!(

@@ -1254,3 +1254,72 @@ impl Buffers {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::GridGeometry;
+    use crate::rng::Stream;
+
+    /// The patch's cells as written out: each point's cell by plain floors.
+    fn reference(g: &GridGeometry, [x, y, hd]: [f64; 3], p: usize, s: f64) -> Vec<[u32; 2]> {
+        let half = (p as f64 - 1.0) / 2.0;
+        let (sin, cos) = hd.sin_cos();
+        let mut out = Vec::new();
+        for r in 0..p {
+            for c in 0..p {
+                let (ahead, left) = ((half - r as f64) * s, (half - c as f64) * s);
+                let (px, py) = (x + ahead * cos - left * sin, y + ahead * sin + left * cos);
+                if px < 0.0 || py < 0.0 || px >= g.width() || py >= g.height() {
+                    out.push([u32::MAX, 0]);
+                } else {
+                    let row = ((py / g.cell).floor() as u32).min(g.rows as u32 - 1);
+                    let col = ((px / g.cell).floor() as u32).min(g.cols as u32 - 1);
+                    out.push([row, col]);
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn patch_cells_are_the_cells_holding_the_points() {
+        let mut rng = Stream::derive(7, "patch", 0);
+        for (g, s) in [
+            (GridGeometry::new(200.0, 200.0, 1.0), 1.0),
+            (GridGeometry::new(60.0, 45.0, 1.5), 1.25),
+            (GridGeometry::new(30.0, 30.0, 1.0), 2.0),
+        ] {
+            let unit = g.cell == 1.0;
+            let mut offsets = Vec::new();
+            for _ in 0..500 {
+                // Poses inside and around the region, so patches cross its edges.
+                let x = rng.uniform() * (g.width() + 20.0) - 10.0;
+                let y = rng.uniform() * (g.height() + 20.0) - 10.0;
+                let hd = rng.uniform() * std::f64::consts::TAU - std::f64::consts::PI;
+                for p in [1, 7, 11] {
+                    let mut cells = vec![[0, 0]; p * p];
+                    let pose = [x, y, hd.sin(), hd.cos()];
+                    if unit {
+                        patch_cells::<true>(&g, pose, p, s, &mut offsets, &mut cells);
+                    } else {
+                        patch_cells::<false>(&g, pose, p, s, &mut offsets, &mut cells);
+                    }
+                    let want = reference(&g, [x, y, hd], p, s);
+                    for (k, (a, b)) in cells.iter().zip(&want).enumerate() {
+                        // Outside the region only the row's marker counts.
+                        let same = if b[0] == u32::MAX {
+                            a[0] == u32::MAX
+                        } else {
+                            a == b
+                        };
+                        assert!(
+                            same,
+                            "pose ({x}, {y}, {hd}), p {p}, cell {k}: {a:?} vs {b:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

@@ -24,6 +24,7 @@ pub mod sim;
 pub mod targets;
 pub mod terms;
 pub mod vehicle;
+pub(crate) mod visitors;
 pub mod weights;
 pub mod window;
 

@@ -40,12 +40,11 @@ use super::sensor::sweep_spans;
 use super::targets::{Setting, SubGoals, TargetWorld};
 use super::terms::{Evaluation, Objective, TermInput};
 use super::vehicle::{Candidate, Kinematics, Pose};
+use super::visitors::{FirstVisitors, Visit};
 use crate::record::foxglove::LOG_START_NS;
 
 /// Vehicle counts from which decisions run in parallel.
 pub(crate) const PARALLEL_FROM: usize = 32;
-
-const NOBODY: u32 = u32::MAX;
 
 /// One vehicle's state.
 #[derive(Debug)]
@@ -276,7 +275,7 @@ pub struct SearchSim<M = AnyMap> {
     /// `losses.hazard`, and one stream per vehicle for it.
     hazard: f64,
     hazard_streams: Vec<Stream>,
-    first_visitor: Vec<u32>,
+    first_visitor: FirstVisitors,
     step: u64,
     /// Whether this step's messages are delivered.
     begun: bool,
@@ -553,7 +552,7 @@ impl<M: LearningMap> SearchSim<M> {
                 driven,
                 external: var.strategy == Strategy::External,
             },
-            first_visitor: vec![NOBODY; geometry.len()],
+            first_visitor: FirstVisitors::new(geometry.len(), n),
             geometry,
             vehicles,
             team,
@@ -884,7 +883,6 @@ impl<M: LearningMap> SearchSim<M> {
             v.observed = false;
         }
         for v in &mut self.vehicles {
-            let id = v.id as u32;
             if let Some(t) = &mut self.objects {
                 if self.flying[v.id] {
                     t.look(v.id, &v.sensed, k + 1);
@@ -896,14 +894,10 @@ impl<M: LearningMap> SearchSim<M> {
                 self.uncertainty_sum -= self.team.visit_gain(c);
                 self.team.visit(c);
                 self.visits += 1;
-                let f = &mut self.first_visitor[c];
-                if *f == NOBODY {
-                    *f = id;
-                    if self.has_targets {
-                        self.gain += self.target_p[c];
-                    }
-                } else if *f != id {
-                    self.overlap_visits += 1;
+                match self.first_visitor.visit(c, v.id) {
+                    Visit::First if self.has_targets => self.gain += self.target_p[c],
+                    Visit::First | Visit::Again => {}
+                    Visit::Overlap => self.overlap_visits += 1,
                 }
             }
         }
@@ -1099,9 +1093,8 @@ impl<M: LearningMap> SearchSim<M> {
         self.team.prefetch(rows.clone(), cs.clone());
         if !cs.is_empty() {
             for r in rows {
-                crate::prefetch::prefetch(
-                    &self.first_visitor[r * cols + cs.start..r * cols + cs.end],
-                );
+                self.first_visitor
+                    .prefetch(r * cols + cs.start, r * cols + cs.end);
             }
         }
     }

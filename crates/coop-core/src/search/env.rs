@@ -357,6 +357,8 @@ struct Scratch {
     cell: CellScratch,
     /// The patch's column offsets.
     offsets: Vec<[f64; 2]>,
+    /// The others a vehicle knows of: distance and id.
+    near: Vec<(f64, usize)>,
 }
 
 /// The cells of a `p` x `p` patch `s` apart about (x, y) heading
@@ -715,7 +717,7 @@ impl SearchEnv {
         let o = &self.obs;
         let g = self.sim.geometry();
         let s = self.config.patch_cell;
-        let mut near: Vec<(f64, usize)> = Vec::with_capacity(n);
+        let near = &mut self.scratch.near;
         for i in 0..n {
             out.reward[i] = reward;
             out.terminated[i] = !self.sim.moves(i);

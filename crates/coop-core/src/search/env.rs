@@ -42,7 +42,7 @@ use super::knowledge::CellScratch;
 use super::observe::Observation;
 use super::options::{SearchOptions, Strategy};
 use super::sim::{Knowledge, Prior, Recorder, SearchSim};
-use crate::map::AnyMap;
+use crate::map::{AnyMap, MAGIC};
 
 /// What the team is rewarded for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -384,8 +384,46 @@ fn patch_cells<const UNIT: bool>(
         let left = (half - c as f64) * s;
         [left * sin, left * cos]
     }));
+    // Each point's coordinates are monotonic in its row and, apart, in its
+    // column (each is one rounded product or sum of such), so when the four
+    // corners lie inside the region every point does: the usual case, far
+    // from the edges, needs no test and no clamp below zero.
+    let ahead_of = |r: usize| (half - r as f64) * s;
+    let inside_at = |r: usize, c: usize| {
+        let ahead = ahead_of(r);
+        let (bx, by) = (x + ahead * cos, y + ahead * sin);
+        let [ls, lc] = offsets[c];
+        let (px, py) = (bx - ls, by + lc);
+        (px >= 0.0) & (px < w) & (py >= 0.0) & (py < h)
+    };
+    let corners = [(0, 0), (0, p - 1), (p - 1, 0), (p - 1, p - 1)];
+    if corners.iter().all(|&(r, c)| inside_at(r, c)) {
+        let (last_col, last_row) = (f64::from(last_col), f64::from(last_row));
+        // floor(v) for 0 <= v < 2^51, as an integer in the low mantissa
+        // bits of MAGIC + floor(v); then at most `last`.
+        let floor_to = |v: f64, last: f64| {
+            let m = v + MAGIC;
+            let m = if m - MAGIC > v { m - 1.0 } else { m };
+            let m = if m - MAGIC > last { last + MAGIC } else { m };
+            m.to_bits() as u32
+        };
+        for (r, row) in out.chunks_exact_mut(p).enumerate() {
+            let ahead = ahead_of(r);
+            let (bx, by) = (x + ahead * cos, y + ahead * sin);
+            for (rc, &[ls, lc]) in row.iter_mut().zip(offsets.iter()) {
+                let (px, py) = (bx - ls, by + lc);
+                let (cx, cy) = if UNIT {
+                    (px, py)
+                } else {
+                    (px / cell, py / cell)
+                };
+                *rc = [floor_to(cy, last_row), floor_to(cx, last_col)];
+            }
+        }
+        return;
+    }
     for (r, row) in out.chunks_exact_mut(p).enumerate() {
-        let ahead = (half - r as f64) * s;
+        let ahead = ahead_of(r);
         let (bx, by) = (x + ahead * cos, y + ahead * sin);
         for (rc, &[ls, lc]) in row.iter_mut().zip(offsets.iter()) {
             let (px, py) = (bx - ls, by + lc);

@@ -293,10 +293,11 @@ fn parts_of(
             );
             let cells = cols * rows;
             let targets = o.map.targets.is_some();
-            // As states: a byte a cell for the team's map and for the shared
-            // one, the first visitors (a byte a cell up to 254 vehicles, two
-            // up to 65534, else four), eight for a target field (measured:
-            // 160 kB a copy of high_uncertainty_5, against 1.5 MB as grids).
+            // Besides the first visitors (a byte a cell up to 254 vehicles,
+            // two up to 65534, else four): as grids, 32 B a cell; as states,
+            // a byte a cell for the team's map and for the shared one; eight
+            // more for a target field (measured: 160 kB a copy of
+            // high_uncertainty_5 as states, against 1.5 MB as grids).
             let visitors =
                 crate::search::visitors::FirstVisitors::bytes_per_cell(o.vehicles.count as usize)
                     as f64;

@@ -216,6 +216,33 @@ fn a_batch_is_the_same_on_one_and_two_threads_and_equals_single_envs() {
 }
 
 #[test]
+fn a_bad_batch_is_refused_naming_the_option_before_any_estimate() {
+    let sc = load("high_uncertainty_5.toml", &[]);
+    let refused = |config: EnvConfig, variant: &str, threads: usize| {
+        let batch = Batch {
+            num_envs: 4,
+            seed: 0,
+            autoreset: true,
+            threads,
+            max_memory: Some(1 << 30),
+        };
+        match VecEnv::new(&sc, variant, config, &batch) {
+            Err(EnvError::Setup(m)) => m,
+            Err(e) => panic!("a set-up error, not {e}"),
+            Ok(_) => panic!("refused"),
+        }
+    };
+    // Held for 10^18 steps it would not fit: the range is what is wrong.
+    let m = refused(config(&sc, 1_000_000_000_000_000_000), "cooperative", 1);
+    assert!(m.starts_with("`steps` must be in 1..="), "{m}");
+    let m = refused(config(&sc, 20), "nope", 1);
+    assert!(m.starts_with("unknown variant `nope`"), "{m}");
+    // Four copies step on the calling thread, and the count is still checked.
+    let m = refused(config(&sc, 20), "cooperative", 1 << 20);
+    assert!(m.contains("`threads` must be at most"), "{m}");
+}
+
+#[test]
 fn bad_actions_are_refused_naming_the_agent_and_nothing_steps() {
     let sc = load("high_uncertainty_5.toml", &[]);
     let batch = Batch {

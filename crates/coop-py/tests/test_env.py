@@ -223,8 +223,16 @@ def test_bad_input_gets_clear_errors():
         cenv.parallel_env(FIVE, patchsize=5)
     with pytest.raises(ValueError, match="`patch` must be in 1..=255"):
         cenv.VectorEnv(FIVE, 1, patch=0)
+    with pytest.raises(ValueError, match="`patch` must be a positive integer"):
+        cenv.VectorEnv(FIVE, 1, patch=-1)
     with pytest.raises(ValueError, match="`max_others` must be at most 4"):
         cenv.VectorEnv(FIVE, 1, max_others=9)
+    # A bad option is named as such, not refused as too large to hold.
+    with pytest.raises(ValueError, match=r"`steps` must be in 1\.\.=100000000 \(got 1000000000000000000\)"):
+        cenv.VectorEnv(FIVE, 4, steps=10**18)
+    # However few copies (they would step on the calling thread).
+    with pytest.raises(ValueError, match=r"`threads` must be at most 1024 \(got 1000000\)"):
+        cenv.VectorEnv(FIVE, 2, threads=10**6)
     with pytest.raises(ValueError, match="target_gain"):
         cenv.VectorEnv(FIVE, 1, reward="target_gain")
     with pytest.raises(ValueError, match="vehicle_2 cannot be left to `wander`"):

@@ -441,6 +441,19 @@ fn patch_cells<const UNIT: bool>(
     }
 }
 
+/// Whether `variant` is one of `o`'s and `config` fits it: checked before
+/// anything is set up or estimated, so a bad option is named as such.
+fn check_setup(o: &SearchOptions, variant: &str, config: &EnvConfig) -> Result<(), EnvError> {
+    if !o.variants.contains_key(variant) {
+        let names: Vec<&str> = o.variants.keys().map(String::as_str).collect();
+        return Err(EnvError::Setup(format!(
+            "unknown variant `{variant}`, expected one of {}",
+            names.join(", ")
+        )));
+    }
+    config.check(o).map_err(EnvError::Setup)
+}
+
 /// The search options of `scenario`, or why it has none.
 fn search_options(scenario: &Scenario) -> Result<&SearchOptions, EnvError> {
     match scenario {
@@ -479,14 +492,7 @@ impl SearchEnv {
         prior: Arc<Prior<AnyMap>>,
     ) -> Result<Self, EnvError> {
         let o = search_options(scenario)?;
-        if !o.variants.contains_key(variant) {
-            let names: Vec<&str> = o.variants.keys().map(String::as_str).collect();
-            return Err(EnvError::Setup(format!(
-                "unknown variant `{variant}`, expected one of {}",
-                names.join(", ")
-            )));
-        }
-        config.check(o).map_err(EnvError::Setup)?;
+        check_setup(o, variant, &config)?;
         let seed = check_seed(seed)?;
         let mut sim = Self::build_sim(o, variant, &config, seed, &prior);
         let n = sim.vehicles.len();
@@ -997,7 +1003,14 @@ impl VecEnv {
                 crate::MAX_SEED
             ))
         })?;
+        if threads > crate::run::MAX_THREADS {
+            return Err(EnvError::Setup(format!(
+                "`threads` must be at most {} (got {threads})",
+                crate::run::MAX_THREADS
+            )));
+        }
         let o = search_options(scenario)?;
+        check_setup(o, variant, &config)?;
         // What a copy holds depends on how its map is held, known once the
         // map is set up: a batch too large even with maps held as states
         // is refused before that (on a large map it takes seconds).

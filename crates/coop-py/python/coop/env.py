@@ -146,9 +146,11 @@ class _Core:
                 raise TypeError(f"{key} must be a number (got {v!r})")
         if not isinstance(o["reward"], str):
             raise TypeError(f"reward must be 'auto', 'uncertainty' or 'target_gain' (got {o['reward']!r})")
-        for key, v in (("patch", o["patch"]), ("max_others", o["max_others"]), ("steps", o["steps"])):
+        # Below zero a count would not convert; the engine names the range
+        # of each (zero patch cells or steps among what it refuses).
+        for key, v, what in (("patch", o["patch"], "a positive integer"), ("max_others", o["max_others"], ">= 0"), ("steps", o["steps"], "a positive integer")):
             if v is not None and v < 0:
-                raise ValueError(f"`{key}` must be >= 0 (got {v})")
+                raise ValueError(f"`{key}` must be {what} (got {v})")
         if not (_is_int(num_envs) and num_envs >= 1):
             raise ValueError(f"num_envs must be a positive integer (got {num_envs!r})")
         _check_seed(seed)

@@ -6,9 +6,12 @@
 //! run through whole episodes of the scenario's 2000 steps.
 //! Run: `cargo bench -p coop-benches --bench env`
 
-use coop_core::search::env::{Batch, Buffers, EnvConfig, VecEnv};
+use coop_core::search::env::{Buffers, VecEnv};
 use coop_core::Scenario;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+mod env_common;
+use env_common::random_actions;
 
 fn scenario() -> Scenario {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -17,44 +20,9 @@ fn scenario() -> Scenario {
 }
 
 /// A batch of `envs` copies with `patch`-cell patches on `threads` threads,
-/// its buffers, and an action picker (a fixed-seed LCG over the feasible
-/// candidates, so every run samples the same moves).
+/// and its buffers.
 fn batch(envs: usize, patch: usize, threads: usize) -> (VecEnv, Buffers) {
-    let sc = scenario();
-    let Scenario::Search(o) = &sc else {
-        unreachable!()
-    };
-    let mut config = EnvConfig::new(o);
-    config.patch = patch;
-    let b = Batch {
-        num_envs: envs,
-        seed: 0,
-        autoreset: true,
-        threads,
-        max_memory: None,
-    };
-    let mut v = VecEnv::new(&sc, "cooperative", config, &b).expect("a batch");
-    let mut buf = Buffers::new(v.layout(), envs);
-    v.reset(None, buf.out()).expect("reset");
-    (v, buf)
-}
-
-fn random_actions(buf: &Buffers, m: usize, state: &mut u64, out: &mut Vec<i64>) {
-    out.clear();
-    for row in buf.action_mask.chunks(m) {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let feasible = row.iter().filter(|&&f| f == 1).count().max(1);
-        let pick = ((*state >> 33) as usize) % feasible;
-        let j = row
-            .iter()
-            .enumerate()
-            .filter(|(_, &f)| f == 1)
-            .nth(pick)
-            .map_or(0, |(j, _)| j);
-        out.push(j as i64);
-    }
+    env_common::batch(&scenario(), envs, patch, threads).expect("a batch")
 }
 
 fn bench_batch(c: &mut Criterion) {

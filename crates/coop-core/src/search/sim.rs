@@ -877,12 +877,10 @@ impl<M: LearningMap> SearchSim<M> {
                 let targets = objects.map(|t| t.vehicle(v.id));
                 decide_and_sense(params, geometry, k, action, v, slot, targets);
             });
-        // An observation is of one step only (a vehicle that stopped did
-        // not use its own).
         for v in &mut self.vehicles {
+            // An observation is of one step only (a vehicle that stopped
+            // did not use its own).
             v.observed = false;
-        }
-        for v in &mut self.vehicles {
             if let Some(t) = &mut self.objects {
                 if self.flying[v.id] {
                     t.look(v.id, &v.sensed, k + 1);

@@ -1,15 +1,18 @@
 //! Vehicle-steps per second of a learning-environment batch: `envs` copies
 //! of a search scenario's `cooperative` variant with random feasible
-//! actions, observations included, the best of `reps` timed runs of
-//! `steps` batch steps each (the machine's noise only ever slows a run).
-//! A measurement for docs/performance.md, not a test.
+//! actions (those of the `env` bench), observations included, the best of
+//! `reps` timed runs of `steps` batch steps each (the machine's noise only
+//! ever slows a run). A measurement for docs/performance.md, not a test.
 //!
-//! `cargo run --release -p coop-core --example env_rate -- SCENARIO ENVS THREADS [STEPS REPS PATCH]`
+//! `cargo run --release -p coop-benches --example env_rate -- SCENARIO ENVS THREADS [STEPS REPS PATCH]`
 
 use std::process::ExitCode;
 
-use coop_core::search::env::{Batch, Buffers, EnvConfig, VecEnv};
+use coop_core::search::env::{Buffers, VecEnv};
 use coop_core::Scenario;
+
+mod env_common;
+use env_common::{batch, random_actions};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -36,45 +39,17 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let Scenario::Search(o) = &sc else {
-        eprintln!("error: not a search scenario");
-        return ExitCode::from(2);
-    };
-    let mut config = EnvConfig::new(o);
-    config.patch = patch;
-    let batch = Batch {
-        num_envs: envs,
-        seed: 0,
-        autoreset: true,
-        threads,
-        max_memory: None,
-    };
-    let mut v = match VecEnv::new(&sc, "cooperative", config, &batch) {
-        Ok(v) => v,
+    let (mut v, mut buf) = match batch(&sc, envs, patch, threads) {
+        Ok(b) => b,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
     let (n, m) = (v.layout().n, v.layout().m);
-    let mut buf = Buffers::new(v.layout(), envs);
-    v.reset(None, buf.out()).expect("reset");
-    // A fixed-seed LCG over the feasible candidates.
-    let mut state = 1u64;
-    let mut actions = Vec::with_capacity(envs * n);
+    let (mut state, mut actions) = (1u64, Vec::with_capacity(envs * n));
     let mut step = |v: &mut VecEnv, buf: &mut Buffers| {
-        actions.clear();
-        for row in buf.action_mask.chunks(m) {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let feasible: Vec<usize> = (0..m).filter(|&j| row[j] == 1).collect();
-            let pick = feasible
-                .get((state >> 33) as usize % feasible.len().max(1))
-                .copied()
-                .unwrap_or(0);
-            actions.push(pick as i64);
-        }
+        random_actions(buf, m, &mut state, &mut actions);
         v.step(&actions, buf.out()).expect("a step");
     };
     for _ in 0..steps {

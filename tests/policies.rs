@@ -311,3 +311,101 @@ fn weights_by_term_name() {
     assert_eq!(path, "planner.weights");
     assert!(msg.contains("expected 3 numbers"), "{msg}");
 }
+
+/// Every strategy a variant can name without Python.
+const BUILT_IN: [&str; 5] = ["planner", "random", "zamboni", "lawnmower", "greedy"];
+
+/// Runs every built-in strategy from the given starts and checks that each
+/// vehicle stays in the 60 x 50 region of `common::SMALL_SEARCH`.
+fn every_strategy_stays_in(extra: &[(String, String)], seed: u64, steps: u64) {
+    let mut o: Vec<(String, String)> = BUILT_IN
+        .iter()
+        .map(|s| (format!("variants.{s}_run.strategy"), format!("\"{s}\"")))
+        .collect();
+    o.extend_from_slice(extra);
+    let s = Scenario::load(common::SMALL_SEARCH, &o).expect("valid");
+    let r = coop_core::run(
+        &s,
+        &coop_core::RunOptions {
+            seed: Some(seed),
+            steps: Some(steps),
+            ..Default::default()
+        },
+    )
+    .expect("runs");
+    for v in &r.variants {
+        let t = &v.arrays["trajectories"];
+        assert!(
+            t.data
+                .chunks(2)
+                .all(|p| (0.0..=60.0).contains(&p[0]) && (0.0..=50.0).contains(&p[1])),
+            "{}: left the region ({extra:?})",
+            v.name
+        );
+    }
+}
+
+fn starts(s: &[[f64; 3]]) -> Vec<(String, String)> {
+    let list: Vec<String> = s
+        .iter()
+        .map(|[x, y, h]| format!("[{x:?}, {y:?}, {h:?}]"))
+        .collect();
+    vec![
+        ("vehicles.count".into(), s.len().to_string()),
+        ("vehicles.start".into(), format!("[{}]", list.join(", "))),
+        ("vehicles.start_jitter".into(), "0.0".into()),
+        ("vehicles.heading_jitter_deg".into(), "0.0".into()),
+    ]
+}
+
+#[test]
+fn a_vehicle_with_no_feasible_move_falls_back_under_every_strategy() {
+    // In a corner heading out, every candidate leaves the region: the issue's
+    // reproducers (greedy indexed an empty candidate list).
+    every_strategy_stays_in(&starts(&[[1.0, 1.0, 225.0], [59.0, 49.0, 45.0]]), 0, 10);
+    let mut fast = starts(&[[1.0, 1.0, 225.0]]);
+    fast.push(("vehicles.speed".into(), "5.0".into()));
+    every_strategy_stays_in(&fast, 1, 10);
+    let o = common::search_options(
+        "high_uncertainty_5.toml",
+        &[
+            ("vehicles.speed", "5"),
+            ("variants.g.strategy", "\"greedy\""),
+        ],
+    );
+    let mut sim = SearchSim::new(&o, "g", 0);
+    for _ in 0..50 {
+        sim.step();
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+    /// Starts anywhere, on the edges and in the corners included, at any
+    /// heading, speed and turn limit: no strategy panics and none leaves the
+    /// region.
+    #[test]
+    fn every_built_in_strategy_stays_in_the_region_from_any_start(
+        seed in 0u64..1_000,
+        xs in proptest::collection::vec(
+            proptest::prop_oneof![proptest::strategy::Just(0.0), proptest::strategy::Just(1.0),
+                proptest::strategy::Just(59.0), proptest::strategy::Just(60.0), 0.0f64..60.0],
+            1..4),
+        ys in proptest::collection::vec(
+            proptest::prop_oneof![proptest::strategy::Just(0.0), proptest::strategy::Just(1.0),
+                proptest::strategy::Just(49.0), proptest::strategy::Just(50.0), 0.0f64..50.0],
+            3),
+        headings in proptest::collection::vec(0.0f64..360.0, 3),
+        speed in 0.5f64..8.0,
+        turn in 0.0f64..45.0,
+        m in 1u32..6,
+    ) {
+        let s: Vec<[f64; 3]> = xs.iter().enumerate().map(|(i, &x)| [x, ys[i], headings[i]]).collect();
+        let mut o = starts(&s);
+        o.push(("vehicles.speed".into(), speed.to_string()));
+        o.push(("vehicles.turn_limit_deg".into(), turn.to_string()));
+        o.push(("vehicles.headings".into(), m.to_string()));
+        every_strategy_stays_in(&o, seed, 12);
+    }
+}

@@ -51,7 +51,9 @@ impl Policy for Greedy {
                 .push(j_s1(ctx.map, ctx.pose.pos, c.pose.pos, self.swath, sweep));
         }
         let (feasible, gains) = (&self.feasible, &self.gains);
-        let best = choose(ctx.kin, ctx.pose, feasible, |c| {
+        // Every candidate goes to `choose`, which scores the feasible ones
+        // and, when there are none, falls back over all of them.
+        let best = choose(ctx.kin, ctx.pose, ctx.candidates, |c| {
             gains[feasible
                 .iter()
                 .position(|f| f.index == c.index)

@@ -188,7 +188,15 @@ impl Kinematics {
 
     /// The fallback move when no candidate is feasible: the heading closest
     /// to the bearing of the region centre, clamped into the region.
+    /// Given no candidates at all, it makes the m candidates of `pose` and
+    /// falls back over them.
     pub fn fallback(&self, pose: Pose, cands: &[Candidate]) -> Candidate {
+        if cands.is_empty() {
+            let mut all = Vec::with_capacity(self.turns.len());
+            self.candidates(pose, &mut all);
+            assert!(!all.is_empty(), "the scenario check keeps m >= 1");
+            return self.fallback(pose, &all);
+        }
         let centre = Vec2::new(self.width / 2.0, self.height / 2.0);
         let bearing = heading_of(centre - pose.pos);
         let mut best = cands[0];

@@ -743,3 +743,47 @@ fn runs_that_cannot_fit_in_memory_are_refused_up_front() {
         );
     }
 }
+
+/// Every shipped scenario, by file name.
+fn shipped() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(common::root().join("scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn every_shipped_scenarios_short_log_repeats_its_run() {
+    // robustness.toml loses vehicles at steps 500 and 1000: a 20-step run
+    // of it stored a scenario that its own check refused.
+    let dir = common::tempdir();
+    for name in shipped() {
+        let s = common::scenario(&name);
+        let s = s.to_str().unwrap();
+        let log = dir.path().join(format!("{name}.mcap"));
+        let first = json_run(&[
+            "run",
+            s,
+            "--json",
+            "--steps",
+            "20",
+            "-o",
+            log.to_str().unwrap(),
+        ]);
+        let set = json_run(&["run", s, "--json", "--set", "steps=20"]);
+        assert_eq!(first, set, "{name}: --steps 20 and --set steps=20 differ");
+        let o = common::coop_run(&["inspect", log.to_str().unwrap(), "--scenario"]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let toml = dir.path().join(format!("{name}.again.toml"));
+        std::fs::write(&toml, &o.stdout).unwrap();
+        let again = json_run(&["run", toml.to_str().unwrap(), "--json"]);
+        assert_eq!(first, again, "{name}: the stored scenario runs differently");
+    }
+}

@@ -753,10 +753,13 @@ fn check_losses(o: &SearchOptions, c: &mut Checker) {
                 ),
             );
         }
-        if a.step == 0 || a.step > o.steps {
+        // A loss after the last step never happens: `--steps` and
+        // `--set steps=` can shorten a run without rewriting its losses, and
+        // the scenario stored with the run then loads back as it ran.
+        if a.step == 0 || a.step > MAX_STEPS {
             c.fail(
                 format!("losses.at[{i}].step"),
-                format!("must be in 1..={} (`steps`) (got {})", o.steps, a.step),
+                format!("must be in 1..={MAX_STEPS} (got {})", a.step),
             );
         }
     }

@@ -492,7 +492,8 @@ pub struct LossOptions {
 pub struct LossAt {
     /// The vehicle's id, from 0 (required).
     pub vehicle: u32,
-    /// The step at whose end it is lost, 1..=steps (required).
+    /// The step at whose end it is lost, from 1 (required); a step after the
+    /// run's last is a loss that does not happen in that run.
     pub step: u64,
 }
 

@@ -113,6 +113,22 @@ fn set_path(doc: &mut DocumentMut, path: &str, raw: &str) -> Result<String, Stri
     Ok(named)
 }
 
+/// The item an override puts into a table: an inline table becomes a
+/// table of its own (`[variants.zz]`), so that it stands where a key path
+/// spelling of the same value would put it. Written inline it would be
+/// printed before the table's sub-tables, and a new variant would come
+/// first, not last, depending on how the override was spelled.
+fn table_item(value: toml_edit::Value) -> Item {
+    match value {
+        toml_edit::Value::InlineTable(t) => {
+            let mut t = t.into_table();
+            t.decor_mut().clear();
+            Item::Table(t)
+        }
+        v => Item::Value(v),
+    }
+}
+
 fn out_of_range(named: &str, n: usize, len: usize) -> String {
     format!("`{named}` has {len} entries: there is no index {n}")
 }
@@ -159,7 +175,7 @@ fn set_in_item(
         };
         push_key(named, k);
         if rest.len() == 1 {
-            t.insert(k, Item::Value(value));
+            t.insert(k, table_item(value));
             return Ok(());
         }
         let next = t.entry(k).or_insert_with(implicit_table);
@@ -169,12 +185,28 @@ fn set_in_item(
         unreachable!("indices are handled above")
     };
     let parent = named.clone();
+    // An inline table goes into a table as a table of its own; inside an
+    // inline table it stays inline.
+    let into_table = item.is_table();
     let Some(table) = item.as_table_like_mut() else {
         return Err(format!("`{parent}` is not a table"));
     };
     push_key(named, k);
     if rest.is_empty() {
-        table.insert(k, Item::Value(value));
+        if into_table {
+            // The replaced table's place in the text, if it had one.
+            let position = table
+                .get(k)
+                .and_then(Item::as_table)
+                .and_then(|t| t.position());
+            let mut new = table_item(value);
+            if let (Item::Table(t), Some(p)) = (&mut new, position) {
+                t.set_position(p);
+            }
+            table.insert(k, new);
+        } else {
+            table.insert(k, Item::Value(value));
+        }
         return Ok(());
     }
     if table.get(k).is_none() {
@@ -510,6 +542,39 @@ mod tests {
     fn set(text: &str, key: &str, value: &str) -> Result<String, ScenarioError> {
         let o = vec![(key.to_owned(), value.to_owned())];
         Source::new(text, &o).map(|s| s.merged)
+    }
+
+    #[test]
+    fn a_new_variant_comes_last_however_the_override_spells_it() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/low_uncertainty.toml"
+        ))
+        .unwrap();
+        let names = |key: &str, value: &str| {
+            let o = vec![(key.to_owned(), value.to_owned())];
+            crate::Scenario::load(&text, &o).unwrap().variant_names()
+        };
+        let shipped = crate::Scenario::load(&text, &[]).unwrap().variant_names();
+        let mut want = shipped.clone();
+        want.push("zz".to_owned());
+        assert_eq!(names("variants.zz", r#"{ strategy = "random" }"#), want);
+        assert_eq!(names("variants.zz.strategy", r#""random""#), want);
+        // A shipped variant replaced whole keeps its place, and its value.
+        let first = &shipped[0];
+        let o = vec![(
+            format!("variants.{first}"),
+            r#"{ strategy = "random" }"#.to_owned(),
+        )];
+        let s = crate::Scenario::load(&text, &o).unwrap();
+        assert_eq!(s.variant_names(), shipped);
+        let crate::Scenario::Search(opts) = s else {
+            panic!("a search scenario")
+        };
+        assert_eq!(
+            opts.variants[0].strategy,
+            crate::search::options::Strategy::Random
+        );
     }
 
     #[test]

@@ -428,6 +428,33 @@ fn an_unwritable_stderr_or_a_closed_stdout_is_no_panic_and_no_silent_success() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0));
+    // /dev/null opened read-write (Python's subprocess.DEVNULL, service
+    // managers) is no closed stdout either: it was taken for one.
+    let out = common::coop()
+        .args(["validate", sc.to_str().unwrap()])
+        .stdout(
+            std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .open("/dev/null")
+                .unwrap(),
+        )
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    // --help and --version succeed whatever stdout is.
+    for args in [&["--help"][..], &["--version"], &["run", "--help"]] {
+        for redirect in [">/dev/full", ">&-"] {
+            let out = std::process::Command::new("sh")
+                .arg("-c")
+                .arg(format!("exec \"$0\" \"$@\" {redirect}"))
+                .arg(env!("CARGO_BIN_EXE_coop"))
+                .args(args)
+                .output()
+                .unwrap();
+            assert_eq!(out.status.code(), Some(0), "{args:?} {redirect}: {out:?}");
+        }
+    }
 }
 
 #[test]

@@ -161,6 +161,17 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
+    main_with(args, false)
+}
+
+/// [`main`], told whether standard output was closed when the process
+/// started (which only the binary can know: see its `closed_stdout`). A
+/// closed stdout fails the command, since nothing it prints could be read.
+pub fn main_with<I, T>(args: I, stdout_closed: bool) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
     let cli = match Cli::try_parse_from(args) {
         Ok(cli) => cli,
         Err(e) => {
@@ -170,9 +181,12 @@ where
             return u8::try_from(e.exit_code()).unwrap_or(2);
         }
     };
-    let result = match output::check_stdout() {
-        Err(f) => Err(f),
-        Ok(()) => dispatch(cli),
+    let result = if stdout_closed {
+        Err(Failure::runtime(
+            "standard output is closed; nothing could be printed",
+        ))
+    } else {
+        dispatch(cli)
     };
     match result {
         Ok(()) => 0,

@@ -20,37 +20,6 @@ pub fn emit(text: &str) -> Result<(), Failure> {
     }
 }
 
-/// Fails when standard output was closed (`>&-`). The Rust runtime puts
-/// /dev/null, opened read-write, in place of a closed standard stream, so
-/// every write would vanish and the command exit 0 having printed nothing.
-/// A shell's `>/dev/null` opens it write-only, which stays allowed.
-pub fn check_stdout() -> Result<(), Failure> {
-    if stdout_was_closed() {
-        return Err(Failure::runtime(
-            "standard output is closed; nothing could be printed",
-        ));
-    }
-    Ok(())
-}
-
-#[cfg(target_os = "linux")]
-fn stdout_was_closed() -> bool {
-    let null =
-        std::fs::read_link("/proc/self/fd/1").is_ok_and(|t| t == std::path::Path::new("/dev/null"));
-    let read_write = std::fs::read_to_string("/proc/self/fdinfo/1").is_ok_and(|info| {
-        info.lines()
-            .find_map(|l| l.strip_prefix("flags:"))
-            .and_then(|f| u32::from_str_radix(f.trim(), 8).ok())
-            .is_some_and(|flags| flags & 0o3 == 0o2)
-    });
-    null && read_write
-}
-
-#[cfg(not(target_os = "linux"))]
-fn stdout_was_closed() -> bool {
-    false
-}
-
 /// `field` as one CSV field (RFC 4180): quoted, with quotes doubled, when
 /// it holds a comma, a quote or a line break.
 pub fn csv_field(field: &str) -> String {

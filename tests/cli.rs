@@ -814,3 +814,54 @@ fn every_shipped_scenarios_short_log_repeats_its_run() {
         assert_eq!(first, again, "{name}: the stored scenario runs differently");
     }
 }
+
+#[test]
+fn endless_or_huge_inputs_are_refused_after_a_bounded_read() {
+    // /dev/zero read whole reached 4 GB in 5 s; now each command stops at
+    // the scenario cap, or at the log's magic bytes.
+    for args in [
+        &["run", "/dev/zero"][..],
+        &["validate", "/dev/zero"],
+        &["inspect", "/dev/zero"],
+        &["layout", "/dev/zero"],
+    ] {
+        let o = common::coop_run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {o:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("larger than") || err.contains("not an MCAP log"),
+            "{args:?}: {err}"
+        );
+    }
+    // A scenario file one byte over the cap is refused whole.
+    let dir = common::tempdir();
+    let big = dir.path().join("big.toml");
+    let mut text = std::fs::read_to_string(common::scenario("low_uncertainty.toml")).unwrap();
+    text.push_str(&"#".repeat(coop_cli::input::MAX_SCENARIO_BYTES + 1 - text.len()));
+    std::fs::write(&big, &text).unwrap();
+    common::assert_refused(&["validate", big.to_str().unwrap()], "larger than 4 MiB");
+    text.pop();
+    std::fs::write(&big, &text).unwrap();
+    let o = common::coop_run(&["validate", big.to_str().unwrap()]);
+    assert!(o.status.success(), "{o:?}");
+}
+
+#[test]
+fn layout_reads_a_log_as_well_as_its_scenario() {
+    let dir = common::tempdir();
+    let log = dir.path().join("run.mcap");
+    let s = common::scenario("low_uncertainty.toml");
+    let o = common::coop_run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--steps",
+        "3",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let from_log = common::coop_run(&["layout", log.to_str().unwrap()]);
+    assert!(from_log.status.success(), "{from_log:?}");
+    let from_scenario = common::coop_run(&["layout", s.to_str().unwrap()]);
+    assert_eq!(from_log.stdout, from_scenario.stdout);
+}

@@ -22,8 +22,7 @@ pub struct InspectArgs {
 }
 
 pub fn inspect(args: InspectArgs) -> Result<(), Failure> {
-    let bytes = std::fs::read(&args.log)
-        .map_err(|e| Failure::input(format!("cannot read {}: {e}", args.log.display())))?;
+    let bytes = crate::input::read_log_file(&args.log).map_err(Failure::input)?;
     let log = read_log(&bytes, false)
         .map_err(|e| Failure::input(format!("{}: {e}", args.log.display())))?;
     if args.scenario {

@@ -10,6 +10,7 @@
 //! partial file at the output path: logs are written to a temporary file
 //! beside it and renamed into place only when complete.
 
+pub mod input;
 mod inspect;
 mod output;
 mod progress;
@@ -39,9 +40,9 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Tell what a coop MCAP log holds.
     Inspect(inspect::InspectArgs),
-    /// Print a Foxglove layout for a scenario's logs (import it with
-    /// Layouts > Import from file): its variants side by side, their maps
-    /// and their metric plots.
+    /// Print a Foxglove layout for a scenario's logs, given the scenario or
+    /// one of its logs (import it with Layouts > Import from file): its
+    /// variants side by side, their maps and their metric plots.
     Layout(run::ValidateArgs),
     /// Print the scenario format's JSON Schema (for editors: put
     /// `#:schema PATH` on a scenario's first line) or, with --markdown,
@@ -209,7 +210,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Inspect(a) => inspect::inspect(a),
         Command::Layout(a) => {
-            let s = run::load(&a.scenario)?;
+            let s = run::load_scenario_or_log(&a.scenario)?;
             let layout = coop_core::record::layout::foxglove_layout(&s);
             let text = serde_json::to_string_pretty(&layout).expect("JSON values serialise");
             output::emit(&format!("{text}\n"))

@@ -61,12 +61,38 @@ pub fn load(args: &ScenarioArgs) -> Result<Scenario, Failure> {
     load_with(args, &[])
 }
 
+/// [`load`], or, when the file is a coop log, the scenario stored in it
+/// (`coop layout run.mcap`).
+pub fn load_scenario_or_log(args: &ScenarioArgs) -> Result<Scenario, Failure> {
+    let path = &args.scenario;
+    if !crate::input::is_mcap(path) {
+        return load(args);
+    }
+    let bytes = crate::input::read_log_file(path).map_err(Failure::input)?;
+    let log = coop_core::record::mcap::read_log(&bytes, false)
+        .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+    let Some(text) = log.coop("scenario_toml") else {
+        return Err(Failure::input(format!(
+            "{}: the log holds no scenario",
+            path.display()
+        )));
+    };
+    let mut overrides = Vec::new();
+    for s in &args.set {
+        overrides.push(
+            coop_core::scenario::parse_override(s)
+                .map_err(|e| Failure::input(format!("--set {s}: {}", e.problems[0].message)))?,
+        );
+    }
+    Scenario::load(text, &overrides)
+        .map_err(|e| Failure::input(format!("{} (its stored scenario): {e}", path.display())))
+}
+
 /// [`load`] with `extra` overrides applied after `--set`'s (a sweep's
 /// `--grid` point).
 pub fn load_with(args: &ScenarioArgs, extra: &[(String, String)]) -> Result<Scenario, Failure> {
     let path = &args.scenario;
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::input(format!("cannot read scenario {}: {e}", path.display())))?;
+    let text = crate::input::read_scenario(path).map_err(Failure::input)?;
     let mut overrides = Vec::new();
     for s in &args.set {
         overrides.push(

@@ -29,6 +29,11 @@ pub enum Scenario {
 /// The kinds a scenario may name.
 pub const KINDS: [&str; 2] = ["search", "swarm"];
 
+/// The largest scenario text read, in bytes (4 MiB; the shipped ones are
+/// under 5 kB): a scenario holds options, and a limit keeps reading and
+/// checking one within a second and tens of megabytes (docs/scenarios.md).
+pub const MAX_SCENARIO_BYTES: usize = 4 << 20;
+
 /// Parses a `--set KEY=VALUE` argument into its key path and raw value.
 pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {
     match arg.split_once('=') {
@@ -43,6 +48,16 @@ pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {
 impl Scenario {
     /// Loads a scenario from TOML text with `(key.path, value)` overrides.
     pub fn load(text: &str, overrides: &[(String, String)]) -> Result<Self, ScenarioError> {
+        if text.len() > MAX_SCENARIO_BYTES {
+            return Err(ScenarioError::one(
+                "",
+                format!(
+                    "the scenario is {} bytes, over the limit of {} MiB",
+                    text.len(),
+                    MAX_SCENARIO_BYTES >> 20
+                ),
+            ));
+        }
         let src = Source::new(text, overrides)?;
         let kind = src.top_str("kind");
         let scenario = match kind.as_deref() {

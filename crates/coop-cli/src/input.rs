@@ -1,0 +1,78 @@
+//! Reading what a user hands in: a scenario file, capped at
+//! [`MAX_SCENARIO_BYTES`] so that `/dev/zero` or a runaway generator is
+//! refused at once, and a log, whose magic bytes are checked before the rest
+//! is read. The CLI and the wheel (`coop.load`, `coop.read_log`) both read
+//! through here.
+
+use std::io::Read;
+use std::path::Path;
+
+pub use coop_core::scenario::MAX_SCENARIO_BYTES;
+
+/// The eight bytes an MCAP file starts with.
+const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// The text of the scenario at `path`, or a message saying why not (a
+/// missing file, a file over [`MAX_SCENARIO_BYTES`], not UTF-8).
+pub fn read_scenario(path: &Path) -> Result<String, String> {
+    let cannot = |e: std::io::Error| format!("cannot read scenario {}: {e}", path.display());
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENARIO_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() > MAX_SCENARIO_BYTES {
+        return Err(format!(
+            "scenario {} is larger than {} MiB: a scenario is a TOML file of options, \
+             not data (list long inputs such as starts compactly or generate them)",
+            path.display(),
+            MAX_SCENARIO_BYTES >> 20
+        ));
+    }
+    String::from_utf8(bytes).map_err(|_| format!("scenario {} is not UTF-8 text", path.display()))
+}
+
+/// Whether the file at `path` starts with MCAP's magic bytes.
+pub fn is_mcap(path: &Path) -> bool {
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MCAP_MAGIC.len() as u64).read_to_end(&mut head))
+        .is_ok_and(|_| head == MCAP_MAGIC)
+}
+
+/// The bytes of the log at `path`, once its first eight bytes show it is
+/// an MCAP file (anything else is refused before more is read).
+pub fn read_log_file(path: &Path) -> Result<Vec<u8>, String> {
+    let cannot = |e: std::io::Error| format!("cannot read {}: {e}", path.display());
+    let mut file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::with_capacity(MCAP_MAGIC.len());
+    (&mut file)
+        .take(MCAP_MAGIC.len() as u64)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes != MCAP_MAGIC {
+        return Err(format!(
+            "{} is not an MCAP log (it does not start with MCAP's magic bytes)",
+            path.display()
+        ));
+    }
+    file.read_to_end(&mut bytes).map_err(cannot)?;
+    Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn endless_inputs_are_refused_after_a_bounded_read() {
+        let zero = Path::new("/dev/zero");
+        if !zero.exists() {
+            return;
+        }
+        let e = read_scenario(zero).unwrap_err();
+        assert!(e.contains("larger than"), "{e}");
+        let e = read_log_file(zero).unwrap_err();
+        assert!(e.contains("not an MCAP log"), "{e}");
+    }
+}

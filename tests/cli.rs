@@ -865,3 +865,21 @@ fn layout_reads_a_log_as_well_as_its_scenario() {
     let from_scenario = common::coop_run(&["layout", s.to_str().unwrap()]);
     assert_eq!(from_log.stdout, from_scenario.stdout);
 }
+
+#[test]
+fn validate_refuses_what_run_would_refuse_on_memory() {
+    let s = common::scenario("large_team.toml");
+    let s = s.to_str().unwrap();
+    let huge = ["--set", "planner.ahead_length=20000"];
+    let run = common::coop_run(&[&["run", s][..], &huge, &["--max-memory", "8G"]].concat());
+    assert_eq!(run.status.code(), Some(2));
+    let v = common::coop_run(&[&["validate", s][..], &huge, &["--max-memory", "8G"]].concat());
+    assert_eq!(v.status.code(), Some(2), "{v:?}");
+    assert!(
+        String::from_utf8_lossy(&v.stderr).contains("in memory"),
+        "{v:?}"
+    );
+    // Without a limit it is a valid scenario.
+    let v = common::coop_run(&[&["validate", s][..], &huge, &["--max-memory", "none"]].concat());
+    assert!(v.status.success(), "{v:?}");
+}

@@ -43,7 +43,7 @@ enum Command {
     /// Print a Foxglove layout for a scenario's logs, given the scenario or
     /// one of its logs (import it with Layouts > Import from file): its
     /// variants side by side, their maps and their metric plots.
-    Layout(run::ValidateArgs),
+    Layout(run::LayoutArgs),
     /// Print the scenario format's JSON Schema (for editors: put
     /// `#:schema PATH` on a scenario's first line) or, with --markdown,
     /// its reference (docs/scenarios.md).

@@ -54,6 +54,19 @@ pub struct RunArgs {
 pub struct ValidateArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
+    /// Refuse a scenario whose run is estimated to need more memory than
+    /// this (e.g. 8G, or `none`); the default is the memory the machine has
+    /// available, as for `coop run`.
+    #[arg(long, value_name = "SIZE", value_parser = crate::parse_memory)]
+    pub max_memory: Option<u64>,
+}
+
+/// `coop layout`.
+#[derive(Args)]
+pub struct LayoutArgs {
+    /// The scenario TOML file, or a log written by `coop run -o`.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
 }
 
 /// Reads and validates a scenario, naming the file in every problem.
@@ -207,6 +220,10 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
 
 pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
     let s = load(&args.scenario)?;
+    // A run of it, as `coop run` would start it without flags, must fit.
+    if let Some(limit) = crate::memory_limit(args.max_memory) {
+        coop_core::check_run_memory(&s, s.steps(), false, 0, limit).map_err(run_failure)?;
+    }
     output::emit(&format!(
         "{}: ok ({} scenario `{}`, {} variants: {}, {} steps)\n",
         args.scenario.scenario.display(),

@@ -30,7 +30,7 @@ pub mod search;
 pub mod swarm;
 
 pub use run::{
-    check_seed, human_bytes, memory_estimate, run, sweep, sweep_each, Control, ProgressFn,
-    RunError, RunOptions, SweepOptions, SweepRow, MAX_SEED,
+    check_run_memory, check_seed, human_bytes, memory_estimate, run, sweep, sweep_each, Control,
+    ProgressFn, RunError, RunOptions, SweepOptions, SweepRow, MAX_SEED,
 };
 pub use scenario::{Scenario, ScenarioError};

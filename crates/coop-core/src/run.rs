@@ -442,6 +442,22 @@ pub(crate) fn check_env_memory(
     check_memory(&parts, limit, steps, copies, log)
 }
 
+/// Refuses, as [`run`] would before it starts, a run of `steps` steps on
+/// `threads` threads (0: one per core) whose [`memory_estimate`] is above
+/// `limit` (what `coop validate` checks).
+pub fn check_run_memory(
+    scenario: &Scenario,
+    steps: u64,
+    log: bool,
+    threads: usize,
+    limit: u64,
+) -> Result<(), RunError> {
+    let variants = scenario.variant_names().len();
+    let at_once = variants.min(workers(threads));
+    let parts = memory_parts(scenario, steps, log, at_once);
+    check_memory(&parts, limit, steps, variants, log)
+}
+
 /// Runs every variant of `scenario`.
 pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
     let seed = check_seed(opts.seed.unwrap_or_else(|| scenario.seed()))?;
@@ -451,9 +467,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions<'_>) -> Result<RunResult, RunE
     }
     let names = scenario.variant_names();
     if let Some(limit) = opts.max_memory {
-        let at_once = names.len().min(workers(opts.threads));
-        let parts = memory_parts(scenario, steps, opts.log, at_once);
-        check_memory(&parts, limit, steps, names.len(), opts.log)?;
+        check_run_memory(scenario, steps, opts.log, opts.threads, limit)?;
     }
     let ctl = Control {
         log: opts.log,

@@ -883,3 +883,22 @@ fn validate_refuses_what_run_would_refuse_on_memory() {
     let v = common::coop_run(&[&["validate", s][..], &huge, &["--max-memory", "none"]].concat());
     assert!(v.status.success(), "{v:?}");
 }
+
+#[test]
+fn an_address_space_limit_is_a_memory_limit() {
+    // Under `ulimit -v 4194304` this run (about 3 GB estimated) aborted on
+    // a failed allocation (exit 134): now it is refused up front.
+    let s = common::scenario("large_team.toml");
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 4194304 && exec \"$0\" run \"$1\" --steps 20 --set planner.ahead_length=200 --json")
+        .arg(env!("CARGO_BIN_EXE_coop"))
+        .arg(&s)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("in memory"),
+        "{out:?}"
+    );
+}

@@ -61,9 +61,10 @@ enum Command {
     Man,
 }
 
-/// The memory this process may still use, in bytes: the kernel's
-/// `MemAvailable`, or the cgroup's limit less its usage where that is
-/// lower (a container). `None` where neither can be read (not Linux).
+/// The memory this process may still use, in bytes: the lowest of the
+/// kernel's `MemAvailable`, the cgroup's limit less its usage (a
+/// container), and what an address-space limit leaves ([`address_space`]).
+/// `None` where none can be read (not Linux).
 pub fn available_memory() -> Option<u64> {
     let meminfo = std::fs::read_to_string("/proc/meminfo").ok();
     let available = meminfo.as_deref().and_then(|m| {
@@ -80,11 +81,42 @@ pub fn available_memory() -> Option<u64> {
         (Some(max), Some(cur)) => Some(max.saturating_sub(cur)),
         _ => None,
     };
-    match (available, cgroup) {
-        (Some(a), Some(c)) => Some(a.min(c)),
-        (a, c) => a.or(c),
-    }
+    [available, cgroup, address_space()]
+        .into_iter()
+        .flatten()
+        .min()
 }
+
+/// What an address-space limit (`ulimit -v`, RLIMIT_AS) leaves for a run's
+/// estimate: the limit less what the process has mapped already, over
+/// [`ADDRESS_SPACE_PER_BYTE`]. `None` without such a limit.
+fn address_space() -> Option<u64> {
+    let limits = std::fs::read_to_string("/proc/self/limits").ok()?;
+    let soft = limits
+        .lines()
+        .find_map(|l| l.strip_prefix("Max address space"))?
+        .split_whitespace()
+        .next()?
+        .parse::<u64>()
+        .ok()?;
+    let mapped = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmSize:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        })
+        .map_or(0, |kb| kb * 1024);
+    Some(soft.saturating_sub(mapped) / ADDRESS_SPACE_PER_BYTE)
+}
+
+/// Address space a run maps for each byte of its memory estimate, at most:
+/// allocations reserved but not yet touched, thread stacks and allocator
+/// arenas count against `ulimit -v` but not against resident memory. The
+/// peak mapped size measured against the estimate ran from 0.9 (large_team)
+/// to 3.6 (large_team with `planner.ahead_length = 200`, whose ledger
+/// windows are mapped whole and touched in part): docs/performance.md.
+const ADDRESS_SPACE_PER_BYTE: u64 = 4;
 
 /// Parses a memory size: `8G`, `512M`, `1.5GB`, `300000000`; `none` (no
 /// limit) is `u64::MAX`.

@@ -902,3 +902,93 @@ fn an_address_space_limit_is_a_memory_limit() {
         "{out:?}"
     );
 }
+
+#[test]
+fn an_interrupted_sweep_says_what_it_wrote() {
+    use std::io::{BufRead, Read};
+    let s = common::scenario("high_uncertainty_2.toml");
+    let mut child = common::coop()
+        .args([
+            "sweep",
+            s.to_str().unwrap(),
+            "--seeds",
+            "0..100000",
+            "--steps",
+            "30",
+            "--threads",
+            "1",
+            "--csv",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    // The header and a first block of rows, then Ctrl-C.
+    let mut lines = 0;
+    let mut line = String::new();
+    while lines < 5 && stdout.read_line(&mut line).unwrap() > 0 {
+        lines += 1;
+    }
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let mut rest = String::new();
+    stdout.read_to_string(&mut rest).unwrap();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert_eq!(child.wait().unwrap().code(), Some(130), "{err}");
+    assert!(!err.contains("no output was written"), "{err}");
+    let rows = rest.lines().count() + lines - 1;
+    assert!(
+        err.contains(&format!("interrupted after {rows} rows")),
+        "{rows} rows: {err}"
+    );
+}
+
+#[test]
+fn the_sweep_table_leaves_out_metrics_that_cannot_apply() {
+    let s = common::scenario("high_uncertainty_2.toml");
+    let o = common::coop_run(&[
+        "sweep",
+        s.to_str().unwrap(),
+        "--seeds",
+        "0..2",
+        "--steps",
+        "10",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let table = String::from_utf8_lossy(&o.stdout);
+    let header = table.lines().nth(1).unwrap();
+    for idle in [
+        "targets_detected",
+        "targets_engaged",
+        "fuel_left_min",
+        "vehicles_lost",
+    ] {
+        assert!(!header.contains(idle), "{idle} in {header}");
+    }
+    assert!(header.contains("uncertainty_pct"), "{header}");
+    // They stay in the rows, where a script reads them by name.
+    let o = common::coop_run(&[
+        "sweep",
+        s.to_str().unwrap(),
+        "--seeds",
+        "0..2",
+        "--steps",
+        "10",
+        "--csv",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .next()
+        .unwrap()
+        .contains("targets_detected"));
+}

@@ -78,12 +78,16 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
 const MAX_GRID_POINTS: usize = 100_000;
 
 /// Splits `v1,v2,...` at the commas outside brackets, braces and quotes,
-/// so that `[1, 2],[3, 4]` is two TOML arrays.
+/// so that `[1, 2],[3, 4]` is two TOML arrays; in a `"..."` string a
+/// backslash escapes the next character (`"a\",b"` is one value).
 fn split_values(s: &str) -> Vec<&str> {
     let (mut depth, mut quote, mut start) = (0i32, None, 0);
+    let mut escaped = false;
     let mut out = Vec::new();
     for (i, c) in s.char_indices() {
         match (quote, c) {
+            (Some('"'), _) if escaped => escaped = false,
+            (Some('"'), '\\') => escaped = true,
             (Some(q), c) if c == q => quote = None,
             (Some(_), _) => {}
             (None, '"' | '\'') => quote = Some(c),
@@ -225,6 +229,9 @@ struct Out<W: Write> {
     w: W,
     gone: bool,
     error: Option<std::io::Error>,
+    /// Bytes and rows handed to `w` so far.
+    bytes: u64,
+    rows: u64,
 }
 
 impl<W: Write> Out<W> {
@@ -233,7 +240,10 @@ impl<W: Write> Out<W> {
             return false;
         }
         match self.w.write_all(text.as_bytes()) {
-            Ok(()) => true,
+            Ok(()) => {
+                self.bytes += text.len() as u64;
+                true
+            }
             Err(e) if e.kind() == ErrorKind::BrokenPipe => {
                 self.gone = true;
                 false
@@ -285,6 +295,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         w: BufWriter::new(std::io::stdout().lock()),
         gone: false,
         error: None,
+        bytes: 0,
+        rows: 0,
     };
     let sink = if args.csv {
         Sink::Csv
@@ -315,7 +327,6 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     let mut keys: Option<Vec<String>> = None;
     let mut waiting: Vec<SweepRow> = Vec::new();
     let mut stats: Vec<Vec<Vec<Stats>>> = vec![vec![Vec::new(); variants.len()]; points.len()];
-    let mut rows_out = 0u64;
     let bar_ref = bar.as_ref();
     let mut done_before = 0u64;
     for (pi, (point, sc)) in points.iter().zip(&scenarios).enumerate() {
@@ -357,6 +368,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
                         }
                     }
                     line.push('\n');
+                    out.rows += 1;
                     out.put(&line)
                 }
                 Sink::Json => {
@@ -369,8 +381,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
                     for (k, v) in &r.metrics {
                         o.insert(k.clone(), v.clone());
                     }
-                    let sep = if rows_out == 0 { "" } else { "," };
-                    rows_out += 1;
+                    let sep = if out.rows == 0 { "" } else { "," };
+                    out.rows += 1;
                     out.put(&format!("{sep}{}", Value::Object(o)))
                 }
             }
@@ -412,7 +424,24 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
             if let Some(b) = &bar {
                 b.finish();
             }
-            return Err(run_failure(e));
+            let mut f = run_failure(e);
+            if f.code == 130 && out.bytes > 0 {
+                // What went out stays out: say how much, and that it is
+                // incomplete (JSON without its closing brackets).
+                let _ = out.w.flush();
+                f.message = format!(
+                    "interrupted after {} rows ({} bytes) were written to stdout; \
+                     the sweep's output is incomplete{}",
+                    out.rows,
+                    out.bytes,
+                    if sink == Sink::Json {
+                        " (not closed JSON)"
+                    } else {
+                        ""
+                    }
+                );
+            }
+            return Err(f);
         }
         done_before += steps_each[pi] * variants.len() as u64 * seeds.len() as u64;
         if out.gone || out.error.is_some() {
@@ -436,16 +465,26 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
                 seeds.len(),
                 args.seeds
             );
+            // As in `coop run`'s table, metrics that cannot apply to the
+            // scenario (targets, engagement, fuel without them) are left out,
+            // unless some grid point makes them apply.
+            let idle = |k: &str| {
+                scenarios.iter().all(|s| match s {
+                    Scenario::Search(o) => coop_core::search::targets::idle_metrics(o).contains(&k),
+                    Scenario::Swarm(_) => false,
+                })
+            };
+            let shown: Vec<usize> = (0..keys.len()).filter(|&ki| !idle(&keys[ki])).collect();
             let mut table = vec![std::iter::once("variant".to_owned())
                 .chain(grid_keys.iter().map(|k| (*k).to_owned()))
-                .chain(keys.iter().cloned())
+                .chain(shown.iter().map(|&ki| keys[ki].clone()))
                 .collect::<Vec<_>>()];
             for (pi, point) in points.iter().enumerate() {
                 for (vi, v) in variants.iter().enumerate() {
                     let mut row = vec![v.clone()];
                     row.extend(point.iter().map(|(_, value)| value.clone()));
                     let st = &stats[pi][vi];
-                    for ki in 0..keys.len() {
+                    for &ki in &shown {
                         row.push(st.get(ki).map_or_else(|| "-".into(), Stats::cell));
                     }
                     table.push(row);
@@ -467,6 +506,11 @@ mod tests {
         assert_eq!(split_values("10, 20,30"), ["10", "20", "30"]);
         assert_eq!(split_values("[1, 2],[3, 4]"), ["[1, 2]", "[3, 4]"]);
         assert_eq!(split_values("\"a,b\",c"), ["\"a,b\"", "c"]);
+        // An escaped quote does not end the string; a literal string has no
+        // escapes.
+        assert_eq!(split_values(r#""a\",b",c"#), [r#""a\",b""#, "c"]);
+        assert_eq!(split_values(r#""a\\",b"#), [r#""a\\""#, "b"]);
+        assert_eq!(split_values(r#"'a\',b"#), [r#"'a\'"#, "b"]);
     }
 
     #[test]

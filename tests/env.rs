@@ -386,7 +386,7 @@ fn the_metric_values_are_coop_runs_metrics() {
     let Scenario::Search(o) = &sc else { panic!() };
     let variant = o.variants.keys().next().unwrap().clone();
     let mut sim = SearchSim::new(o, &variant, 2);
-    let mut values = vec![0.0; 13];
+    let mut values = vec![0.0; sim.final_metrics().len()];
     for _ in 0..150 {
         let want = sim.final_metrics();
         assert_eq!(want.len(), values.len());

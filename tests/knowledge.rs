@@ -308,4 +308,10 @@ fn bytes_sent_counts_each_broadcast_in_the_wire_format() {
         s.step();
     }
     assert_eq!(s.bytes_sent(), 50 * message_bytes(1, 0) + 4 * s.visits());
+    // The metric is that total, like messages_sent; the rate has its own name.
+    let m = s.final_metrics();
+    assert_eq!(m["bytes_sent"].as_u64(), Some(s.bytes_sent()));
+    assert_eq!(m["messages_sent"].as_u64(), Some(s.message_counts().0));
+    let rate = m["bytes_per_vehicle_step"].as_f64().unwrap();
+    assert_eq!(rate, s.bytes_sent() as f64 / (5.0 * 50.0));
 }

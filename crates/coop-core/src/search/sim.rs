@@ -941,7 +941,7 @@ impl<M: LearningMap> SearchSim<M> {
 
     /// Every metric of [`SearchSim::final_metrics`], in its order: those of
     /// [`SearchSim::metrics`] (the first [`METRICS`]), then the channel's.
-    fn metric_list(&self) -> [(&'static str, Metric); METRICS + 3] {
+    fn metric_list(&self) -> [(&'static str, Metric); METRICS + 4] {
         let (sent, dropped) = self.message_counts();
         let vehicle_steps = (self.vehicles.len() as f64 * self.step as f64).max(1.0);
         [
@@ -963,8 +963,9 @@ impl<M: LearningMap> SearchSim<M> {
             ("vehicles_lost", Metric::Count(self.vehicles_lost())),
             ("messages_sent", Metric::Count(sent)),
             ("messages_dropped", Metric::Count(dropped)),
+            ("bytes_sent", Metric::Count(self.bytes_sent())),
             (
-                "bytes_sent",
+                "bytes_per_vehicle_step",
                 Metric::Value(self.bytes_sent() as f64 / vehicle_steps),
             ),
         ]
@@ -1114,8 +1115,8 @@ impl<M: LearningMap> SearchSim<M> {
     }
 
     /// The metrics `coop run` reports at the end: [`SearchSim::metrics`]
-    /// and the channel's `messages_sent`, `messages_dropped` and
-    /// `bytes_sent` (bytes per vehicle-step).
+    /// and the channel's `messages_sent`, `messages_dropped`, `bytes_sent`
+    /// (in all, like the message counts) and `bytes_per_vehicle_step`.
     pub fn final_metrics(&self) -> IndexMap<String, Value> {
         self.metric_list()
             .iter()
@@ -1137,8 +1138,8 @@ impl<M: LearningMap> SearchSim<M> {
         self.visits
     }
 
-    /// Bytes the vehicles have transmitted so far (`bytes_sent` is this per
-    /// vehicle-step).
+    /// Bytes the vehicles have transmitted so far (`bytes_sent`;
+    /// `bytes_per_vehicle_step` is this per vehicle-step).
     pub fn bytes_sent(&self) -> u64 {
         self.knowledge.bytes_sent()
     }

@@ -426,3 +426,37 @@ fn start_layouts_are_checked_key_by_key() {
     let e = Scenario::load(&base, &[]).expect_err("no starts");
     assert_eq!(e.problems[0].path, "vehicles.start");
 }
+
+#[test]
+fn every_problem_of_a_file_is_reported_in_one_run() {
+    // Two typos and a wrong type: all three, each with its key and line (only
+    // the first was named).
+    let dir = common::tempdir();
+    let f = dir.path().join("three.toml");
+    let text = std::fs::read_to_string(common::scenario("low_uncertainty.toml"))
+        .unwrap()
+        .replacen("lookahead = 3", "lookahed = 3", 1)
+        .replacen("swath = ", "swat = ", 1)
+        .replacen("turn_limit_deg = 15.0", "turn_limit_deg = \"wide\"", 1);
+    std::fs::write(&f, &text).unwrap();
+    let o = common::coop_run(&["validate", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 3, "{err}");
+    for (key, needle) in [
+        ("vehicles.turn_limit_deg", "turn_limit_deg = \"wide\""),
+        ("vehicles.swat", "swat = "),
+        ("planner.lookahed", "lookahed = 3"),
+    ] {
+        let line = text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.contains(&format!("line {line}: {key}"))),
+            "{key} at line {line}: {err}"
+        );
+    }
+    assert!(err.contains("expected a number"), "{err}");
+    assert!(!err.contains("f64"), "{err}");
+}

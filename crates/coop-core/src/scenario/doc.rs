@@ -129,6 +129,109 @@ fn table_item(value: toml_edit::Value) -> Item {
     }
 }
 
+/// serde's message with Rust's type names said in words: `expected f64`
+/// is `expected a number`, `expected u32` an integer of at least 0.
+fn plain_types(message: &str) -> String {
+    let mut m = message.to_owned();
+    for (rust, words) in [
+        ("f64", "a number"),
+        ("f32", "a number"),
+        ("usize", "an integer >= 0"),
+        ("u64", "an integer >= 0"),
+        ("u32", "an integer >= 0"),
+        ("u16", "an integer >= 0"),
+        ("u8", "an integer >= 0"),
+        ("i64", "an integer"),
+        ("i32", "an integer"),
+    ] {
+        let from = format!("expected {rust}");
+        let to = format!("expected {words}");
+        for end in ["", ",", " ", ";"] {
+            let f = format!("{from}{end}");
+            if end.is_empty() {
+                if m.ends_with(&f) {
+                    m.truncate(m.len() - f.len());
+                    m.push_str(&to);
+                }
+            } else {
+                m = m.replace(&f, &format!("{to}{end}"));
+            }
+        }
+    }
+    m
+}
+
+/// The most problems one load reports.
+pub const MAX_PROBLEMS: usize = 20;
+
+/// The key a serde error at `path` is about: serde names the struct for
+/// unknown and missing fields, so the field is added to the path.
+fn named_key(message: &str, path: &str) -> String {
+    let mut path = path.to_owned();
+    for marker in ["unknown field `", "missing field `"] {
+        if let Some(rest) = message.strip_prefix(marker) {
+            if let Some(field) = rest.split('`').next() {
+                let named = path == field || path.ends_with(&format!(".{field}"));
+                path = if named {
+                    path
+                } else if path.is_empty() {
+                    field.to_owned()
+                } else {
+                    format!("{path}.{field}")
+                };
+            }
+        }
+    }
+    path
+}
+
+/// `text` without the key at `path` (`a.b[2].c`), or `None` where there is
+/// no such key.
+fn without_key(text: &str, path: &str) -> Option<String> {
+    enum At<'a> {
+        Item(&'a mut Item),
+        Table(&'a mut toml_edit::Table),
+        Value(&'a mut toml_edit::Value),
+    }
+    let mut doc: DocumentMut = text.parse().ok()?;
+    let segs = split_path(path);
+    let (last, parents) = segs.split_last()?;
+    let mut at = At::Item(doc.as_item_mut());
+    for seg in parents {
+        at = match (at, seg) {
+            (At::Item(Item::Value(v)), seg) => match (v, seg) {
+                (toml_edit::Value::Array(a), Seg::Index(n)) => At::Value(a.get_mut(*n)?),
+                (toml_edit::Value::InlineTable(t), Seg::Key(k)) => At::Value(t.get_mut(k)?),
+                _ => return None,
+            },
+            (At::Item(Item::ArrayOfTables(a)), Seg::Index(n)) => At::Table(a.get_mut(*n)?),
+            (At::Item(i), Seg::Key(k)) => At::Item(i.as_table_like_mut()?.get_mut(k)?),
+            (At::Table(t), Seg::Key(k)) => At::Item(t.get_mut(k)?),
+            (At::Value(toml_edit::Value::Array(a)), Seg::Index(n)) => At::Value(a.get_mut(*n)?),
+            (At::Value(toml_edit::Value::InlineTable(t)), Seg::Key(k)) => At::Value(t.get_mut(k)?),
+            _ => return None,
+        };
+    }
+    let gone = match (at, last) {
+        (At::Item(Item::Value(toml_edit::Value::Array(a))), Seg::Index(n))
+        | (At::Value(toml_edit::Value::Array(a)), Seg::Index(n))
+            if *n < a.len() =>
+        {
+            a.remove(*n);
+            true
+        }
+        (At::Item(Item::ArrayOfTables(a)), Seg::Index(n)) if *n < a.len() => {
+            a.remove(*n);
+            true
+        }
+        (At::Item(i), Seg::Key(k)) => i.as_table_like_mut()?.remove(k).is_some(),
+        (At::Table(t), Seg::Key(k)) => t.remove(k).is_some(),
+        (At::Value(toml_edit::Value::InlineTable(t)), Seg::Key(k)) => t.remove(k).is_some(),
+        _ => false,
+    };
+    gone.then(|| doc.to_string())
+}
+
 fn out_of_range(named: &str, n: usize, len: usize) -> String {
     format!("`{named}` has {len} entries: there is no index {n}")
 }
@@ -365,36 +468,64 @@ impl Source {
             .map(String::as_str)
     }
 
-    /// Deserialises the merged text into `T`, naming the failing key.
+    /// Deserialises the merged text into `T`, naming every failing key:
+    /// serde stops at the first, so each key it fails on is taken out of
+    /// the text and the rest read again, up to [`MAX_PROBLEMS`] problems
+    /// (a wrong value taken out can leave its key missing: that consequence
+    /// is not reported).
     pub fn deserialize<T: DeserializeOwned>(&self) -> Result<T, ScenarioError> {
-        let de = toml::Deserializer::parse(&self.merged).map_err(|e| self.toml_error(&e, ""))?;
+        let mut text = std::borrow::Cow::Borrowed(self.merged.as_str());
+        let mut problems: Vec<Problem> = Vec::new();
+        let mut removed: Vec<String> = Vec::new();
+        loop {
+            let (e, key) = match Self::deserialize_text::<T>(&text) {
+                Ok(v) if problems.is_empty() => return Ok(v),
+                Ok(_) => break,
+                Err(e) => e,
+            };
+            let missing = e.message().trim().starts_with("missing field");
+            // A key taken out that was required: take out what holds it too,
+            // unreported, and read on.
+            let key = if missing && removed.contains(&key) {
+                match key.rfind(['.', '[']) {
+                    Some(i) => key[..i].to_owned(),
+                    None => break,
+                }
+            } else {
+                if !problems.is_empty() && (key.is_empty() || missing || removed.contains(&key)) {
+                    break;
+                }
+                problems.extend(self.toml_error(&e, &key).problems);
+                if key.is_empty() || missing || problems.len() >= MAX_PROBLEMS {
+                    break;
+                }
+                key
+            };
+            let Some(next) = without_key(&text, &key) else {
+                break;
+            };
+            removed.push(key);
+            text = std::borrow::Cow::Owned(next);
+        }
+        Err(ScenarioError { problems })
+    }
+
+    /// Deserialises `text`, or the error and the key path it names.
+    fn deserialize_text<T: DeserializeOwned>(text: &str) -> Result<T, (toml::de::Error, String)> {
+        let de = toml::Deserializer::parse(text).map_err(|e| (e, String::new()))?;
         serde_path_to_error::deserialize(de).map_err(|e| {
             let mut path = e.path().to_string();
             if path == "." {
                 path.clear();
             }
-            self.toml_error(e.inner(), &path)
+            let path = named_key(e.inner().message().trim(), &path);
+            (e.into_inner(), path)
         })
     }
 
     fn toml_error(&self, e: &toml::de::Error, path: &str) -> ScenarioError {
-        let message = e.message().trim().to_owned();
-        let mut path = path.to_owned();
-        // serde names the struct for unknown and missing fields; name the key.
-        for marker in ["unknown field `", "missing field `"] {
-            if let Some(rest) = message.strip_prefix(marker) {
-                if let Some(field) = rest.split('`').next() {
-                    let named = path == field || path.ends_with(&format!(".{field}"));
-                    path = if named {
-                        path
-                    } else if path.is_empty() {
-                        field.to_owned()
-                    } else {
-                        format!("{path}.{field}")
-                    };
-                }
-            }
-        }
+        let message = plain_types(e.message().trim());
+        let mut path = named_key(&message, path);
         let message = match super::error::did_you_mean(&message, &path) {
             Some(hint) => format!("{message}; did you mean `{hint}`?"),
             None => message,
@@ -542,6 +673,32 @@ mod tests {
     fn set(text: &str, key: &str, value: &str) -> Result<String, ScenarioError> {
         let o = vec![(key.to_owned(), value.to_owned())];
         Source::new(text, &o).map(|s| s.merged)
+    }
+
+    #[test]
+    fn every_bad_key_is_named_in_one_load_in_words() {
+        let text = "[vehicles]\nsped = 1.0\nspeed = \"x\"\n\n[vehicle]\nspeed = 2\n";
+        let e = Source::new(text, &[])
+            .unwrap()
+            .deserialize::<Outer>()
+            .unwrap_err();
+        let paths: Vec<&str> = e.problems.iter().map(|p| p.path.as_str()).collect();
+        assert_eq!(paths, ["vehicles.sped", "vehicles.speed", "vehicle"], "{e}");
+        let lines: Vec<Option<usize>> = e.problems.iter().map(|p| p.line).collect();
+        assert_eq!(lines, [Some(2), Some(3), Some(5)]);
+        assert!(e.problems[1].message.ends_with("expected a number"), "{e}");
+        // A wrong value taken out leaves its key missing: not reported.
+        let e = Source::new("[vehicles]\nspeed = \"x\"\n", &[])
+            .unwrap()
+            .deserialize::<Outer>()
+            .unwrap_err();
+        assert_eq!(e.problems.len(), 1, "{e}");
+        // A key missing from the start is reported.
+        let e = Source::new("[vehicles]\n", &[])
+            .unwrap()
+            .deserialize::<Outer>()
+            .unwrap_err();
+        assert_eq!(e.problems[0].path, "vehicles.speed", "{e}");
     }
 
     #[test]

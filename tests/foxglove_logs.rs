@@ -91,11 +91,56 @@ fn every_shipped_scenario_runs_and_its_log_is_foxglove_ready() {
         }
         frames_are_per_variant(&log, s);
         layout_fits(&log, s);
+        metrics_are_declared(&log, s);
         // The stored summary is what --json prints.
         let j = run(&["--json"]);
         let printed: serde_json::Value = serde_json::from_slice(&j.stdout).unwrap();
         assert_eq!(log.summary().unwrap(), printed, "{}", s.display());
     }
+}
+
+/// Every field of every `/VARIANT/metrics` message is declared in the log's
+/// `coop.Metrics` schema, with the type it has (the schema declared only
+/// `step`, so Foxglove's plot panel could offer nothing else).
+fn metrics_are_declared(log: &LogContents, s: &std::path::Path) {
+    let (_, schema) = &log.schemas["coop.Metrics"];
+    let schema: Value = serde_json::from_slice(schema).unwrap();
+    let props = schema["properties"].as_object().unwrap();
+    let fits = |ty: &Value, v: &Value| {
+        let types: Vec<&str> = match ty {
+            Value::String(t) => vec![t.as_str()],
+            Value::Array(ts) => ts.iter().map(|t| t.as_str().unwrap()).collect(),
+            _ => panic!("a type is a name or a list"),
+        };
+        types.iter().any(|t| match *t {
+            "integer" => v.is_u64() || v.is_i64(),
+            "number" => v.is_number(),
+            "null" => v.is_null(),
+            "array" => v.is_array(),
+            _ => false,
+        })
+    };
+    let mut seen = 0;
+    for m in &log.messages {
+        if !log.channels[m.channel].topic.ends_with("/metrics") {
+            continue;
+        }
+        let msg: Value = serde_json::from_slice(&m.data).unwrap();
+        for (k, v) in msg.as_object().unwrap() {
+            let p = props
+                .get(k)
+                .unwrap_or_else(|| panic!("{}: metric {k} is not in coop.Metrics", s.display()));
+            assert!(p["description"].is_string(), "{k}");
+            assert!(
+                fits(&p["type"], v),
+                "{}: {k} = {v} is not {}",
+                s.display(),
+                p["type"]
+            );
+        }
+        seen += 1;
+    }
+    assert!(seen > 0, "{}: no metrics", s.display());
 }
 
 /// The frame ids of a scene's entities, or a grid's.

@@ -254,9 +254,100 @@ fn unit_to_u8(v: f64) -> u8 {
     (b + MAGIC).to_bits() as u8
 }
 
-/// The JSON Schema of `/VARIANT/metrics` messages (schema name `coop.Metrics`).
-pub fn metrics_schema() -> &'static str {
-    r#"{"title":"coop.Metrics","description":"Per-step metrics of one coop variant","type":"object","properties":{"step":{"type":"integer","minimum":0}},"required":["step"],"additionalProperties":{"type":["number","integer","null","array"]}}"#
+/// The JSON Schema of `/VARIANT/metrics` messages (schema name
+/// `coop.Metrics`) in a log of a `kind` scenario: every field with its type
+/// and meaning, so that Foxglove's plot panel can offer them
+/// (`search/frames.rs` and `swarm/frames.rs` write them).
+pub fn metrics_schema(kind: &str) -> String {
+    use serde_json::json;
+    let count = json!({"type": "integer", "minimum": 0});
+    let number = json!({"type": "number"});
+    let maybe = json!({"type": ["number", "null"]});
+    let fields: Vec<(&str, serde_json::Value, &str)> = if kind == "swarm" {
+        vec![
+            (
+                "distances",
+                json!({"type": "array", "items": {"type": "number"}}),
+                "each member's distance to its place",
+            ),
+            (
+                "V",
+                number.clone(),
+                "V(t), the Lyapunov function of Theorem 1",
+            ),
+            ("max_error", number.clone(), "the largest |e^i|"),
+            (
+                "formation_error",
+                number,
+                "the formation's error (with a formation)",
+            ),
+        ]
+    } else {
+        vec![
+            (
+                "uncertainty_pct",
+                number.clone(),
+                "the team's uncertainty, % of the region",
+            ),
+            (
+                "target_gain_pct",
+                maybe.clone(),
+                "target-prior mass swept, % (null without a prior)",
+            ),
+            (
+                "overlap_pct",
+                number,
+                "visits on ground another vehicle sensed first, %",
+            ),
+            (
+                "targets_detected",
+                count.clone(),
+                "real targets reported (with targets)",
+            ),
+            (
+                "false_alarms",
+                count.clone(),
+                "reports with no target (with targets)",
+            ),
+            (
+                "targets_engaged",
+                count.clone(),
+                "targets engaged at least once (with targets)",
+            ),
+            (
+                "duplicate_engagements",
+                count.clone(),
+                "engagements of a target already engaged (with targets)",
+            ),
+            (
+                "vehicles_lost",
+                count.clone(),
+                "vehicles lost so far (with targets)",
+            ),
+            (
+                "fuel_left_min",
+                maybe,
+                "the least fuel left (null without [engage])",
+            ),
+        ]
+    };
+    let mut props = serde_json::Map::new();
+    let mut step = count;
+    step["description"] = json!("the simulation step");
+    props.insert("step".into(), step);
+    for (name, mut ty, what) in fields {
+        ty["description"] = json!(what);
+        props.insert(name.into(), ty);
+    }
+    json!({
+        "title": "coop.Metrics",
+        "description": format!("Per-step metrics of one coop {kind} variant"),
+        "type": "object",
+        "properties": props,
+        "required": ["step"],
+        "additionalProperties": {"type": ["number", "integer", "null", "array"]},
+    })
+    .to_string()
 }
 
 #[cfg(test)]

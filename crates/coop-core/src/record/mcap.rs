@@ -51,11 +51,12 @@ pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<(), LogErr
         .profile("");
     let mut out = options.create(w)?;
     let mut schema_ids = BTreeMap::new();
+    let metrics = foxglove::metrics_schema(&result.kind);
     for (name, text) in [
         ("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA),
         ("foxglove.Grid", GRID_SCHEMA),
         ("foxglove.FrameTransforms", FRAME_TRANSFORMS_SCHEMA),
-        ("coop.Metrics", foxglove::metrics_schema()),
+        ("coop.Metrics", metrics.as_str()),
     ] {
         schema_ids.insert(name, out.add_schema(name, "jsonschema", text.as_bytes())?);
     }

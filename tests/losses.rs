@@ -84,7 +84,7 @@ fn bad_losses_name_the_key() {
     for (k, v, key) in [
         (
             "losses.at",
-            "[{ vehicle = 1, step = 2001 }]",
+            "[{ vehicle = 1, step = 100000001 }]",
             "losses.at[0].step",
         ),
         (
@@ -107,11 +107,22 @@ fn bad_losses_name_the_key() {
             e.problems[0].message
         );
     }
+    // A loss after the last step is allowed, and does not happen: a short
+    // run of a scenario with losses is still that scenario.
+    let s = Scenario::load(
+        &text,
+        &[("losses.at".into(), "[{ vehicle = 1, step = 2001 }]".into())],
+    )
+    .expect("a loss after the run is no error");
+    let r = coop_core::run(&s, &coop_core::RunOptions::default()).unwrap();
+    for v in &r.variants {
+        assert_eq!(v.final_metrics["vehicles_lost"], 0, "{}", v.name);
+    }
     let dir = common::tempdir();
     let f = dir.path().join("l.toml");
     std::fs::write(
         &f,
-        format!("{text}\n[losses]\nat = [{{ vehicle = 0, step = 5000 }}]\n"),
+        format!("{text}\n[losses]\nat = [{{ vehicle = 0, step = 0 }}]\n"),
     )
     .unwrap();
     common::assert_refused(&["validate", f.to_str().unwrap()], "losses.at[0].step");

@@ -23,13 +23,18 @@ pub fn read_scenario(path: &Path) -> Result<String, String> {
         .map_err(cannot)?;
     if bytes.len() > MAX_SCENARIO_BYTES {
         return Err(format!(
-            "scenario {} is larger than {} MiB: a scenario is a TOML file of options, \
-             not data (list long inputs such as starts compactly or generate them)",
+            "cannot read scenario {}: it is larger than {} MiB (a scenario is a TOML file \
+             of options, not data)",
             path.display(),
             MAX_SCENARIO_BYTES >> 20
         ));
     }
-    String::from_utf8(bytes).map_err(|_| format!("scenario {} is not UTF-8 text", path.display()))
+    String::from_utf8(bytes).map_err(|_| {
+        format!(
+            "cannot read scenario {}: it is not UTF-8 text",
+            path.display()
+        )
+    })
 }
 
 /// Whether the file at `path` starts with MCAP's magic bytes.

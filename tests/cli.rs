@@ -638,6 +638,26 @@ fn completions_and_the_man_page_come_from_the_cli_itself() {
     let man = String::from_utf8(o.stdout).unwrap();
     assert!(man.contains(".TH coop 1"), "{man}");
     assert!(man.contains("sweep"), "{man}");
+    // The pages the top page refers to, coop-run(1) and the others, exist
+    // and document their options.
+    for (sub, options) in [
+        (
+            "run",
+            &["\\-\\-set", "\\-\\-seed", "\\-\\-max\\-memory"][..],
+        ),
+        ("sweep", &["\\-\\-seeds", "\\-\\-grid", "\\-\\-csv"]),
+        ("validate", &["\\-\\-set"]),
+        ("inspect", &["\\-\\-scenario"]),
+    ] {
+        let o = common::coop_run(&["man", sub]);
+        assert!(o.status.success(), "{o:?}");
+        let page = String::from_utf8(o.stdout).unwrap();
+        assert!(page.contains(&format!(".TH coop-{sub} 1")), "{page}");
+        for opt in options {
+            assert!(page.contains(opt), "coop man {sub}: {opt} missing:\n{page}");
+        }
+    }
+    common::assert_refused(&["man", "rn"], "no such subcommand");
     // --threads says what 0 means, once.
     let o = common::coop_run(&["run", "--help"]);
     let help = String::from_utf8(o.stdout).unwrap();

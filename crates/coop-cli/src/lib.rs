@@ -57,8 +57,12 @@ enum Command {
         /// The shell.
         shell: clap_complete::Shell,
     },
-    /// Print the manual page (roff: `coop man > coop.1 && man ./coop.1`).
-    Man,
+    /// Print the manual page (roff: `coop man > coop.1 && man ./coop.1`),
+    /// or a subcommand's with its options (`coop man run > coop-run.1`).
+    Man {
+        /// The subcommand whose page to print (run, validate, sweep, ...).
+        command: Option<String>,
+    },
 }
 
 /// The memory this process may still use, in bytes: the lowest of the
@@ -263,9 +267,35 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             clap_complete::generate(shell, &mut Cli::command(), "coop", &mut out);
             output::emit(&String::from_utf8_lossy(&out))
         }
-        Command::Man => {
+        Command::Man { command } => {
+            let mut cli = Cli::command();
+            cli.build();
+            let page = match command {
+                None => cli,
+                Some(name) => {
+                    let names: Vec<String> = cli
+                        .get_subcommands()
+                        .map(|c| c.get_name().to_owned())
+                        .filter(|n| n != "help")
+                        .collect();
+                    let Some(sub) = cli.find_subcommand(&name) else {
+                        return Err(Failure::input(format!(
+                            "coop man {name}: no such subcommand; one of {}",
+                            names.join(", ")
+                        )));
+                    };
+                    // Named as the top page refers to it: coop-run(1). clap
+                    // takes a command's name as a `&'static str` (without its
+                    // `string` feature); this runs once, before exiting.
+                    let page_name: &'static str =
+                        Box::leak(format!("coop-{}", sub.get_name()).into_boxed_str());
+                    sub.clone()
+                        .name(page_name)
+                        .version(env!("CARGO_PKG_VERSION"))
+                }
+            };
             let mut out = Vec::new();
-            clap_mangen::Man::new(Cli::command())
+            clap_mangen::Man::new(page)
                 .render(&mut out)
                 .map_err(|e| Failure::runtime(format!("cannot render the manual: {e}")))?;
             output::emit(&String::from_utf8_lossy(&out))

@@ -1012,3 +1012,27 @@ fn the_sweep_table_leaves_out_metrics_that_cannot_apply() {
         .unwrap()
         .contains("targets_detected"));
 }
+
+#[test]
+fn an_override_that_adds_a_variant_says_so() {
+    let s = common::scenario("high_uncertainty_2.toml");
+    let s = s.to_str().unwrap();
+    let o = common::coop_run(&[
+        "validate",
+        s,
+        "--set",
+        "variants.cooprative.strategy=\"random\"",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`cooprative` is a new variant"), "{err}");
+    assert!(err.contains("did you mean `cooperative`?"), "{err}");
+    // Changing a variant of the file's adds none, and says nothing.
+    let o = common::coop_run(&[
+        "validate",
+        s,
+        "--set",
+        "variants.cooperative.strategy=\"random\"",
+    ]);
+    assert!(o.status.success() && o.stderr.is_empty(), "{o:?}");
+}

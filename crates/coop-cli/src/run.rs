@@ -1,6 +1,7 @@
 //! `coop run` and `coop validate`.
 
 use std::io::BufWriter;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -71,7 +72,37 @@ pub struct LayoutArgs {
 
 /// Reads and validates a scenario, naming the file in every problem.
 pub fn load(args: &ScenarioArgs) -> Result<Scenario, Failure> {
-    load_with(args, &[])
+    let s = load_with(args, &[])?;
+    warn_new_variants(args, &s);
+    Ok(s)
+}
+
+/// Says on stderr which variants the `--set` overrides added to the file's,
+/// with the nearest existing name: `--set variants.cooprative.strategy=...`
+/// is more likely a typo than a fourth variant.
+pub fn warn_new_variants(args: &ScenarioArgs, loaded: &Scenario) {
+    let Ok(text) = crate::input::read_scenario(&args.scenario) else {
+        return;
+    };
+    let Ok(file) = Scenario::load(&text, &[]) else {
+        return;
+    };
+    let shipped = file.variant_names();
+    let mut err = std::io::stderr().lock();
+    for name in loaded.variant_names() {
+        if shipped.contains(&name) {
+            continue;
+        }
+        let hint = coop_core::scenario::error::closest(&name, shipped.iter().map(String::as_str))
+            .map(|c| format!("; did you mean `{c}`?"))
+            .unwrap_or_default();
+        let _ = writeln!(
+            err,
+            "warning: `{name}` is a new variant, added by an override to {}'s {}{hint}",
+            args.scenario.display(),
+            shipped.join(", ")
+        );
+    }
 }
 
 /// [`load`], or, when the file is a coop log, the scenario stored in it

@@ -278,6 +278,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         .map(|p| load_with(&args.scenario, p))
         .collect::<Result<Vec<Scenario>, Failure>>()?;
     let scenario = &scenarios[0];
+    crate::run::warn_new_variants(&args.scenario, scenario);
     let seeds = parse_seeds(&args.seeds).map_err(Failure::input)?;
     if args.steps == Some(0) {
         return Err(Failure::input("--steps must be >= 1 (got 0)"));

@@ -1036,3 +1036,29 @@ fn an_override_that_adds_a_variant_says_so() {
     ]);
     assert!(o.status.success() && o.stderr.is_empty(), "{o:?}");
 }
+
+#[test]
+fn a_written_log_is_confirmed_with_its_size_and_messages() {
+    let dir = common::tempdir();
+    let log = dir.path().join("run.mcap");
+    let s = common::scenario("low_uncertainty.toml");
+    let o = common::coop_run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--steps",
+        "5",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let bytes = std::fs::read(&log).unwrap();
+    let contents = coop_core::record::mcap::read_log(&bytes, false).unwrap();
+    let messages: u64 = contents.channels.iter().map(|c| c.count).sum();
+    let err = String::from_utf8_lossy(&o.stderr);
+    let want = format!(
+        "wrote {} ({}, {messages} messages)",
+        log.display(),
+        coop_core::human_bytes(bytes.len() as u64)
+    );
+    assert_eq!(err.trim(), want);
+}

@@ -236,6 +236,15 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         write_atomically(out, &cancel, |w| {
             coop_core::record::mcap::write_log(w, &result).map_err(|e| e.to_string())
         })?;
+        // The frames message, then every variant's.
+        let messages = 1 + result.variants.iter().map(|v| v.log.len()).sum::<usize>();
+        let size = std::fs::metadata(out).map_or(0, |m| m.len());
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "wrote {} ({}, {messages} messages)",
+            out.display(),
+            coop_core::human_bytes(size)
+        );
     }
     let text = if args.json {
         format!("{}\n", result.summary())

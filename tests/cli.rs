@@ -1062,3 +1062,35 @@ fn a_written_log_is_confirmed_with_its_size_and_messages() {
     );
     assert_eq!(err.trim(), want);
 }
+
+#[test]
+fn the_memory_estimate_counts_targets_and_what_every_variant_keeps() {
+    // 100 000 targets for 5000 steps passed 9 GB in 8 s, estimated at 36 MB.
+    let s = common::scenario("search_engage.toml");
+    common::assert_refused(
+        &[
+            "run",
+            s.to_str().unwrap(),
+            "--steps",
+            "5000",
+            "--set",
+            "targets.draw={ count = 100000 }",
+            "--max-memory",
+            "1G",
+        ],
+        "in memory",
+    );
+    // 10 003 variants of 200 steps peaked at 3.65 GB (7.2 GB with the log),
+    // estimated at 1.7 GB: every variant's final map and log are held to the
+    // end.
+    let text = std::fs::read_to_string(common::scenario("low_uncertainty.toml")).unwrap();
+    let mut many = text[..text.find("[variants.").unwrap()].to_owned();
+    for i in 0..10_000 {
+        many.push_str(&format!("[variants.v{i}]\nstrategy = \"random\"\n"));
+    }
+    let many = coop_core::Scenario::load(&many, &[]).unwrap();
+    let plain = coop_core::memory_estimate(&many, 200, false, 2);
+    let logged = coop_core::memory_estimate(&many, 200, true, 2);
+    assert!(plain > 3_300_000_000, "{plain}");
+    assert!(logged > 7_200_000_000, "{logged}");
+}

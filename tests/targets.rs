@@ -330,3 +330,73 @@ fn the_run_table_leaves_out_metrics_the_scenario_cannot_change_and_json_keeps_th
         assert!(header.contains(k), "{header}");
     }
 }
+
+#[test]
+fn a_log_of_many_static_targets_updates_only_what_changed_and_reads_back_whole() {
+    use coop_core::record::decode::read_arrays;
+    use coop_core::record::mcap::write_log;
+    for motion in [
+        "{ kind = \"static\" }",
+        "{ kind = \"random_walk\", sigma = 0.5 }",
+    ] {
+        let s = common::load_with(
+            "search_engage.toml",
+            &[
+                ("targets.draw", "{ count = 400, priority = [1, 3] }"),
+                ("targets.motion", motion),
+            ],
+        );
+        let steps = 120;
+        let r = coop_core::run(
+            &s,
+            &RunOptions {
+                steps: Some(steps),
+                log: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        write_log(&mut bytes, &r).unwrap();
+        let (_, decoded) = read_arrays(bytes.get_ref(), None).unwrap();
+        for v in &r.variants {
+            let d = &decoded[&v.name];
+            let back: std::collections::BTreeMap<_, _> = d
+                .target_arrays(coop_core::record::foxglove::LOG_START_NS, 1_000_000_000)
+                .into_iter()
+                .collect();
+            for key in [
+                "target_tracks",
+                "target_priority",
+                "target_detected_step",
+                "engagements",
+            ] {
+                assert_eq!(back[key].shape, v.arrays[key].shape, "{} {key}", v.name);
+                assert_eq!(
+                    back[key].data, v.arrays[key].data,
+                    "{} {key} ({motion})",
+                    v.name
+                );
+            }
+            // Static targets: the first scene draws all 400, later ones only
+            // the few that changed; moving ones are drawn every step.
+            let targets: Vec<&coop_core::record::LogMessage> = v
+                .log
+                .iter()
+                .filter(|m| m.topic == coop_core::record::Topic::Targets)
+                .collect();
+            let first = targets[0].data.len();
+            let rest: usize = targets[1..].iter().map(|m| m.data.len()).sum();
+            if motion.contains("static") {
+                assert!(targets.len() > 1, "{}: something changed", v.name);
+                assert!(
+                    rest < first,
+                    "{}: {rest} bytes of updates against {first}",
+                    v.name
+                );
+            } else {
+                assert_eq!(targets.len() as u64, steps + 1);
+            }
+        }
+    }
+}

@@ -283,6 +283,7 @@ fn parts_of(
     // The per-step part comes first (a sweep scales it by its block of
     // seeds), then what each variant set up at once holds.
     let mut parts = vec![(String::new(), 0.0)];
+    let mut end_of_variant = 0.0;
     let per_variant_step = match scenario {
         Scenario::Search(o) => {
             let n = f64::from(o.vehicles.count);
@@ -391,9 +392,33 @@ fn parts_of(
                 ),
                 (8192.0 + 85.0 * near) * n * at_once,
             ));
-            let mut b = 100.0 + 150.0 * n;
+            // Per step: the metric series, poses and summary (measured 1.7
+            // kB a step for 5 vehicles, with the growth slack of their
+            // buffers), each target's position twice (as run, and in the
+            // `target_tracks` array); with the log its messages (3.6 kB a
+            // vehicle-step of scenes, 1.4 B a cell a map, 850 B a target
+            // each step it is drawn: every step if they move, else once),
+            // and 15 % for the slack of the log's buffers.
+            let count = o.targets.as_ref().map_or(0.0, |t| {
+                t.list.len() as f64 + t.draw.as_ref().map_or(0.0, |d| f64::from(d.count))
+            });
+            let moving = o
+                .targets
+                .as_ref()
+                .is_some_and(|t| t.motion != Default::default());
+            let maps = if o.targets.is_some() { 2.0 } else { 1.0 };
+            let mut b = 200.0 + 300.0 * n + 32.0 * count;
+            // Held by every variant's result to the end: its final map (and
+            // with targets each vehicle's target map), and with the log the
+            // first scene of every target.
+            end_of_variant = 8.0 * cells * if o.targets.is_some() { n + 1.0 } else { 1.0 };
             if log {
-                b += 300.0 + 3600.0 * n + 1.4 * cells / o.record.map_every.max(1) as f64;
+                let scenes = 300.0
+                    + 3600.0 * n
+                    + maps * 1.4 * cells / o.record.map_every.max(1) as f64
+                    + if moving { 850.0 * count } else { 0.0 };
+                b += 1.15 * scenes;
+                end_of_variant += 1.15 * 850.0 * count;
             }
             b
         }
@@ -415,6 +440,29 @@ fn parts_of(
         ),
         per_variant_step * steps * variants,
     );
+    if end_of_variant > 0.0 {
+        let Scenario::Search(o) = scenario else {
+            unreachable!("only search variants hold maps to the end")
+        };
+        let r = &o.region;
+        parts.insert(
+            1,
+            (
+                format!(
+                    "`region` of {} x {} cells: each of the {variants} variants' final maps, \
+                 held to the end{}",
+                    (r.width / r.cell_size).round(),
+                    (r.height / r.cell_size).round(),
+                    if log {
+                        ", and its log's first scene of the targets"
+                    } else {
+                        ""
+                    }
+                ),
+                end_of_variant * variants,
+            ),
+        );
+    }
     parts
 }
 
@@ -643,7 +691,12 @@ mod tests {
         let big = search(2, 8000.0, "");
         let one = memory_estimate(&big, 10, false, 1);
         assert!(one > 2_000_000_000 && one > 1000 * small, "{one}");
-        assert!(memory_estimate(&big, 10, false, 2) > one * 19 / 10);
+        // A second variant set up at once adds its maps (33 B a cell); the
+        // three final maps (8 B a cell each) are held either way.
+        let cells = 8000.0 * 8000.0;
+        let two = memory_estimate(&big, 10, false, 2);
+        assert!((two - one) as f64 > 32.0 * cells, "{one} {two}");
+        assert!((one as f64) > (33.0 + 24.0) * cells, "{one}");
         assert_eq!(
             memory_estimate(&big, 10, false, 8),
             memory_estimate(&big, 10, false, 3)

@@ -261,14 +261,23 @@ impl Decoded {
     /// move or change), `target_priority`, `target_detected_step` and
     /// `engagements`, as a run gives them; empty without `/targets`.
     pub fn target_arrays(&self, start_ns: u64, dt_ns: u64) -> Vec<(&'static str, Array)> {
-        let Some(last) = self.targets.last() else {
+        if self.targets.is_empty() {
             return Vec::new();
-        };
-        let count = last.targets.iter().map(|t| t.0 + 1).max().unwrap_or(0);
+        }
+        // A scene updates the entities it names; the others stay as the
+        // scenes before drew them (the first scene, and each while targets
+        // move, names every target).
+        let count = self
+            .targets
+            .iter()
+            .flat_map(|s| s.targets.iter().map(|t| t.0 + 1))
+            .max()
+            .unwrap_or(0);
         let k = self.agents.len().max(1);
         let mut tracks = vec![f64::NAN; count * k * 2];
+        let mut state: Vec<Option<[f64; 4]>> = vec![None; count];
+        let mut engaged: BTreeMap<usize, [f64; 4]> = BTreeMap::new();
         let mut scenes = self.targets.iter().peekable();
-        let mut now: Option<&TargetScene> = None;
         for step in 0..k {
             while let Some(s) = scenes.peek() {
                 let at = s
@@ -279,22 +288,40 @@ impl Decoded {
                 if at as usize > step {
                     break;
                 }
-                now = scenes.next();
+                for (j, t) in &s.targets {
+                    state[*j] = Some(*t);
+                }
+                for (i, e) in &s.engagements {
+                    engaged.insert(*i, *e);
+                }
+                scenes.next();
             }
-            for (j, t) in now.map_or(&[][..], |s| &s.targets[..]) {
-                let at = (j * k + step) * 2;
-                tracks[at] = t[0];
-                tracks[at + 1] = t[1];
+            for (j, t) in state.iter().enumerate() {
+                if let Some(t) = t {
+                    let at = (j * k + step) * 2;
+                    tracks[at] = t[0];
+                    tracks[at + 1] = t[1];
+                }
+            }
+        }
+        // Scenes after the last step (none in coop's logs) still count.
+        for s in scenes {
+            for (j, t) in &s.targets {
+                state[*j] = Some(*t);
+            }
+            for (i, e) in &s.engagements {
+                engaged.insert(*i, *e);
             }
         }
         let mut priority = vec![f64::NAN; count];
         let mut detected = vec![-1.0; count];
-        for (j, t) in &last.targets {
-            priority[*j] = t[2];
-            detected[*j] = t[3];
+        for (j, t) in state.iter().enumerate() {
+            if let Some(t) = t {
+                priority[j] = t[2];
+                detected[j] = t[3];
+            }
         }
-        let mut engagements: Vec<(usize, [f64; 4])> = last.engagements.clone();
-        engagements.sort_by_key(|e| e.0);
+        let engagements: Vec<(usize, [f64; 4])> = engaged.into_iter().collect();
         vec![
             (
                 "target_tracks",

@@ -201,12 +201,15 @@ fn priority_color(p: f64, top: f64) -> serde_json::Value {
 
 /// The foxglove.SceneUpdate of the real targets at time `t` (each a sphere
 /// coloured by priority, with its priority, whether it has been reported,
-/// and who engaged it) and of the engagements so far (a ring where each
-/// happened), when the scenario has targets.
+/// and who engaged it) and of the engagements (a ring where each
+/// happened), when the scenario has targets: all of them, or with `only =
+/// (targets, from)` those targets and the engagements from index `from` on
+/// (an update of the scene, whose other entities stay).
 pub fn targets<M: LearningMap>(
     sim: &SearchSim<M>,
     t: u64,
     trails: &Trails,
+    only: Option<(&[usize], usize)>,
     log: &mut Vec<LogMessage>,
 ) {
     let Some(w) = sim.targets() else { return };
@@ -223,7 +226,16 @@ pub fn targets<M: LearningMap>(
         }
     }
     let mut entities = Vec::new();
-    for (j, x) in w.truth().targets.iter().enumerate() {
+    let all: Vec<usize>;
+    let (which, from) = match only {
+        Some((js, from)) => (js, from),
+        None => {
+            all = (0..w.truth().targets.len()).collect();
+            (&all[..], 0)
+        }
+    };
+    for &j in which {
+        let x = &w.truth().targets[j];
         let reported = w.detected_at()[j];
         let by: Vec<String> = engaged_by[j]
             .iter()
@@ -260,7 +272,7 @@ pub fn targets<M: LearningMap>(
         );
     }
     let g = sim.geometry();
-    for (i, e) in w.engagements().iter().enumerate() {
+    for (i, e) in w.engagements().iter().enumerate().skip(from) {
         let c = g.center(e.cell as usize);
         let ring: Vec<serde_json::Value> = (0..=16)
             .map(|s| {

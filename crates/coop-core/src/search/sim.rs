@@ -1483,7 +1483,9 @@ pub struct Recorder {
     poses: Vec<[f64; 3]>,
     log: Vec<crate::record::LogMessage>,
     trails: frames::Trails,
-    last_state: Option<(u64, usize)>,
+    /// What the last `/targets` scene showed: each target's report step,
+    /// and how many engagements; `None` before the first.
+    logged_targets: Option<(Vec<Option<u64>>, usize)>,
 }
 
 impl Recorder {
@@ -1522,7 +1524,7 @@ impl Recorder {
             poses: Vec::new(),
             log: Vec::new(),
             trails: frames::Trails::new(n, variant),
-            last_state: None,
+            logged_targets: None,
         }
     }
 
@@ -1557,14 +1559,41 @@ impl Recorder {
                 frames::search_map(sim, t, trails, log);
                 frames::target_map(sim, t, trails, log);
             }
-            // The targets when they move or something about them changed
-            // (entities stay in the scene until replaced).
+            // The targets: all of them first and whenever they move; else
+            // only those whose report or engagements changed, and the new
+            // engagements (entities stay in the scene until replaced), so
+            // that a log of many static targets costs what changes.
             if let Some(w) = sim.targets() {
-                let state = (w.detected(), w.engagements().len());
-                if k == 0 || w.truth().moves() || Some(state) != self.last_state {
-                    frames::targets(sim, t, trails, log);
+                let changed = match &self.logged_targets {
+                    Some((_, _)) if w.truth().moves() => None,
+                    Some((reported, engagements)) => {
+                        let mut js: Vec<usize> = w
+                            .detected_at()
+                            .iter()
+                            .zip(reported)
+                            .enumerate()
+                            .filter(|(_, (a, b))| a != b)
+                            .map(|(j, _)| j)
+                            .collect();
+                        js.extend(
+                            w.engagements()[*engagements..]
+                                .iter()
+                                .filter_map(|e| e.target),
+                        );
+                        js.sort_unstable();
+                        js.dedup();
+                        Some((js, *engagements))
+                    }
+                    None => None,
+                };
+                let quiet = changed
+                    .as_ref()
+                    .is_some_and(|(js, from)| js.is_empty() && *from == w.engagements().len());
+                if !quiet {
+                    let only = changed.as_ref().map(|(js, from)| (&js[..], *from));
+                    frames::targets(sim, t, trails, only, log);
                 }
-                self.last_state = Some(state);
+                self.logged_targets = Some((w.detected_at().to_vec(), w.engagements().len()));
             }
         }
     }

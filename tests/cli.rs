@@ -859,7 +859,7 @@ fn endless_or_huge_inputs_are_refused_after_a_bounded_read() {
     let mut text = std::fs::read_to_string(common::scenario("low_uncertainty.toml")).unwrap();
     text.push_str(&"#".repeat(coop_cli::input::MAX_SCENARIO_BYTES + 1 - text.len()));
     std::fs::write(&big, &text).unwrap();
-    common::assert_refused(&["validate", big.to_str().unwrap()], "larger than 4 MiB");
+    common::assert_refused(&["validate", big.to_str().unwrap()], "larger than 1 MiB");
     text.pop();
     std::fs::write(&big, &text).unwrap();
     let o = common::coop_run(&["validate", big.to_str().unwrap()]);

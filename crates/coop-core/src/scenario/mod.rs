@@ -29,10 +29,11 @@ pub enum Scenario {
 /// The kinds a scenario may name.
 pub const KINDS: [&str; 2] = ["search", "swarm"];
 
-/// The largest scenario text read, in bytes (4 MiB; the shipped ones are
-/// under 5 kB): a scenario holds options, and a limit keeps reading and
-/// checking one within a second and tens of megabytes (docs/scenarios.md).
-pub const MAX_SCENARIO_BYTES: usize = 4 << 20;
+/// The largest scenario text read, in bytes (1 MiB; the shipped ones are
+/// under 5 kB, and 10 000 listed starts take 250 kB): a scenario holds
+/// options, and checking one costs about 0.3 s and 120 MB a MiB (measured
+/// with 32 000 blackouts), so the limit keeps `validate` within that.
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
 
 /// Parses a `--set KEY=VALUE` argument into its key path and raw value.
 pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {

@@ -869,17 +869,8 @@ fn endless_or_huge_inputs_are_refused_after_a_bounded_read() {
 #[test]
 fn layout_reads_a_log_as_well_as_its_scenario() {
     let dir = common::tempdir();
-    let log = dir.path().join("run.mcap");
     let s = common::scenario("low_uncertainty.toml");
-    let o = common::coop_run(&[
-        "run",
-        s.to_str().unwrap(),
-        "--steps",
-        "3",
-        "-o",
-        log.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{o:?}");
+    let log = logged_run(dir.path(), &s, "3");
     let from_log = common::coop_run(&["layout", log.to_str().unwrap()]);
     assert!(from_log.status.success(), "{from_log:?}");
     let from_scenario = common::coop_run(&["layout", s.to_str().unwrap()]);

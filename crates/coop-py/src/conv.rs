@@ -56,7 +56,24 @@ pub fn metrics_to_py<'py, 'a>(
     Ok(d)
 }
 
-fn toml_value(v: &Bound<'_, PyAny>) -> Result<toml_edit::Value, String> {
+/// The deepest an override value may nest (lists and dicts in lists and
+/// dicts). The same bound as the deepest key path an override may name
+/// (coop-core's `MAX_KEY_DEPTH`): the deepest values of the format
+/// (`vehicles.priors`, tables of polygons of vertices) nest six deep.
+/// It keeps a self-referential or pathologically deep list from
+/// overflowing the stack.
+pub const MAX_VALUE_DEPTH: usize = 16;
+
+fn toml_value(v: &Bound<'_, PyAny>, depth: usize) -> Result<toml_edit::Value, String> {
+    let nested = |x: &Bound<'_, PyAny>| {
+        if depth >= MAX_VALUE_DEPTH {
+            return Err(format!(
+                "the value nests lists or dicts more than {MAX_VALUE_DEPTH} deep \
+                 (or contains itself)"
+            ));
+        }
+        toml_value(x, depth + 1)
+    };
     if let Ok(b) = v.cast::<PyBool>() {
         return Ok(b.is_true().into());
     }
@@ -78,14 +95,14 @@ fn toml_value(v: &Bound<'_, PyAny>) -> Result<toml_edit::Value, String> {
             let k: String = k
                 .extract()
                 .map_err(|_| format!("table keys must be strings (got {k})"))?;
-            t.insert(&k, toml_value(&x)?);
+            t.insert(&k, nested(&x)?);
         }
         return Ok(toml_edit::Value::InlineTable(t));
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let mut a = toml_edit::Array::new();
         for x in v.try_iter().map_err(|e| e.to_string())? {
-            a.push(toml_value(&x.map_err(|e| e.to_string())?)?);
+            a.push(nested(&x.map_err(|e| e.to_string())?)?);
         }
         return Ok(toml_edit::Value::Array(a));
     }
@@ -95,7 +112,7 @@ fn toml_value(v: &Bound<'_, PyAny>) -> Result<toml_edit::Value, String> {
     // numpy scalars and arrays, and anything else that says what it is.
     if let Ok(list) = v.call_method0("tolist") {
         if !list.is(v) {
-            return toml_value(&list);
+            return nested(&list);
         }
     }
     if let Ok(b) = v.extract::<bool>() {
@@ -118,7 +135,7 @@ fn toml_value(v: &Bound<'_, PyAny>) -> Result<toml_edit::Value, String> {
 /// A Python override value as the TOML text `--set KEY=VALUE` would take:
 /// `3`, `true`, `2.5`, `"random"`, `[0.2, 0.3, 0.5]`, `{ x = 1 }`.
 pub fn py_to_toml(v: &Bound<'_, PyAny>) -> Result<String, String> {
-    let mut value = toml_value(v)?;
+    let mut value = toml_value(v, 0)?;
     value.decor_mut().clear();
     Ok(value.to_string())
 }

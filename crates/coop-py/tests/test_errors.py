@@ -197,3 +197,58 @@ def test_runs_that_cannot_fit_are_refused_before_they_start():
     with pytest.raises(coop.RunError, match="would hold about"):
         coop.run(sc, steps=100_000_000, max_memory=4 * 10**9)
     assert coop.run(sc, steps=5, max_memory=4 * 10**9).steps == 5
+
+
+def _deep_list(n):
+    v = 1.0
+    for _ in range(n):
+        v = [v]
+    return v
+
+
+def _deep_dict(n):
+    v = 1.0
+    for _ in range(n):
+        v = {"a": v}
+    return v
+
+
+def _self_list():
+    x = []
+    x.append(x)
+    return x
+
+
+def _self_dict():
+    d = {}
+    d["a"] = d
+    return d
+
+
+@pytest.mark.parametrize("make", [_self_list, _self_dict, lambda: _deep_list(20_000), lambda: _deep_dict(20_000)])
+@pytest.mark.parametrize("entry", ["load", "with_overrides", "sweep"])
+def test_a_value_nested_too_deep_is_refused_naming_its_key(make, entry):
+    # These used to overflow the stack: the conversion to TOML recursed
+    # without a bound, and the interpreter died of SIGSEGV.
+    path = scenario_path("low_uncertainty")
+    overrides = {"vehicles.start": make()}
+    with pytest.raises(ValueError) as e:
+        if entry == "load":
+            coop.load(path, overrides)
+        elif entry == "with_overrides":
+            coop.load(path).with_overrides(overrides)
+        else:
+            coop.sweep(path, [0], overrides=overrides, steps=1)
+    assert isinstance(e.value, coop.ScenarioError)
+    assert "vehicles.start" in str(e.value)
+    assert "more than 16 deep" in str(e.value)
+    assert e.value.problems[0].path == "vehicles.start"
+
+
+def test_values_nested_as_deep_as_allowed_still_convert():
+    # 16 levels convert (the engine then judges the value).
+    with pytest.raises(coop.ScenarioError) as e:
+        coop.load(scenario_path("low_uncertainty"), {"vehicles.start": _deep_list(16)})
+    assert "deep" not in str(e.value)
+    with pytest.raises(coop.ScenarioError, match="more than 16 deep"):
+        coop.load(scenario_path("low_uncertainty"), {"vehicles.start": _deep_list(17)})

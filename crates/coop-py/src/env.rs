@@ -4,10 +4,10 @@
 //! PettingZoo and Gymnasium interfaces on it.
 
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::{Mutex, PoisonError};
 
 use coop_core::search::env::{
-    Batch, EnvConfig, EnvError, Infeasible, Out, Reward, VecEnv, OTHER_FEATURES,
+    Batch, EnvConfig, EnvError, Infeasible, Layout, Out, Reward, VecEnv, OTHER_FEATURES,
 };
 use coop_core::search::options::Strategy;
 use coop_core::Scenario;
@@ -38,9 +38,8 @@ struct Arrays<'py> {
 }
 
 impl<'py> Arrays<'py> {
-    fn new(py: Python<'py>, env: &VecEnv) -> Self {
-        let l = env.layout();
-        let (e, n, m, t, p, k) = (env.len(), l.n, l.m, l.t, l.patch, l.k);
+    fn new(py: Python<'py>, e: usize, l: &Layout) -> Self {
+        let (n, m, t, p, k) = (l.n, l.m, l.t, l.patch, l.k);
         // Zeroed rather than uninitialised: every element is written, but
         // zeroing costs little next to a step and rules out stale memory.
         Self {
@@ -61,8 +60,14 @@ impl<'py> Arrays<'py> {
         }
     }
 
-    /// Runs `f` on views of the arrays with the GIL released.
-    fn fill<R: Send>(&self, py: Python<'_>, f: impl for<'a> FnOnce(Out<'a>) -> R + Send) -> R {
+    /// Runs `f` on the batch and views of the arrays with the GIL released
+    /// (see [`PyVecEnv::with_env`] for the lock).
+    fn fill<R: Send>(
+        &self,
+        py: Python<'_>,
+        env: &Mutex<VecEnv>,
+        f: impl for<'a> FnOnce(&mut VecEnv, Out<'a>) -> R + Send,
+    ) -> R {
         // SAFETY: the arrays were just created here, are contiguous and are
         // not yet visible to any Python code, so nothing else reads or
         // writes them while `f` runs.
@@ -83,7 +88,7 @@ impl<'py> Arrays<'py> {
                 step: self.step.as_slice_mut().expect("contiguous"),
                 seed: self.seed.as_slice_mut().expect("contiguous"),
             };
-            py.detach(move || f(out))
+            py.detach(move || f(&mut env.lock().unwrap_or_else(PoisonError::into_inner), out))
         }
     }
 
@@ -139,7 +144,12 @@ fn strategy(name: &str, agent: &str) -> PyResult<Strategy> {
 /// `coop.env.VectorEnv`, which wraps it).
 #[pyclass(name = "_VectorEnv", module = "coop._coop")]
 pub struct PyVecEnv {
+    /// Locked only with the GIL released (see [`PyVecEnv::with_env`]).
     inner: Mutex<VecEnv>,
+    /// The batch's fixed shapes and names, read without the lock.
+    layout: Layout,
+    /// (width, height, cell size) of the region.
+    region: (f64, f64, f64),
     #[pyo3(get)]
     variant: String,
     #[pyo3(get)]
@@ -250,8 +260,13 @@ impl PyVecEnv {
                 VecEnv::new(&scenario, &variant, config, &batch)
             })
             .map_err(|e| env_error(py, e))?;
+        let layout = inner.layout().clone();
+        let g = inner.env(0).sim().geometry();
+        let region = (g.width(), g.height(), g.cell);
         Ok(Self {
             inner: Mutex::new(inner),
+            layout,
+            region,
             variant,
             num_envs,
             steps,
@@ -263,16 +278,14 @@ impl PyVecEnv {
     /// (N, m, T, P, K): vehicles, candidates, terms, patch side, others.
     #[getter]
     fn dims(&self) -> (usize, usize, usize, usize, usize) {
-        let v = self.lock();
-        let l = v.layout();
+        let l = &self.layout;
         (l.n, l.m, l.t, l.patch, l.k)
     }
 
     /// The terms' names (the last axis of `terms`).
     #[getter]
     fn term_names(&self) -> Vec<String> {
-        let v = self.lock();
-        v.layout()
+        self.layout
             .term_names
             .iter()
             .map(|s| (*s).to_owned())
@@ -282,15 +295,13 @@ impl PyVecEnv {
     /// The metrics' names (the columns of `metrics`).
     #[getter]
     fn metric_names(&self) -> Vec<String> {
-        self.lock().layout().metric_names.clone()
+        self.layout.metric_names.clone()
     }
 
     /// (width, height, cell size) of the region.
     #[getter]
     fn region(&self) -> (f64, f64, f64) {
-        let v = self.lock();
-        let g = v.env(0).sim().geometry();
-        (g.width(), g.height(), g.cell)
+        self.region
     }
 
     /// Resets every copy (copy i to `seed + i` when given); returns
@@ -301,11 +312,9 @@ impl PyVecEnv {
         py: Python<'py>,
         seed: Option<u64>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-        let mut v = self.lock();
-        let arrays = Arrays::new(py, &v);
-        let env: &mut VecEnv = &mut v;
+        let arrays = Arrays::new(py, self.num_envs, &self.layout);
         arrays
-            .fill(py, |out| env.reset(seed, out))
+            .fill(py, &self.inner, |env, out| env.reset(seed, out))
             .map_err(|e| env_error(py, e))?;
         arrays.into_dicts(py)
     }
@@ -323,51 +332,57 @@ impl PyVecEnv {
             .as_slice()
             .map_err(|_| PyValueError::new_err("actions must be a contiguous array"))?
             .to_vec();
-        let mut v = self.lock();
-        let arrays = Arrays::new(py, &v);
-        let env: &mut VecEnv = &mut v;
+        let arrays = Arrays::new(py, self.num_envs, &self.layout);
         arrays
-            .fill(py, |out| env.step(&a, out))
+            .fill(py, &self.inner, |env, out| env.step(&a, out))
             .map_err(|e| env_error(py, e))?;
         arrays.into_dicts(py)
     }
 
     /// Copy `i`'s team map (rows, cols): the certainty the metrics read.
     fn team_map<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
-        let v = self.lock();
         self.check_copy(i)?;
-        let sim = v.env(i).sim();
-        let g = sim.geometry();
-        let values = coop_core::map::SearchMap::values(sim.team_map()).to_vec();
+        let (values, rows, cols) = self.with_env(py, |v| {
+            let sim = v.env(i).sim();
+            let g = sim.geometry();
+            let values = coop_core::map::SearchMap::values(sim.team_map()).to_vec();
+            (values, g.rows, g.cols)
+        });
         Ok(PyArray1::from_vec(py, values)
-            .reshape([g.rows, g.cols])?
+            .reshape([rows, cols])?
             .into_any())
     }
 
     /// Copy `i`'s vehicles' poses p(k) (N, 3): x, y, heading (radians).
     fn poses<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
-        let v = self.lock();
         self.check_copy(i)?;
-        let sim = v.env(i).sim();
-        let n = sim.vehicles.len();
-        let data: Vec<f64> = sim
-            .vehicles
-            .iter()
-            .flat_map(|v| [v.pose.pos.x, v.pose.pos.y, v.pose.heading])
-            .collect();
+        let (data, n) = self.with_env(py, |v| {
+            let sim = v.env(i).sim();
+            let data: Vec<f64> = sim
+                .vehicles
+                .iter()
+                .flat_map(|v| [v.pose.pos.x, v.pose.pos.y, v.pose.heading])
+                .collect();
+            (data, sim.vehicles.len())
+        });
         Ok(PyArray1::from_vec(py, data).reshape([n, 3])?.into_any())
     }
 
     /// Writes the logs of the episodes in progress (when logging).
     fn flush(&self, py: Python<'_>) -> PyResult<()> {
-        let mut v = self.lock();
-        v.flush().map_err(|e| env_error(py, e))
+        self.with_env(py, VecEnv::flush)
+            .map_err(|e| env_error(py, e))
     }
 }
 
 impl PyVecEnv {
-    fn lock(&self) -> std::sync::MutexGuard<'_, VecEnv> {
-        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    /// Runs `f` on the batch with the GIL released. The lock is taken only
+    /// off the GIL, and the GIL is never taken while it is held, so a
+    /// second thread (a monitor reading `team_map` while a trainer steps)
+    /// waits for the first instead of holding the GIL the first needs back.
+    fn with_env<R: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut VecEnv) -> R + Send) -> R {
+        let inner = &self.inner;
+        py.detach(move || f(&mut inner.lock().unwrap_or_else(PoisonError::into_inner)))
     }
 
     fn check_copy(&self, i: usize) -> PyResult<()> {

@@ -14,6 +14,8 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
+import textwrap
 from pathlib import Path
 from typing import List
 
@@ -31,6 +33,30 @@ def scenario_path(name: str) -> str:
     """``scenarios/NAME.toml`` as a user at the repository root types it
     (tests run there), so that CLI and Python messages name the same path."""
     return f"scenarios/{name}.toml"
+
+
+# Far more than any child below needs (a few seconds); what a hang meets.
+CHILD_TIMEOUT = 240
+
+
+def run_child(code: str) -> str:
+    """Runs `code` in a fresh interpreter at the repository root and returns
+    its stdout; fails the test if it exits non-zero or is still running
+    after CHILD_TIMEOUT (then killed). For what, gone wrong, would hang
+    with the GIL held, beyond any `join(timeout)`: a deadlock, a policy
+    that cannot be interrupted."""
+    try:
+        p = subprocess.run(
+            [sys.executable, "-c", textwrap.dedent(code)],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=CHILD_TIMEOUT,
+        )
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"the child interpreter hung (killed after {CHILD_TIMEOUT} s)")
+    assert p.returncode == 0, p.stderr
+    return p.stdout
 
 
 def _cli() -> List[str]:

@@ -4,7 +4,8 @@
 
 use std::ops::Deref;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::thread::ThreadId;
 
 use coop_core::map::SearchMap;
 use coop_core::scenario::swarm::SwarmOptions;
@@ -14,7 +15,9 @@ use coop_core::swarm::metrics::Tracker;
 use coop_core::swarm::SwarmSim;
 use coop_core::{RunError, Scenario};
 use numpy::PyUntypedArray;
-use pyo3::exceptions::{PyIndexError, PyKeyboardInterrupt, PyTypeError, PyValueError};
+use pyo3::exceptions::{
+    PyIndexError, PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError,
+};
 use pyo3::gc::PyVisit;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -97,6 +100,84 @@ fn interrupted(py: Python<'_>, e: PyErr) -> PyErr {
     e
 }
 
+/// Which thread is inside the policy's `decide`, if one is: the
+/// simulation must not move until it answers.
+#[derive(Default)]
+struct DecidingState {
+    thread: Option<ThreadId>,
+    /// `decide` called `step` or `reset` and was refused: the refusal is
+    /// the error to raise, not wrapped in a `coop.RunError`.
+    reentered: bool,
+}
+
+/// Shared so that the step that set it can clear it without borrowing the
+/// simulation (which another thread may hold by then).
+#[derive(Clone, Default)]
+struct Deciding(Arc<Mutex<DecidingState>>);
+
+impl Deciding {
+    fn state(&self) -> MutexGuard<'_, DecidingState> {
+        self.0.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// `Err` while a policy decides: re-entry from its own thread, or
+    /// another thread's call.
+    fn check(&self, what: &str) -> PyResult<()> {
+        let mut s = self.state();
+        match s.thread {
+            None => Ok(()),
+            Some(t) if t == std::thread::current().id() => {
+                s.reentered = true;
+                Err(PyRuntimeError::new_err(format!(
+                    "Simulation.{what} was called from inside its policy's decide(): decide \
+                     only answers the observation (return the actions; the simulation \
+                     steps them)"
+                )))
+            }
+            Some(_) => Err(busy()),
+        }
+    }
+
+    /// `Err` while a policy decides on another thread.
+    fn check_other_thread(&self) -> PyResult<()> {
+        match self.state().thread {
+            Some(t) if t != std::thread::current().id() => Err(busy()),
+            _ => Ok(()),
+        }
+    }
+
+    fn start(&self) {
+        *self.state() = DecidingState {
+            thread: Some(std::thread::current().id()),
+            reentered: false,
+        };
+    }
+
+    /// Ends a decision; whether `decide` tried to move the simulation.
+    fn finish(&self) -> bool {
+        std::mem::take(&mut *self.state()).reentered
+    }
+}
+
+/// A second caller while one steps: the GIL is released during a step, so
+/// another thread may call in; it is refused, not made to wait.
+fn busy() -> PyErr {
+    PyRuntimeError::new_err(
+        "this Simulation is busy: another thread is stepping or observing it (a Simulation \
+         takes one call at a time; give each thread its own)",
+    )
+}
+
+/// The simulation for reading, or [`busy`].
+fn borrow<'py>(slf: &Bound<'py, PySimulation>) -> PyResult<PyRef<'py, PySimulation>> {
+    slf.try_borrow().map_err(|_| busy())
+}
+
+/// The simulation for stepping, or [`busy`].
+fn borrow_mut<'py>(slf: &Bound<'py, PySimulation>) -> PyResult<PyRefMut<'py, PySimulation>> {
+    slf.try_borrow_mut().map_err(|_| busy())
+}
+
 /// A search simulation, locked for reading.
 struct SearchRef<'a>(MutexGuard<'a, Sim>);
 
@@ -153,9 +234,9 @@ pub struct PySimulation {
     steps: u64,
     /// `decide(observation) -> actions`, called on every step without actions.
     policy: Option<Py<PyAny>>,
-    /// Counts steps and resets, to catch a policy that moves the
-    /// simulation it is deciding for.
-    moves: u64,
+    /// Set while the policy decides, to refuse a `step` or `reset` from
+    /// inside `decide` (which would recurse) or from another thread.
+    deciding: Deciding,
 }
 
 impl PySimulation {
@@ -242,56 +323,57 @@ impl PySimulation {
 
     /// One step with `actions` (already converted) through the core's checks.
     fn fly(&mut self, py: Python<'_>, actions: &[i64], prefix: &str) -> PyResult<()> {
+        // Converting the actions ran Python code: a policy may have started
+        // deciding on another thread since the caller checked.
+        self.deciding.check_other_thread()?;
         let s = self.search_mut(py, "step(actions)")?;
         py.detach(|| s.step_with(actions))
-            .map_err(|e| PyValueError::new_err(format!("{prefix}{e}")))?;
-        self.moves += 1;
-        Ok(())
+            .map_err(|e| PyValueError::new_err(format!("{prefix}{e}")))
     }
 
     /// One step with explicit actions.
     fn step_actions(slf: &Bound<'_, Self>, actions: &Bound<'_, PyAny>) -> PyResult<()> {
         let py = slf.py();
         let (step, vehicles) = {
-            let me = slf.borrow();
+            let me = borrow(slf)?;
             me.check_remaining(py, 1)?;
             me.deciding(py, "step(actions)")?
         };
         let actions = actions_from_py(actions, &vehicles)
             .map_err(|b| PyValueError::new_err(b.at_step(step).to_string()))?;
-        slf.borrow_mut().fly(py, &actions, "")
+        borrow_mut(slf)?.fly(py, &actions, "")
     }
 
     /// One step decided by `policy`.
     fn step_policy(slf: &Bound<'_, Self>, policy: &Bound<'_, PyAny>) -> PyResult<()> {
         let py = slf.py();
         py.check_signals().map_err(|e| interrupted(py, e))?;
-        let (obs, moves, variant) = {
-            let mut me = slf.borrow_mut();
+        let (obs, variant, deciding) = {
+            let mut me = borrow_mut(slf)?;
+            // Between two of step(n)'s steps another thread may have started.
+            me.deciding.check_other_thread()?;
             me.check_remaining(py, 1)?;
-            let moves = me.moves;
             let variant = me.variant.clone();
+            let deciding = me.deciding.clone();
             let s = me.search_mut(py, "a policy")?;
-            (py.detach(|| s.observe()), moves, variant)
+            (py.detach(|| s.observe()), variant, deciding)
         };
         let prefix = format!("variant `{variant}`: ");
-        let actions = call_decide(py, policy, &obs).map_err(|(err, msg)| {
+        deciding.start();
+        let answer = call_decide(py, policy, &obs);
+        let reentered = deciding.finish();
+        let actions = answer.map_err(|(err, msg)| {
             let msg = format!("{prefix}step {}: {msg}", obs.step);
             match err {
                 Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(py) => interrupted(py, e),
+                // decide let the refusal of its step() through: that is the
+                // error, said once (not each level's repr of the one below).
+                Some(e) if reentered && e.is_instance_of::<PyRuntimeError>(py) => e,
                 Some(e) => policy_raised(py, msg, e),
                 None => PyValueError::new_err(msg),
             }
         })?;
-        let mut me = slf.borrow_mut();
-        if me.moves != moves {
-            return Err(coop_error(
-                py,
-                "the policy stepped or reset the simulation inside decide(); \
-                 decide only answers the observation",
-            ));
-        }
-        me.fly(py, &actions, &prefix)
+        borrow_mut(slf)?.fly(py, &actions, &prefix)
     }
 }
 
@@ -333,7 +415,7 @@ impl PySimulation {
             steps: sc.inner.steps(),
             policy: policy.map(Bound::unbind),
             scenario: bound.unbind(),
-            moves: 0,
+            deciding: Deciding::default(),
         })
     }
 
@@ -420,6 +502,7 @@ impl PySimulation {
                 count = Some(x.extract::<u64>()?);
             }
         }
+        borrow(slf)?.deciding.check("step()")?;
         if let Some(a) = actions {
             if let Some(c) = count.filter(|&c| c != 1) {
                 return Err(PyValueError::new_err(format!(
@@ -433,7 +516,7 @@ impl PySimulation {
             return Ok(());
         }
         let policy = {
-            let me = slf.borrow();
+            let me = borrow(slf)?;
             me.check_remaining(py, n)?;
             me.policy.as_ref().map(|p| p.clone_ref(py))
         };
@@ -443,7 +526,7 @@ impl PySimulation {
             }
             return Ok(());
         }
-        let mut me = slf.borrow_mut();
+        let mut me = borrow_mut(slf)?;
         if let Sim::Search(s) = me.sim_mut() {
             if s.is_external() {
                 return Err(run_failure(
@@ -456,7 +539,6 @@ impl PySimulation {
                 ));
             }
         }
-        me.moves += 1;
         let sim = me.sim_mut();
         let done = cancellable(py, move |cancel: &AtomicBool| {
             for _ in 0..n {
@@ -473,8 +555,12 @@ impl PySimulation {
     /// Search: what the vehicles deciding at this step see, as a
     /// `coop.Observation` (their poses, candidates, feasibility, the
     /// variant's terms and weights, the rivaling force).
-    fn observe(&mut self, py: Python<'_>) -> PyResult<PyObservation> {
-        let s = self.search_mut(py, "observe")?;
+    fn observe(slf: &Bound<'_, Self>) -> PyResult<PyObservation> {
+        let py = slf.py();
+        let mut me = borrow_mut(slf)?;
+        // Its own policy may observe; another thread may not while it decides.
+        me.deciding.check_other_thread()?;
+        let s = me.search_mut(py, "observe")?;
         let o = py.detach(|| s.observe());
         PyObservation::from_core(py, &o)
     }
@@ -482,13 +568,15 @@ impl PySimulation {
     /// Starts again from step 0 under master seed `seed` (default: the
     /// current `seed`), with the same variant and policy.
     #[pyo3(signature = (seed=None))]
-    fn reset(&mut self, seed: Option<u64>) -> PyResult<()> {
-        let seed = coop_core::check_seed(seed.unwrap_or(self.seed))
+    fn reset(slf: &Bound<'_, Self>, seed: Option<u64>) -> PyResult<()> {
+        let mut me = borrow_mut(slf)?;
+        me.deciding.check("reset()")?;
+        let seed = coop_core::check_seed(seed.unwrap_or(me.seed))
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let sc: &PyScenario = self.scenario.get();
-        *self.sim_mut() = build_sim(&sc.inner, &self.variant, seed, self.policy.is_some());
-        self.seed = seed;
-        self.moves += 1;
+        let sc: &PyScenario = me.scenario.get();
+        let sim = build_sim(&sc.inner, &me.variant, seed, me.policy.is_some());
+        *me.sim_mut() = sim;
+        me.seed = seed;
         Ok(())
     }
 

@@ -323,8 +323,10 @@ def test_a_policy_may_read_its_simulation_but_not_step_it():
     stepper = Stepper()
     sim = coop.Simulation(sc, "cooperative", policy=stepper)
     stepper.sim = sim
-    with pytest.raises(coop.CoopError, match="inside decide"):
+    # Refused at the call inside decide (tests/test_threads.py has more).
+    with pytest.raises(RuntimeError, match=r"Simulation.step\(\) was called from inside its policy's decide\(\)"):
         sim.step()
+    assert sim.step_index == 0
 
 
 # e. done and reset.

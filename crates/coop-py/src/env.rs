@@ -3,9 +3,10 @@
 //! written straight into fresh numpy arrays. `coop.env` (Python) builds the
 //! PettingZoo and Gymnasium interfaces on it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
 
+use coop_core::record::file::AtomicFile;
 use coop_core::search::env::{
     Batch, EnvConfig, EnvError, Infeasible, Layout, Out, Reward, VecEnv, OTHER_FEATURES,
 };
@@ -16,7 +17,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::coop_error;
+use crate::errors::{coop_error, log_error};
 use crate::scenario::{as_scenario, PyScenario};
 
 /// Fresh numpy arrays for one batch's outputs.
@@ -140,6 +141,24 @@ fn strategy(name: &str, agent: &str) -> PyResult<Strategy> {
     })
 }
 
+/// Checks that episode logs can be written in `dir`, creating it as the
+/// first log would: a `log_dir` that cannot take them is refused when the
+/// batch is built, not when the first episode ends (and is lost).
+fn check_log_dir(dir: &Path) -> Result<(), String> {
+    let shown = dir.display();
+    if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
+        return Err(format!(
+            "log_dir {shown} is not a directory: give the directory to write episode logs in"
+        ));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("log_dir {shown}: cannot create the directory: {e}"))?;
+    // A temporary file that is never put in place: it leaves nothing.
+    AtomicFile::create(&dir.join(".coop-log-dir-check.mcap"))
+        .map(drop)
+        .map_err(|e| format!("log_dir {shown} cannot take episode logs: {e}"))
+}
+
 /// A batch of learning environments over one search variant (see
 /// `coop.env.VectorEnv`, which wraps it).
 #[pyclass(name = "_VectorEnv", module = "coop._coop")]
@@ -260,6 +279,11 @@ impl PyVecEnv {
                 VecEnv::new(&scenario, &variant, config, &batch)
             })
             .map_err(|e| env_error(py, e))?;
+        // Once the rest is known good, so that a refused batch leaves no
+        // directory behind.
+        if let Some(dir) = &inner.env(0).config().log_dir {
+            check_log_dir(dir).map_err(|m| log_error(py, m))?;
+        }
         let layout = inner.layout().clone();
         let g = inner.env(0).sim().geometry();
         let region = (g.width(), g.height(), g.cell);

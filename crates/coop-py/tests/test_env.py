@@ -7,6 +7,7 @@ rendering, episode logs, and clear errors for bad input."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -354,3 +355,41 @@ def test_the_documented_comparison_runs(capsys):
     # The planner through the environment and built in: the same numbers.
     through, built_in = (r.split("|")[2:4] for r in rows[2:4])
     assert through == built_in
+
+
+def test_a_log_dir_that_cannot_take_logs_is_refused_at_construction(tmp_path):
+    # It used to be accepted, and the first episode's end raised instead,
+    # losing that episode.
+    a_file = tmp_path / "not_a_dir"
+    a_file.write_text("x")
+    for make in (
+        lambda d: cenv.VectorEnv(FIVE, 2, steps=5, log_dir=d),
+        lambda d: cenv.parallel_env(FIVE, steps=5, log_dir=d),
+    ):
+        with pytest.raises(coop.LogError, match="not_a_dir is not a directory"):
+            make(a_file)
+        with pytest.raises(coop.LogError, match="cannot create the directory"):
+            make(a_file / "below")
+    assert a_file.read_text() == "x"
+    # A directory that does not exist yet is made, and takes the logs;
+    # nothing else is left in it.
+    fresh = tmp_path / "new" / "logs"
+    v = cenv.VectorEnv(FIVE, 1, steps=5, log_dir=fresh, seed=0)
+    assert fresh.is_dir() and not list(fresh.iterdir())
+    v.reset()
+    for _ in range(5):
+        v.step(np.ones((1, 5), dtype=np.int64))
+    v.step(np.ones((1, 5), dtype=np.int64))
+    assert [p.name for p in fresh.iterdir()] == ["episode_00001_env_0_seed_0.mcap"]
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0, reason="root writes anywhere")
+def test_a_read_only_log_dir_is_refused_at_construction(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        with pytest.raises(coop.LogError, match="cannot take episode logs"):
+            cenv.VectorEnv(FIVE, 1, steps=5, log_dir=ro)
+    finally:
+        ro.chmod(0o700)

@@ -357,6 +357,30 @@ def test_the_documented_comparison_runs(capsys):
     assert through == built_in
 
 
+def test_an_action_too_large_for_the_engine_names_the_agent():
+    # 2**70 used to fail in numpy's conversion ("Python int too large to
+    # convert to C long"), naming no agent.
+    env = cenv.parallel_env(FIVE, steps=20)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"^vehicle_3: action 1180591620717411303424 is out of range"):
+        env.step({**{f"vehicle_{i}": 1 for i in range(5)}, "vehicle_3": 2**70})
+    with pytest.raises(ValueError, match=r"^vehicle_1: action -1180591620717411303424 is out of range"):
+        env.step({**{f"vehicle_{i}": 1 for i in range(5)}, "vehicle_1": -(2**70)})
+    v = cenv.VectorEnv(FIVE, 2, steps=20, seed=0)
+    v.reset()
+    actions = [[1] * 5, [1] * 5]
+    actions[1][2] = 2**70
+    with pytest.raises(ValueError, match=r"^env 1, vehicle_2: action 1180591620717411303424 is out of range"):
+        v.step(actions)
+    big = np.ones((2, 5), dtype=np.uint64)
+    big[0, 4] = 2**64 - 1
+    with pytest.raises(ValueError, match=r"^env 0, vehicle_4: action 18446744073709551615 is out of range"):
+        v.step(big)
+    # Nothing stepped.
+    _, _, _, _, info = v.step(np.ones((2, 5), dtype=np.int64))
+    assert info["step"].tolist() == [1, 1]
+
+
 def test_a_log_dir_that_cannot_take_logs_is_refused_at_construction(tmp_path):
     # It used to be accepted, and the first episode's end raised instead,
     # losing that episode.

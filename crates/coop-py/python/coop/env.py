@@ -101,6 +101,13 @@ def _agent_index(key: Any, what: str) -> int:
     raise ValueError(f"{what}: {key!r} is not an agent (a name such as 'vehicle_0', or a vehicle index)")
 
 
+_INT64_MIN, _INT64_MAX = -(2**63), 2**63 - 1
+
+
+def _out_of_range(who: str, action: Any, m: int) -> str:
+    return f"{who}: action {int(action)} is out of range (a candidate index in 0..{m}, or -1)"
+
+
 def _check_options(options: Mapping[str, Any]) -> Dict[str, Any]:
     unknown = sorted(set(options) - set(OPTIONS))
     if unknown:
@@ -204,13 +211,8 @@ class _Core:
         """``actions`` as the (num_envs, N) int64 array the engine takes."""
         a = np.asarray(actions)
         want = (self.num_envs, self.n)
-        if a.dtype.kind not in "iu":
-            if a.dtype == object and a.size and all(
-                _is_int(x) for x in a.flat
-            ):
-                a = a.astype(np.int64)
-            else:
-                raise TypeError(f"actions must be integers (candidate indices), shape {want}; got dtype {a.dtype}")
+        if a.dtype.kind not in "iu" and not (a.dtype == object and a.size and all(_is_int(x) for x in a.flat)):
+            raise TypeError(f"actions must be integers (candidate indices), shape {want}; got dtype {a.dtype}")
         if a.shape != want:
             if self.num_envs == 1 and a.shape == (self.n,):
                 a = a.reshape(want)
@@ -218,8 +220,17 @@ class _Core:
                 raise ValueError(
                     f"actions must have shape {want} (num_envs, vehicles), one candidate index per vehicle; got {a.shape}"
                 )
-        if a.dtype.kind == "u" and a.size and a.max() > np.iinfo(np.int64).max:
-            raise ValueError("actions hold a value out of range")
+        # Beyond int64 (Python integers of any size, uint64) the engine
+        # could not even be given the value: name the first such action.
+        if a.dtype == object:
+            big = np.array([not _INT64_MIN <= int(x) <= _INT64_MAX for x in a.flat], dtype=bool).reshape(a.shape)
+        elif a.dtype.kind == "u" and a.dtype.itemsize == 8:
+            big = a > _INT64_MAX
+        else:
+            big = None
+        if big is not None and big.any():
+            e, v = (int(i) for i in np.argwhere(big)[0])
+            raise ValueError(_out_of_range(f"env {e}, vehicle_{v}", a[e, v], self.m))
         return np.ascontiguousarray(a, dtype=np.int64)
 
 
@@ -469,6 +480,8 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
                 a = a.item()
             if not _is_int(a):
                 raise TypeError(f"{agent}: the action must be a candidate index in 0..{c.m} (got {a!r})")
+            if not _INT64_MIN <= int(a) <= _INT64_MAX:
+                raise ValueError(_out_of_range(agent, a, c.m))
             row[0, self._index[agent]] = int(a)
         missing = [a for a in self.agents if a not in actions]
         if missing:

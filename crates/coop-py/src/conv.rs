@@ -6,7 +6,7 @@
 use coop_core::record::{Array, Column};
 use numpy::ndarray::{Array1, Array2, ArrayD, IxDyn};
 use numpy::IntoPyArray;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use pyo3::IntoPyObjectExt;
@@ -54,6 +54,65 @@ pub fn metrics_to_py<'py, 'a>(
         d.set_item(k, json_to_py(py, v)?)?;
     }
     Ok(d)
+}
+
+/// A count, index or seed argument: a Python or numpy integer (not a
+/// bool) in `0..=max`. A negative or too large one is a `ValueError` naming
+/// the argument (not pyo3's nameless `OverflowError`), anything else a
+/// `TypeError` naming it.
+pub fn unsigned(v: &Bound<'_, PyAny>, name: &str, max: u64) -> PyResult<u64> {
+    let shown = || {
+        v.repr()
+            .map(|r| r.to_string())
+            .unwrap_or_else(|_| "?".into())
+    };
+    let not_int = || {
+        let ty = v
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "?".into());
+        PyTypeError::new_err(format!(
+            "{name} must be an integer (got {} of type {ty})",
+            shown()
+        ))
+    };
+    if v.is_instance_of::<PyBool>() {
+        return Err(not_int());
+    }
+    let int = if v.is_instance_of::<PyInt>() {
+        v.clone()
+    } else if v.get_type().hasattr("__index__").unwrap_or(false) {
+        // numpy integers; a numpy bool's __index__ refuses.
+        v.call_method0("__index__").map_err(|_| not_int())?
+    } else {
+        return Err(not_int());
+    };
+    if int.lt(0)? {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be a non-negative integer (got {})",
+            shown()
+        )));
+    }
+    match int.extract::<u64>() {
+        Ok(x) if x <= max => Ok(x),
+        _ => Err(PyValueError::new_err(format!(
+            "{name} must be at most {max} (got {})",
+            shown()
+        ))),
+    }
+}
+
+/// [`unsigned`] for an optional argument (None stays None).
+pub fn opt_unsigned(v: Option<&Bound<'_, PyAny>>, name: &str, max: u64) -> PyResult<Option<u64>> {
+    v.filter(|x| !x.is_none())
+        .map(|x| unsigned(x, name, max))
+        .transpose()
+}
+
+/// [`opt_unsigned`] up to `usize::MAX`, as a `usize`.
+pub fn opt_usize(v: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<usize>> {
+    Ok(opt_unsigned(v, name, usize::MAX as u64)?.map(|x| x as usize))
 }
 
 /// The deepest an override value may nest (lists and dicts in lists and

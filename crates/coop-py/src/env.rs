@@ -17,6 +17,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::conv;
 use crate::errors::{coop_error, log_error};
 use crate::scenario::{as_scenario, PyScenario};
 
@@ -117,6 +118,11 @@ impl<'py> Arrays<'py> {
     }
 }
 
+/// A count or index argument as a `usize` (see [`conv::unsigned`]).
+fn usize_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
+    Ok(conv::unsigned(v, name, usize::MAX as u64)? as usize)
+}
+
 /// The Python exception for an environment's refusal.
 fn env_error(py: Python<'_>, e: EnvError) -> PyErr {
     match e {
@@ -194,21 +200,29 @@ impl PyVecEnv {
         py: Python<'_>,
         scenario: &Bound<'_, PyAny>,
         variant: Option<String>,
-        num_envs: usize,
-        seed: Option<u64>,
+        num_envs: &Bound<'_, PyAny>,
+        seed: Option<&Bound<'_, PyAny>>,
         autoreset: bool,
-        threads: usize,
-        max_memory: Option<u64>,
-        patch: usize,
+        threads: &Bound<'_, PyAny>,
+        max_memory: Option<&Bound<'_, PyAny>>,
+        patch: &Bound<'_, PyAny>,
         patch_cell: Option<f64>,
-        max_others: Option<usize>,
+        max_others: Option<&Bound<'_, PyAny>>,
         others_range: Option<f64>,
         reward: &str,
         builtin: Vec<(usize, String)>,
-        steps: Option<u64>,
+        steps: Option<&Bound<'_, PyAny>>,
         log_dir: Option<PathBuf>,
         infeasible: &str,
     ) -> PyResult<Self> {
+        // Counts as the engine takes them; it checks their ranges.
+        let num_envs = usize_arg(num_envs, "num_envs")?;
+        let seed = conv::opt_unsigned(seed, "seed", u64::MAX)?;
+        let threads = usize_arg(threads, "threads")?;
+        let max_memory = conv::opt_unsigned(max_memory, "max_memory", u64::MAX)?;
+        let patch = usize_arg(patch, "patch")?;
+        let max_others = conv::opt_usize(max_others, "max_others")?;
+        let steps = conv::opt_unsigned(steps, "steps", u64::MAX)?;
         let bound = as_scenario(py, scenario)?;
         let sc: &PyScenario = bound.get();
         let Scenario::Search(o) = &sc.inner else {
@@ -334,8 +348,9 @@ impl PyVecEnv {
     fn reset<'py>(
         &self,
         py: Python<'py>,
-        seed: Option<u64>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let seed = conv::opt_unsigned(seed, "seed", u64::MAX)?;
         let arrays = Arrays::new(py, self.num_envs, &self.layout);
         arrays
             .fill(py, &self.inner, |env, out| env.reset(seed, out))
@@ -364,8 +379,8 @@ impl PyVecEnv {
     }
 
     /// Copy `i`'s team map (rows, cols): the certainty the metrics read.
-    fn team_map<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
-        self.check_copy(i)?;
+    fn team_map<'py>(&self, py: Python<'py>, i: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let i = self.check_copy(i)?;
         let (values, rows, cols) = self.with_env(py, |v| {
             let sim = v.env(i).sim();
             let g = sim.geometry();
@@ -378,8 +393,8 @@ impl PyVecEnv {
     }
 
     /// Copy `i`'s vehicles' poses p(k) (N, 3): x, y, heading (radians).
-    fn poses<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
-        self.check_copy(i)?;
+    fn poses<'py>(&self, py: Python<'py>, i: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let i = self.check_copy(i)?;
         let (data, n) = self.with_env(py, |v| {
             let sim = v.env(i).sim();
             let data: Vec<f64> = sim
@@ -409,7 +424,9 @@ impl PyVecEnv {
         py.detach(move || f(&mut inner.lock().unwrap_or_else(PoisonError::into_inner)))
     }
 
-    fn check_copy(&self, i: usize) -> PyResult<()> {
+    /// Copy `i`'s index, or a `ValueError` naming it.
+    fn check_copy(&self, i: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let i = usize_arg(i, "i (the copy)")?;
         if i >= self.num_envs {
             return Err(PyValueError::new_err(format!(
                 "env {i}: there are {} copies (0 to {})",
@@ -417,6 +434,6 @@ impl PyVecEnv {
                 self.num_envs - 1
             )));
         }
-        Ok(())
+        Ok(i)
     }
 }

@@ -119,13 +119,17 @@ fn policies_from_py(
 fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
-    seed: Option<u64>,
-    steps: Option<u64>,
+    seed: Option<&Bound<'_, PyAny>>,
+    steps: Option<&Bound<'_, PyAny>>,
     log: Option<PathBuf>,
-    threads: Option<usize>,
+    threads: Option<&Bound<'_, PyAny>>,
     policies: Option<&Bound<'_, PyAny>>,
-    max_memory: Option<u64>,
+    max_memory: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyRunResult> {
+    let seed = conv::opt_unsigned(seed, "seed", u64::MAX)?;
+    let steps = conv::opt_unsigned(steps, "steps", u64::MAX)?;
+    let threads = conv::opt_usize(threads, "threads")?;
+    let max_memory = conv::opt_unsigned(max_memory, "max_memory", u64::MAX)?;
     let sc = as_scenario(py, scenario)?;
     let inner = &sc.get().inner;
     let deciders = policies_from_py(sc.get(), policies)?;

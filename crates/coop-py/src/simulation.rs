@@ -389,9 +389,10 @@ impl PySimulation {
         py: Python<'_>,
         scenario: &Bound<'_, PyAny>,
         variant: Option<String>,
-        seed: Option<u64>,
+        seed: Option<&Bound<'_, PyAny>>,
         policy: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let seed = conv::opt_unsigned(seed, "seed", u64::MAX)?;
         let bound = as_scenario(py, scenario)?;
         let sc: &PyScenario = bound.get();
         let variant = sc.variant_or_first(py, variant)?;
@@ -499,7 +500,7 @@ impl PySimulation {
                 }
                 actions = Some(x);
             } else {
-                count = Some(x.extract::<u64>()?);
+                count = Some(conv::unsigned(x, "n", u64::MAX)?);
             }
         }
         borrow(slf)?.deciding.check("step()")?;
@@ -568,7 +569,8 @@ impl PySimulation {
     /// Starts again from step 0 under master seed `seed` (default: the
     /// current `seed`), with the same variant and policy.
     #[pyo3(signature = (seed=None))]
-    fn reset(slf: &Bound<'_, Self>, seed: Option<u64>) -> PyResult<()> {
+    fn reset(slf: &Bound<'_, Self>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let seed = conv::opt_unsigned(seed, "seed", u64::MAX)?;
         let mut me = borrow_mut(slf)?;
         me.deciding.check("reset()")?;
         let seed = coop_core::check_seed(seed.unwrap_or(me.seed))
@@ -662,7 +664,12 @@ impl PySimulation {
 
     /// Search: vehicle `i`'s own search map (what it sensed and was told),
     /// rows x cols.
-    fn vehicle_map<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
+    fn vehicle_map<'py>(
+        &self,
+        py: Python<'py>,
+        i: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let i = conv::unsigned(i, "i (the vehicle)", usize::MAX as u64)? as usize;
         let s = self.search(py, "vehicle_map")?;
         if i >= s.vehicles.len() {
             return Err(PyIndexError::new_err(format!(

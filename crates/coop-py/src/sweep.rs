@@ -71,9 +71,11 @@ pub fn sweep_rows<'py>(
     scenario: &Bound<'py, PyAny>,
     seeds: Vec<u64>,
     overrides: Option<&Bound<'py, PyAny>>,
-    threads: Option<usize>,
-    steps: Option<u64>,
+    threads: Option<&Bound<'py, PyAny>>,
+    steps: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
+    let threads = conv::opt_usize(threads, "threads")?;
+    let steps = conv::opt_unsigned(steps, "steps", u64::MAX)?;
     let base = as_scenario(py, scenario)?;
     let base: &PyScenario = base.get();
     let sets = override_sets(overrides)?;

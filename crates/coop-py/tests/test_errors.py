@@ -120,7 +120,7 @@ def test_missing_file():
 def test_run_errors():
     with pytest.raises(coop.RunError, match="steps must be in 1"):
         coop.run(coop.load(GOOD + "[variants.a]\n"), steps=0)
-    with pytest.raises(OverflowError):
+    with pytest.raises(ValueError, match=r"seed must be a non-negative integer \(got -1\)"):
         coop.run(coop.load(GOOD + "[variants.a]\n"), seed=-1)
 
 
@@ -252,3 +252,89 @@ def test_values_nested_as_deep_as_allowed_still_convert():
     assert "deep" not in str(e.value)
     with pytest.raises(coop.ScenarioError, match="more than 16 deep"):
         coop.load(scenario_path("low_uncertainty"), {"vehicles.start": _deep_list(17)})
+
+
+def _calls_with_unsigned_arguments():
+    """(what, call, the argument it names): every public entry point that
+    takes a count, an index, a seed or a byte size, with the value to give."""
+    import coop.distributed
+
+    sc = coop.load(scenario_path("high_uncertainty_5"), {"steps": 5})
+    sim = coop.Simulation(sc)
+    calls = [
+        ("run seed", lambda v: coop.run(sc, seed=v), "seed"),
+        ("run steps", lambda v: coop.run(sc, steps=v), "steps"),
+        ("run threads", lambda v: coop.run(sc, threads=v), "threads"),
+        ("run max_memory", lambda v: coop.run(sc, max_memory=v), "max_memory"),
+        ("sweep steps", lambda v: coop.sweep(sc, [0], steps=v), "steps"),
+        ("sweep threads", lambda v: coop.sweep(sc, [0], threads=v), "threads"),
+        ("distributed steps", lambda v: coop.distributed.sweep(None, sc, [0], steps=v), "steps"),
+        ("distributed threads", lambda v: coop.distributed.sweep(None, sc, [0], threads_per_task=v), "threads_per_task"),
+        ("Simulation seed", lambda v: coop.Simulation(sc, seed=v), "seed"),
+        ("reset", lambda v: sim.reset(v), "seed"),
+        ("reset seed=", lambda v: sim.reset(seed=v), "seed"),
+        ("step", lambda v: sim.step(v), "n"),
+        ("step n=", lambda v: sim.step(n=v), "n"),
+        ("vehicle_map", lambda v: sim.vehicle_map(v), "i (the vehicle)"),
+    ]
+    try:
+        import coop.env as cenv
+    except ImportError:
+        return calls
+    venv = cenv.VectorEnv(sc, 2, steps=5)
+    calls += [
+        ("VectorEnv max_memory", lambda v: cenv.VectorEnv(sc, 2, max_memory=v), "max_memory"),
+        ("VectorEnv seed", lambda v: cenv.VectorEnv(sc, 2, seed=v), "seed"),
+        ("VectorEnv threads", lambda v: cenv.VectorEnv(sc, 2, threads=v), "threads"),
+        ("VectorEnv.reset", lambda v: venv.reset(seed=v), "seed"),
+        ("VectorEnv.team_map", lambda v: venv.team_map(v), "i (the copy)"),
+        ("VectorEnv.poses", lambda v: venv.poses(v), "i (the copy)"),
+        ("parallel_env seed", lambda v: cenv.parallel_env(sc, seed=v), "seed"),
+        ("parallel_env threads", lambda v: cenv.parallel_env(sc, threads=v), "threads"),
+    ]
+    return calls
+
+
+def test_negative_counts_are_value_errors_naming_the_argument():
+    # They used to be a nameless OverflowError ("can't convert negative
+    # int to unsigned"), which `except ValueError` does not catch.
+    for what, call, name in _calls_with_unsigned_arguments():
+        for bad in (-1, -(2**70)):
+            with pytest.raises(ValueError) as e:
+                call(bad)
+            assert str(e.value).startswith(name), (what, str(e.value))
+            assert str(bad) in str(e.value), (what, str(e.value))
+
+
+def test_counts_too_large_are_value_errors_naming_the_argument():
+    for what, call, name in _calls_with_unsigned_arguments():
+        with pytest.raises(ValueError) as e:
+            call(2**70)
+        assert name in str(e.value), (what, str(e.value))
+
+
+def test_a_bool_is_not_a_count():
+    # step(True) used to step once: True is an int to Python, not a count.
+    sc = coop.load(scenario_path("high_uncertainty_5"), {"steps": 5})
+    sim = coop.Simulation(sc)
+    for call in (
+        lambda: sim.step(True),
+        lambda: sim.step(n=False),
+        lambda: sim.reset(True),
+        lambda: sim.vehicle_map(True),
+        lambda: coop.Simulation(sc, seed=True),
+        lambda: coop.run(sc, steps=True),
+        lambda: coop.run(sc, threads=False),
+        lambda: coop.sweep(sc, [0], steps=True),
+    ):
+        with pytest.raises(TypeError, match="must be an integer"):
+            call()
+    assert sim.step_index == 0
+    import numpy as np
+
+    sim.step(np.int64(2))
+    assert sim.step_index == 2
+    with pytest.raises(TypeError, match="n must be an integer"):
+        sim.step(np.bool_(True))
+    with pytest.raises(TypeError, match="n must be an integer"):
+        sim.step(1.0)

@@ -14,6 +14,7 @@ same version as the client); nothing else travels. Needs ``coop-sim[dask]``.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 
 import coop
@@ -54,6 +55,18 @@ def _override_sets(overrides: Overrides) -> List[Optional[Dict[str, Any]]]:
     return [dict(o) for o in overrides]
 
 
+def _check_count(name: str, v: Any) -> None:
+    """As ``coop.sweep`` checks its counts, here, before any task runs."""
+    if v is None:
+        return
+    if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+        raise TypeError(f"{name} must be an integer (got {v!r})")
+    if v < 0:
+        raise ValueError(f"{name} must be a non-negative integer (got {v})")
+    if v >= 2**64:
+        raise ValueError(f"{name} must be at most {2**64 - 1} (got {v})")
+
+
 def _threads(client: Any) -> int:
     try:
         return max(1, int(sum(client.nthreads().values())))
@@ -79,6 +92,8 @@ def sweep(
     thread). Every override set is checked here first, so a bad one raises
     ``coop.ScenarioError`` before anything is submitted.
     """
+    for name, v in (("steps", steps), ("threads_per_task", threads_per_task)):
+        _check_count(name, v)
     if not isinstance(scenario, coop.Scenario):
         scenario = coop.load(scenario)
     sets = _override_sets(overrides)

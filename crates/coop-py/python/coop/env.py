@@ -140,6 +140,8 @@ class _Core:
             raise TypeError(f"builtin must be a dict from agent to strategy name (got {type(o['builtin']).__name__})")
         for key, name in dict(o["builtin"] or {}).items():
             i = _agent_index(key, "builtin")
+            if i > _INT64_MAX:
+                raise ValueError(f"builtin: there is no vehicle_{i}")
             if not isinstance(name, str):
                 raise TypeError(f"builtin: vehicle_{i}'s strategy must be a name such as 'planner' (got {name!r})")
             builtin.append((i, name))
@@ -163,6 +165,11 @@ class _Core:
         _check_seed(seed)
         if threads is not None and not (_is_int(threads) and threads >= 0):
             raise ValueError(f"threads must be a non-negative integer (got {threads!r})")
+        if max_memory is not None:
+            if not _is_int(max_memory):
+                raise TypeError(f"max_memory must be an integer number of bytes (got {max_memory!r})")
+            if max_memory < 0:
+                raise ValueError(f"max_memory must be a non-negative integer (got {max_memory})")
         self.raw = _coop._VectorEnv(
             scenario,
             variant,
@@ -170,7 +177,7 @@ class _Core:
             None if seed is None else int(seed),
             bool(autoreset),
             0 if threads is None else int(threads),
-            max_memory,
+            None if max_memory is None else int(max_memory),
             int(o["patch"]),
             None if o["patch_cell"] is None else float(o["patch_cell"]),
             None if o["max_others"] is None else int(o["max_others"]),

@@ -21,12 +21,12 @@ use coop_core::record::file::{self, AtomicFile, WriteError};
 use coop_core::record::RunResult;
 use coop_core::search::Decider;
 use coop_core::{RunError, RunOptions, Scenario};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::{log_error, run_error};
-use crate::interrupt::cancellable;
+use crate::interrupt::{cancellable, cancellable_with, Running};
 use crate::policy::{check_policy, policy_raised, PyObservation, PyPolicy};
 use crate::result::{PyRunResult, PyVariant, RunData};
 use crate::scenario::{as_scenario, PyScenario};
@@ -142,23 +142,28 @@ fn run(
         check_output(out).map_err(|m| log_error(py, m))?;
     }
     let out = log.as_deref();
-    let done = cancellable(py, |cancel| {
-        let opts = RunOptions {
-            seed,
-            steps,
-            threads: threads.unwrap_or(0),
-            log: out.is_some(),
-            cancel: Some(cancel),
-            progress: None,
-            policies: table,
-            max_memory: max_memory.or_else(coop_cli::available_memory),
-        };
-        let r = coop_core::run(inner, &opts).map_err(Failure::Run)?;
-        if let Some(out) = out {
-            write_atomically(out, &r, cancel)?;
-        }
-        Ok(r)
-    })?;
+    let running: Vec<&Running> = deciders.iter().map(|p| &p.running).collect();
+    let done = cancellable_with(
+        py,
+        |cancel| {
+            let opts = RunOptions {
+                seed,
+                steps,
+                threads: threads.unwrap_or(0),
+                log: out.is_some(),
+                cancel: Some(cancel),
+                progress: None,
+                policies: table,
+                max_memory: max_memory.or_else(coop_cli::available_memory),
+            };
+            let r = coop_core::run(inner, &opts).map_err(Failure::Run)?;
+            if let Some(out) = out {
+                write_atomically(out, &r, cancel)?;
+            }
+            Ok(r)
+        },
+        &running,
+    )?;
     match done {
         Ok(r) => Ok(PyRunResult::new(RunData::from_run(
             r,
@@ -172,6 +177,12 @@ fn run(
                     .find(|p| &p.variant == variant)
                     .and_then(PyPolicy::take_raised);
                 if let Some(cause) = raised {
+                    // Ctrl-C inside decide, as anywhere else in a run.
+                    if cause.is_instance_of::<PyKeyboardInterrupt>(py) {
+                        let stop = run_error(py, &RunError::Cancelled);
+                        stop.set_cause(py, Some(cause));
+                        return Err(stop);
+                    }
                     return Err(policy_raised(py, e.to_string(), cause));
                 }
             }

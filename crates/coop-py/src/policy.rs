@@ -15,6 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyString};
 
 use crate::errors::run_failure;
+use crate::interrupt::Running;
 
 /// What the vehicles deciding at one step see (see `Simulation.observe`).
 ///
@@ -262,6 +263,8 @@ pub struct PyPolicy {
     pub variant: String,
     obj: Py<PyAny>,
     raised: Mutex<Option<PyErr>>,
+    /// The engine's threads inside `decide`, for Ctrl-C to interrupt.
+    pub running: Running,
 }
 
 /// Checks that `obj` has a callable `decide`.
@@ -304,6 +307,7 @@ impl PyPolicy {
             variant,
             obj,
             raised: Mutex::new(None),
+            running: Running::default(),
         }
     }
 
@@ -316,7 +320,10 @@ impl PyPolicy {
 impl Decider for PyPolicy {
     fn decide(&self, obs: &Observation) -> Result<Vec<i64>, String> {
         Python::attach(|py| {
-            call_decide(py, self.obj.bind(py), obs).map_err(|(err, msg)| {
+            let answer = self
+                .running
+                .run(py, || call_decide(py, self.obj.bind(py), obs));
+            answer.map_err(|(err, msg)| {
                 if let Some(e) = err {
                     let mut slot = self.raised.lock().unwrap_or_else(|p| p.into_inner());
                     slot.get_or_insert(e);

@@ -15,7 +15,7 @@ import pytest
 
 import coop
 
-from conftest import scenario_path
+from conftest import run_child, scenario_path
 
 FIVE = scenario_path("high_uncertainty_5")
 
@@ -527,3 +527,63 @@ def test_a_python_policy_on_a_lossy_relaying_channel_reproduces_the_planner():
     assert maps.shape[0] == 5
     assert (maps <= sim.team_map + 1e-12).all()
     assert any(not np.array_equal(maps[0], maps[i]) for i in range(1, 5))
+
+
+class CtrlC:
+    """Raises KeyboardInterrupt at step 2, as Ctrl-C inside decide does."""
+
+    def decide(self, obs):
+        if obs.step == 2:
+            raise KeyboardInterrupt
+        return [-1] * len(obs.vehicles)
+
+
+def test_ctrl_c_inside_decide_is_interrupted_in_run_and_simulation():
+    # coop.run used to say coop.RunError ("decide raised KeyboardInterrupt()"),
+    # where Simulation.step said coop.Interrupted.
+    sc = short(20)
+    with pytest.raises(coop.Interrupted) as e:
+        coop.run(sc, policies={"cooperative": CtrlC()})
+    assert type(e.value.__cause__) is KeyboardInterrupt
+    sim = coop.Simulation(sc, "cooperative", policy=CtrlC())
+    with pytest.raises(coop.Interrupted) as e:
+        sim.step(10)
+    assert type(e.value.__cause__) is KeyboardInterrupt
+    assert sim.step_index == 2
+
+
+def test_ctrl_c_stops_a_run_whose_policy_is_busy_in_python():
+    # decide runs on the engine's threads, where Python never sees the
+    # signal: Ctrl-C used to wait for it to return, here forever. A child,
+    # so a regression fails instead of hanging the suite.
+    out = run_child(
+        f"""
+        import os, signal, threading
+        import coop
+
+        # As an interactive session has it, even if started with SIGINT ignored.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        started = threading.Event()
+
+        class Busy:
+            def decide(self, obs):
+                started.set()
+                while True:  # pure Python, never returning
+                    pass
+
+        def ctrl_c():
+            assert started.wait(120)
+            os.kill(os.getpid(), signal.SIGINT)
+
+        threading.Thread(target=ctrl_c, daemon=True).start()
+        sc = coop.load({FIVE!r}, {{"steps": 50}})
+        try:
+            coop.run(sc, policies={{"cooperative": Busy()}}, threads=2)
+        except coop.Interrupted:
+            print("interrupted")
+        # The interpreter is fine afterwards.
+        assert coop.run(sc, steps=3).steps == 3
+        print("ok")
+        """
+    )
+    assert out.split() == ["interrupted", "ok"]

@@ -94,9 +94,14 @@ impl PyRunResult {
     }
 }
 
+/// What to install for `to_pandas()` (`coop-sim` is not on the package
+/// index: the extra installs from the checkout); the same as the Python
+/// layer's `coop._PANDAS_HINT`.
+const PANDAS_HINT: &str = "to_pandas() needs pandas: pip install pandas (or, from the repository root, pip install './crates/coop-py[pandas]')";
+
 fn pandas(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
     py.import("pandas")
-        .map_err(|_| PyImportError::new_err("to_pandas() needs pandas: pip install pandas (or the wheel's extra, 'coop-sim[pandas]')"))
+        .map_err(|_| PyImportError::new_err(PANDAS_HINT))
 }
 
 /// One variant's series as DataFrame columns: scalar series as they are,

@@ -64,6 +64,10 @@ __all__ = [
     "sweep",
 ]
 
+#: What to install for ``to_pandas()``: pandas, or the wheel's ``pandas``
+#: extra from the checkout (``coop-sim`` is not on the package index).
+_PANDAS_HINT = "to_pandas() needs pandas: pip install pandas (or, from the repository root, pip install './crates/coop-py[pandas]')"
+
 Row = Dict[str, Any]
 Overrides = Union[None, Mapping[str, Any], Sequence[Mapping[str, Any]]]
 
@@ -125,11 +129,12 @@ class SweepTable:
         return [dict(r) for r in self._rows]
 
     def to_pandas(self) -> Any:
-        """The rows as a pandas DataFrame (needs ``coop-sim[pandas]``)."""
+        """The rows as a pandas DataFrame (needs pandas: the ``pandas``
+        extra)."""
         try:
             pd: Any = importlib.import_module("pandas")
         except ImportError as e:  # pragma: no cover - depends on the install
-            raise ImportError("to_pandas() needs pandas: pip install pandas (or the wheel's extra, 'coop-sim[pandas]')") from e
+            raise ImportError(_PANDAS_HINT) from e
         return pd.DataFrame(self._rows, columns=self.columns)
 
 

@@ -8,7 +8,8 @@ Each task carries only the scenario's resolved TOML text, one override set
 and a chunk of seeds; it runs ``coop.sweep`` on the worker and returns plain
 row dicts, so the rows are identical to a local ``coop.sweep`` of the same
 arguments, in the same order. Every worker needs ``coop`` installed (the
-same version as the client); nothing else travels. Needs ``coop-sim[dask]``.
+same version as the client); nothing else travels. Needs dask and
+distributed (the ``dask`` extra).
 """
 
 from __future__ import annotations

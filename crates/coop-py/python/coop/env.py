@@ -35,8 +35,9 @@ where the scenario has a target prior). ``infos`` carry the metrics
 ``coop run`` reports, the step, the seed and ``planner_action``: the
 chapter's planner's choice, so that playing it reproduces the planner.
 
-Needs the ``rl`` extra: ``pip install "coop-sim[rl]"`` (gymnasium and
-pettingzoo).
+Needs gymnasium and pettingzoo: the ``rl`` extra, ``pip install
+"./crates/coop-py[rl]"`` from the repository root (or ``pip install
+gymnasium pettingzoo``).
 """
 
 from __future__ import annotations
@@ -56,8 +57,8 @@ try:
     from gymnasium import spaces
 except ImportError as e:  # pragma: no cover - depends on the install
     raise ImportError(
-        "coop.env needs gymnasium and pettingzoo: pip install 'coop-sim[rl]' "
-        "(from a checkout: pip install './crates/coop-py[rl]')"
+        "coop.env needs gymnasium and pettingzoo: pip install gymnasium pettingzoo "
+        "(or, from the repository root, pip install './crates/coop-py[rl]')"
     ) from e
 
 __all__ = ["VectorEnv", "SearchParallelEnv", "parallel_env", "BUILTIN_STRATEGIES", "OPTIONS"]
@@ -536,6 +537,9 @@ def parallel_env(scenario: Any, variant: Optional[str] = None, **options: Any) -
     (the first episode's, default the scenario's) and ``threads`` (1).
     """
     if not _HAVE_PETTINGZOO:
-        raise ImportError("coop.env.parallel_env needs pettingzoo: pip install 'coop-sim[rl]'")
+        raise ImportError(
+            "coop.env.parallel_env needs pettingzoo: pip install pettingzoo "
+            "(or, from the repository root, pip install './crates/coop-py[rl]')"
+        )
     render_mode = options.pop("render_mode", None)
     return SearchParallelEnv(scenario, variant, render_mode=render_mode, **options)

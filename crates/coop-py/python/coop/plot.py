@@ -1,4 +1,5 @@
-"""The chapter's figures, from results or logs (needs ``coop-sim[plot]``).
+"""The chapter's figures, from results or logs (needs matplotlib: the
+``plot`` extra).
 
 Every function takes a :class:`coop.Result` (from :func:`coop.run` or
 :func:`coop.read_log`) or the path of a coop MCAP log, and returns a
@@ -29,7 +30,10 @@ import coop
 try:
     from matplotlib.figure import Figure
 except ImportError as e:  # pragma: no cover - depends on the install
-    raise ImportError("coop.plot needs matplotlib: pip install matplotlib (or the wheel's extra, 'coop-sim[plot]')") from e
+    raise ImportError(
+        "coop.plot needs matplotlib: pip install matplotlib "
+        "(or, from the repository root, pip install './crates/coop-py[plot]')"
+    ) from e
 
 __all__ = [
     "trajectories",

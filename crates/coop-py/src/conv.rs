@@ -121,7 +121,7 @@ pub fn opt_usize(v: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<us
 /// (`vehicles.priors`, tables of polygons of vertices) nest six deep.
 /// It keeps a self-referential or pathologically deep list from
 /// overflowing the stack.
-pub const MAX_VALUE_DEPTH: usize = 16;
+pub const MAX_VALUE_DEPTH: usize = coop_core::scenario::MAX_KEY_DEPTH;
 
 fn toml_value(v: &Bound<'_, PyAny>, depth: usize) -> Result<toml_edit::Value, String> {
     let nested = |x: &Bound<'_, PyAny>| {

@@ -198,7 +198,7 @@ fn read_log(py: Python<'_>, path: PathBuf) -> PyResult<PyRunResult> {
     let shown = path.display().to_string();
     // Off the GIL and interruptible: Ctrl-C stops the read within a record.
     let data = cancellable(py, |cancel| {
-        let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {shown}: {e}"))?;
+        let bytes = coop_cli::input::read_log_file(&path)?;
         let (c, decoded) = coop_core::record::decode::read_arrays(&bytes, Some(cancel))
             .map_err(|e| format!("{shown}: {e}"))?;
         log::result_from_log(c, decoded, shown.clone()).map_err(|e| format!("{shown}: {e}"))

@@ -149,15 +149,8 @@ pub fn load(
         }
         Source::Path(path) => {
             let shown = path.display().to_string();
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                scenario_problem(
-                    py,
-                    "",
-                    format!("cannot read scenario {shown}: {e}"),
-                    false,
-                    None,
-                )
-            })?;
+            let text = coop_cli::input::read_scenario(&path)
+                .map_err(|m| scenario_problem(py, "", m, false, None))?;
             let o = overrides_from_py(py, overrides, Some(&shown))?;
             let stem = path
                 .file_stem()

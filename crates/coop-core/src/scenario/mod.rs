@@ -5,6 +5,8 @@
 //! `"search"` (sections 2-4) or `"swarm"` (section 5).
 
 mod doc;
+
+pub use doc::MAX_KEY_DEPTH;
 pub mod error;
 pub mod schema;
 pub mod search;

@@ -1,0 +1,41 @@
+"""What the package reads is read bounded, and every problem of a scenario
+is reported at once."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+import coop
+
+from conftest import SCENARIOS
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
+def test_endless_files_are_refused_after_a_bounded_read():
+    # Both read /dev/zero whole (gigabytes) before.
+    with pytest.raises(coop.ScenarioError, match="larger than 1 MiB"):
+        coop.load("/dev/zero")
+    with pytest.raises(coop.LogError, match="not an MCAP log"):
+        coop.read_log("/dev/zero")
+
+
+def test_every_problem_of_a_scenario_is_in_problems(tmp_path):
+    text = (SCENARIOS / "low_uncertainty.toml").read_text()
+    text = text.replace("swath = ", "swat = ", 1).replace("lookahead = 3", "lookahed = 3", 1)
+    text = text.replace("turn_limit_deg = 15.0", 'turn_limit_deg = "wide"', 1)
+    p = tmp_path / "three.toml"
+    p.write_text(text)
+    with pytest.raises(coop.ScenarioError) as e:
+        coop.load(p)
+    keys = sorted(q.path for q in e.value.problems)
+    assert keys == ["planner.lookahed", "vehicles.swat", "vehicles.turn_limit_deg"]
+
+
+def test_a_new_variant_comes_last_however_the_override_is_spelled():
+    path = "scenarios/low_uncertainty.toml"
+    shipped = list(coop.load(path).variants)
+    a = coop.load(path, {"variants.zz": {"strategy": "random"}})
+    b = coop.load(path, {"variants.zz.strategy": "random"})
+    assert list(a.variants) == list(b.variants) == shipped + ["zz"]

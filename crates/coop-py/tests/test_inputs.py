@@ -39,3 +39,29 @@ def test_a_new_variant_comes_last_however_the_override_is_spelled():
     a = coop.load(path, {"variants.zz": {"strategy": "random"}})
     b = coop.load(path, {"variants.zz.strategy": "random"})
     assert list(a.variants) == list(b.variants) == shipped + ["zz"]
+
+
+@pytest.mark.parametrize("strategy", ["greedy", "random", "zamboni", "lawnmower", "planner"])
+def test_a_vehicle_with_no_feasible_move_falls_back_in_python_too(strategy):
+    # A corner heading out at speed 5: greedy indexed an empty candidate
+    # list and coop.run raised PanicException.
+    over = {
+        "vehicles.speed": 5.0,
+        "vehicles.start": [[1.0, 1.0, 225.0]] * 5,
+        "vehicles.start_jitter": 0.0,
+        "vehicles.heading_jitter_deg": 0.0,
+        "variants.x.strategy": strategy,
+    }
+    r = coop.run(coop.load("scenarios/high_uncertainty_5.toml", over), steps=30)
+    t = r["x"].trajectories
+    assert (t >= 0).all() and (t <= 200).all()
+    if strategy != "planner":
+        pytest.importorskip("gymnasium")
+        import coop.env as cenv
+
+        s = coop.load("scenarios/high_uncertainty_5.toml", {k: v for k, v in over.items() if not k.startswith("variants")})
+        env = cenv.VectorEnv(s, 1, steps=10, builtin={0: strategy})
+        _, info = env.reset(seed=0)
+        for _ in range(10):
+            *_, info = env.step(info["planner_action"])
+        env.close()

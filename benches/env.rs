@@ -1,4 +1,4 @@
-//! The learning environment (`coop_core::search::env`): one step of a
+//! The learning environment (`coop_core::run::env`): one step of a
 //! `VecEnv` batch of `high_uncertainty_5` copies with random feasible
 //! actions, observations (11 x 11 patches unless said) included, on one and
 //! on two threads; and the patch size's cost. Throughput is in
@@ -6,7 +6,7 @@
 //! run through whole episodes of the scenario's 2000 steps.
 //! Run: `cargo bench -p coop-benches --bench env`
 
-use coop_core::search::env::{Buffers, VecEnv};
+use coop_core::run::env::{Buffers, VecEnv};
 use coop_core::Scenario;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 

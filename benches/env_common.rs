@@ -2,7 +2,7 @@
 //! search scenario's `cooperative` copies, and the random feasible actions
 //! they are stepped with.
 
-use coop_core::search::env::{Batch, Buffers, EnvConfig, EnvError, VecEnv};
+use coop_core::run::env::{Batch, Buffers, EnvConfig, EnvError, VecEnv};
 use coop_core::Scenario;
 
 /// A reset batch of `envs` copies of `sc` (a search scenario) with

@@ -8,7 +8,7 @@
 
 use std::process::ExitCode;
 
-use coop_core::search::env::{Buffers, VecEnv};
+use coop_core::run::env::{Buffers, VecEnv};
 use coop_core::Scenario;
 
 mod env_common;

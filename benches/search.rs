@@ -165,7 +165,7 @@ fn whole_variant(c: &mut Criterion) {
     group.throughput(Throughput::Elements(5 * 2000));
     group.bench_function("hu5_cooperative_2000_steps_no_log", |b| {
         b.iter(|| {
-            coop_core::search::run_variant(o, "cooperative", 0, 2000, &Control::quiet(false))
+            coop_core::run::search::run_variant(o, "cooperative", 0, 2000, &Control::quiet(false))
                 .unwrap()
         })
     });

@@ -1,9 +1,9 @@
-//! The learning environment (`coop_core::search::env`): playing the
+//! The learning environment (`coop_core::run::env`): playing the
 //! planner's choice reproduces the planner, copies of a batch equal single
 //! environments whatever the threads, bad actions are refused naming the
 //! agent, and the observations mean what the module says.
 
-use coop_core::search::env::{Batch, Buffers, EnvConfig, EnvError, Infeasible, SearchEnv, VecEnv};
+use coop_core::run::env::{Batch, Buffers, EnvConfig, EnvError, Infeasible, SearchEnv, VecEnv};
 use coop_core::search::options::Strategy;
 use coop_core::search::SearchSim;
 use coop_core::{Control, Scenario};
@@ -59,7 +59,7 @@ fn playing_the_planners_choice_reproduces_the_planner() {
         let Scenario::Search(o) = &sc else { panic!() };
         let variant = "cooperative";
         let ctl = Control::quiet(false);
-        let want = coop_core::search::run_variant(o, variant, 7, steps, &ctl).unwrap();
+        let want = coop_core::run::search::run_variant(o, variant, 7, steps, &ctl).unwrap();
         let mut env = SearchEnv::new(&sc, variant, config(&sc, steps), 7).unwrap();
         let played = play(&mut env, |b| b.planner_action.clone());
         let last = played.last().unwrap();
@@ -178,7 +178,7 @@ fn a_batch_is_the_same_on_one_and_two_threads_and_equals_single_envs() {
     let steps = 12;
     // Enough copies for a pool (fewer step on the calling thread), in runs
     // of uneven length.
-    let envs = coop_core::search::env::POOL_FROM + 1;
+    let envs = coop_core::run::env::POOL_FROM + 1;
     let one = batch(&sc, envs, 1, steps);
     let two = batch(&sc, envs, 2, steps);
     assert!(same(&one, &two));

@@ -13,6 +13,7 @@ mod determinism;
 mod env;
 mod foxglove_logs;
 mod knowledge;
+mod layers;
 mod layouts;
 mod losses;
 mod maps;

@@ -176,7 +176,7 @@ fn an_external_variant_runs_only_driven() {
         sim.step_with(&a).unwrap();
     }
     let ctl = coop_core::Control::quiet(false);
-    let e = coop_core::search::run_variant(&o, "mine", 0, 10, &ctl).unwrap_err();
+    let e = coop_core::run::search::run_variant(&o, "mine", 0, 10, &ctl).unwrap_err();
     assert!(e.to_string().contains("strategy = \"external\""), "{e}");
     let file = common::tempdir();
     let path = file.path().join("external.toml");
@@ -255,7 +255,7 @@ fn weights_by_term_name() {
     let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
     let ctl = coop_core::Control::quiet(false);
     let run = |o: &[(String, String)]| match Scenario::load(&text, o).unwrap() {
-        Scenario::Search(o) => coop_core::search::run_variant(&o, "cooperative", 0, 300, &ctl)
+        Scenario::Search(o) => coop_core::run::search::run_variant(&o, "cooperative", 0, 300, &ctl)
             .unwrap()
             .arrays["trajectories"]
             .data

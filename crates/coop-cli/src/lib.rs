@@ -247,7 +247,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         Command::Inspect(a) => inspect::inspect(a),
         Command::Layout(a) => {
             let s = run::load_scenario_or_log(&a.scenario)?;
-            let layout = coop_core::record::layout::foxglove_layout(&s);
+            let layout = coop_core::run::layout::foxglove_layout(&s);
             let text = serde_json::to_string_pretty(&layout).expect("JSON values serialise");
             output::emit(&format!("{text}\n"))
         }

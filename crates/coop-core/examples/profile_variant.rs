@@ -54,7 +54,7 @@ fn main() -> ExitCode {
     let start = std::time::Instant::now();
     for _ in 0..runs {
         if let Err(e) =
-            coop_core::search::run_variant(&o, variant, seed, steps, &Control::quiet(false))
+            coop_core::run::search::run_variant(&o, variant, seed, steps, &Control::quiet(false))
         {
             eprintln!("error: {e}");
             return ExitCode::from(2);

@@ -24,7 +24,7 @@ pub mod map;
 mod prefetch;
 pub mod record;
 pub mod rng;
-mod run;
+pub mod run;
 pub mod scenario;
 pub mod search;
 pub mod swarm;

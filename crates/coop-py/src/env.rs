@@ -1,5 +1,5 @@
 //! `coop._coop._VectorEnv`: the core's batch of learning environments
-//! (`coop_core::search::env::VecEnv`), stepped with the GIL released and
+//! (`coop_core::run::env::VecEnv`), stepped with the GIL released and
 //! written straight into fresh numpy arrays. `coop.env` (Python) builds the
 //! PettingZoo and Gymnasium interfaces on it.
 
@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
 
 use coop_core::record::file::AtomicFile;
-use coop_core::search::env::{
+use coop_core::run::env::{
     Batch, EnvConfig, EnvError, Infeasible, Layout, Out, Reward, VecEnv, OTHER_FEATURES,
 };
 use coop_core::search::options::Strategy;

@@ -586,9 +586,10 @@ impl PySimulation {
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         match &*self.lock() {
             Sim::Search(s) => conv::metrics_to_py(py, &s.final_metrics()),
-            Sim::Swarm(s) => {
-                conv::metrics_to_py(py, &coop_core::swarm::final_metrics(&s.sim, &s.tracker))
-            }
+            Sim::Swarm(s) => conv::metrics_to_py(
+                py,
+                &coop_core::run::swarm::final_metrics(&s.sim, &s.tracker),
+            ),
         }
     }
 

@@ -6,7 +6,6 @@ pub mod decode;
 pub mod file;
 pub mod foxglove;
 pub mod json;
-pub mod layout;
 pub mod mcap;
 mod summary;
 

@@ -12,17 +12,14 @@
 //! Lemma 2 and Theorem 1; [`run_variant`] collects series, arrays and log.
 
 pub mod formation;
-mod frames;
 pub mod initial;
 pub mod leader;
 pub mod metrics;
 pub mod options;
-mod run;
 pub mod schedule;
 pub mod sim;
 pub mod space;
 pub mod stepfn;
 pub mod topology;
 
-pub use run::{final_metrics, run_variant};
 pub use sim::SwarmSim;

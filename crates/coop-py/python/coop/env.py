@@ -1,6 +1,6 @@
 """Multi-agent learning environments over coop's search variants.
 
-Two interfaces over one Rust engine (``coop_core::search::env``):
+Two interfaces over one Rust engine (``coop_core::run::env``):
 
 - :func:`parallel_env` returns a PettingZoo ``ParallelEnv``: agents
   ``vehicle_0 ... vehicle_{N-1}`` (those not left to a built-in strategy),

@@ -13,9 +13,9 @@
 
 use serde_json::{json, Map, Value};
 
-use super::foxglove::{frame_offsets, root_frame};
 use crate::map::GridGeometry;
-use crate::Scenario;
+use crate::record::foxglove::{frame_offsets, root_frame};
+use crate::scenario::Scenario;
 
 /// A Foxglove message path for `field` of `topic`: the topic as is where
 /// it is plain (`/a_b-1/metrics`), quoted otherwise.

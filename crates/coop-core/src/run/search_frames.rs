@@ -13,8 +13,8 @@ use crate::record::foxglove::{self as fx, LINE_LOOP, LINE_STRIP, PALETTE};
 use crate::record::json::{push_point, JsonOut};
 use crate::record::{LogMessage, Topic};
 
-use super::sensor::sweep_corners;
-use super::sim::SearchSim;
+use crate::search::sensor::sweep_corners;
+use crate::search::sim::SearchSim;
 
 /// Trail points per trail entity; finished blocks stay in the scene unchanged.
 const TRAIL_BLOCK: usize = 25;

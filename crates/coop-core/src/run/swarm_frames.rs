@@ -11,9 +11,9 @@ use serde_json::{json, Map, Value};
 use crate::record::foxglove::{self as fx, Entity};
 use crate::record::{LogMessage, Topic};
 
-use super::metrics::Tracker;
-use super::sim::SwarmSim;
-use super::space::xyz;
+use crate::swarm::metrics::Tracker;
+use crate::swarm::sim::SwarmSim;
+use crate::swarm::space::xyz;
 
 fn push(log: &mut Vec<LogMessage>, topic: Topic, t: u64, v: &Value) {
     log.push(LogMessage {

@@ -33,15 +33,17 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use super::{check_seed, RunError};
 use crate::geom::wrap_angle;
 use crate::record::{RunResult, VariantResult};
 use crate::scenario::Scenario;
-use crate::{check_seed, RunError};
 
-use super::knowledge::CellScratch;
-use super::observe::Observation;
-use super::options::{SearchOptions, Strategy};
-use super::sim::{Knowledge, Prior, Recorder, SearchSim};
+use crate::search::knowledge::CellScratch;
+use crate::search::observe::Observation;
+use crate::search::options::{SearchOptions, Strategy};
+use crate::search::sim::{Knowledge, Prior, SearchSim};
+
+use super::search::Recorder;
 use crate::map::{AnyMap, MAGIC};
 
 /// What the team is rewarded for.
@@ -1003,10 +1005,10 @@ impl VecEnv {
                 crate::MAX_SEED
             ))
         })?;
-        if threads > crate::run::MAX_THREADS {
+        if threads > super::MAX_THREADS {
             return Err(EnvError::Setup(format!(
                 "`threads` must be at most {} (got {threads})",
-                crate::run::MAX_THREADS
+                super::MAX_THREADS
             )));
         }
         let o = search_options(scenario)?;
@@ -1015,7 +1017,7 @@ impl VecEnv {
         // map is set up: a batch too large even with maps held as states
         // is refused before that (on a large map it takes seconds).
         let check = |compact: bool| match max_memory {
-            Some(limit) => crate::run::check_env_memory(
+            Some(limit) => super::check_env_memory(
                 scenario,
                 config.steps,
                 config.log_dir.is_some(),
@@ -1034,9 +1036,9 @@ impl VecEnv {
         // steps on the calling thread (waking a pool's threads costs more
         // than a few copies' steps), unless the team is large enough to
         // decide in parallel (it would then use rayon's global pool).
-        let large = o.vehicles.count as usize >= super::sim::PARALLEL_FROM;
+        let large = o.vehicles.count as usize >= crate::search::sim::PARALLEL_FROM;
         let pool = if large || (num_envs >= POOL_FROM && threads != 1) {
-            let p = crate::run::pool(threads)?;
+            let p = super::pool(threads)?;
             (large || p.current_num_threads() > 1).then_some(p)
         } else {
             None

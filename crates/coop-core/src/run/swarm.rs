@@ -3,14 +3,14 @@
 use indexmap::IndexMap;
 use serde_json::{json, Value};
 
-use super::frames;
-use super::metrics::{theorem1_bound, Tracker};
-use super::options::SwarmOptions;
-use super::sim::SwarmSim;
-use super::stepfn::StepKind;
+use super::swarm_frames as frames;
+use super::{Control, RunError};
 use crate::record::foxglove::LOG_START_NS;
 use crate::record::{Array, Column, VariantResult};
-use crate::{Control, RunError};
+use crate::swarm::metrics::{theorem1_bound, Tracker};
+use crate::swarm::options::SwarmOptions;
+use crate::swarm::sim::SwarmSim;
+use crate::swarm::stepfn::StepKind;
 
 /// Runs variant `variant` of the checked scenario `o` for `steps` time
 /// indices under master seed `seed`.

@@ -1,0 +1,380 @@
+//! Driving a search variant through a run: [`run_variant`] steps it
+//! (with its own strategy, or a run-time [`Decider`]) and the
+//! [`Recorder`] keeps what comes out of it step by step, the series, the
+//! arrays and the log messages (`run_search_frames`), for `coop run` and the
+//! learning environment's episode logs.
+
+use indexmap::IndexMap;
+
+use crate::map::{Grid, GridGeometry, LearningMap, MapKind, RbfMap};
+use crate::record::foxglove::LOG_START_NS;
+use crate::record::{Array, Column, VariantResult};
+use crate::search::observe::Decider;
+use crate::search::options::{SearchOptions, Strategy};
+use crate::search::sim::{Knowledge, SearchSim};
+use crate::search::targets::TargetWorld;
+
+use super::search_frames as frames;
+use super::{Control, RunError};
+
+/// Runs variant `variant` of `o` for `steps` steps.
+pub fn run_variant(
+    o: &SearchOptions,
+    variant: &str,
+    seed: u64,
+    steps: u64,
+    ctl: &Control<'_>,
+) -> Result<VariantResult, RunError> {
+    run_variant_with(o, variant, seed, steps, ctl, None)
+}
+
+/// As [`run_variant`], driven by `policy` when given (it replaces the
+/// variant's own strategy; an `external` variant needs one).
+pub fn run_variant_with(
+    o: &SearchOptions,
+    variant: &str,
+    seed: u64,
+    steps: u64,
+    ctl: &Control<'_>,
+    policy: Option<&dyn Decider>,
+) -> Result<VariantResult, RunError> {
+    if policy.is_none() && o.variants[variant].strategy == Strategy::External {
+        return Err(RunError::External(variant.to_owned()));
+    }
+    match o.map.kind {
+        MapKind::Grid => run_on::<Grid>(o, variant, seed, steps, ctl, policy),
+        MapKind::Rbf => run_on::<RbfMap>(o, variant, seed, steps, ctl, policy),
+    }
+}
+
+/// [`run_variant_with`] on maps of kind `M`.
+fn run_on<M: LearningMap>(
+    o: &SearchOptions,
+    variant: &str,
+    seed: u64,
+    steps: u64,
+    ctl: &Control<'_>,
+    policy: Option<&dyn Decider>,
+) -> Result<VariantResult, RunError> {
+    let mut sim: SearchSim<M> = SearchSim::build_with(
+        o,
+        variant,
+        seed,
+        Knowledge::Auto,
+        policy.is_some(),
+        ctl.cancel_flag(),
+    )
+    .map_err(|_| RunError::Cancelled)?;
+    let failed = |message: String| RunError::Policy {
+        variant: variant.to_owned(),
+        message,
+    };
+    let mut recorder = Recorder::new(
+        &sim,
+        variant,
+        ctl.log,
+        o.record.map_every,
+        steps,
+        o.vehicles.dt,
+    );
+    recorder.record(&sim);
+    for _ in 0..steps {
+        ctl.tick()?;
+        match policy {
+            None => sim.step(),
+            Some(p) => {
+                let obs = sim.observe();
+                let actions = p
+                    .decide(&obs)
+                    .map_err(|m| failed(format!("step {}: {m}", obs.step)))?;
+                sim.step_with(&actions).map_err(|e| failed(e.to_string()))?;
+            }
+        }
+        recorder.record(&sim);
+    }
+    Ok(recorder.finish(&sim))
+}
+
+/// What a run records of a search variant, step by step: the metric series,
+/// the poses (and target positions) for the result's arrays and, when
+/// logging, the Foxglove messages. [`Recorder::finish`] turns it into the
+/// variant's [`VariantResult`] (`coop run` and the learning environment's
+/// episode logs both use it).
+#[derive(Debug)]
+pub struct Recorder {
+    variant: String,
+    n: usize,
+    log_on: bool,
+    map_every: u64,
+    steps: u64,
+    dt_ns: u64,
+    step_col: Vec<u64>,
+    unc: Vec<Option<f64>>,
+    gain: Vec<Option<f64>>,
+    overlap: Vec<Option<f64>>,
+    detected: Vec<u64>,
+    alarms: Vec<u64>,
+    engaged: Vec<u64>,
+    duplicates: Vec<u64>,
+    lost: Vec<u64>,
+    fuel: Vec<Option<f64>>,
+    /// Real target positions, step-major.
+    target_pos: Vec<[f64; 2]>,
+    /// Step-major while running; transposed to vehicle-major at the end.
+    poses: Vec<[f64; 3]>,
+    log: Vec<crate::record::LogMessage>,
+    trails: frames::Trails,
+    /// What the last `/targets` scene showed: each target's report step,
+    /// and how many engagements; `None` before the first.
+    logged_targets: Option<(Vec<Option<u64>>, usize)>,
+}
+
+impl Recorder {
+    /// A recorder for `sim` (variant `variant`), logging when `log` (the
+    /// map every `map_every` steps and at step `steps`, the last), with
+    /// steps of `dt` seconds.
+    pub fn new<M: LearningMap>(
+        sim: &SearchSim<M>,
+        variant: &str,
+        log: bool,
+        map_every: u64,
+        steps: u64,
+        dt: f64,
+    ) -> Self {
+        let n = sim.vehicles.len();
+        // Buffers grow with the steps actually run (no up-front allocation for
+        // the full step count: an interrupted long run holds only what it did).
+        Self {
+            variant: variant.to_owned(),
+            n,
+            log_on: log,
+            map_every,
+            steps,
+            dt_ns: (dt * 1e9).round() as u64,
+            step_col: Vec::new(),
+            unc: Vec::new(),
+            gain: Vec::new(),
+            overlap: Vec::new(),
+            detected: Vec::new(),
+            alarms: Vec::new(),
+            engaged: Vec::new(),
+            duplicates: Vec::new(),
+            lost: Vec::new(),
+            fuel: Vec::new(),
+            target_pos: Vec::new(),
+            poses: Vec::new(),
+            log: Vec::new(),
+            trails: frames::Trails::new(n, variant),
+            logged_targets: None,
+        }
+    }
+
+    /// Records `sim` at its current step.
+    pub fn record<M: LearningMap>(&mut self, sim: &SearchSim<M>) {
+        let k = sim.step_index();
+        self.step_col.push(k);
+        self.unc.push(Some(sim.uncertainty_pct()));
+        self.gain.push(sim.target_gain_pct());
+        self.overlap.push(Some(sim.overlap_pct()));
+        self.detected.push(sim.targets_detected());
+        self.alarms.push(sim.false_alarms());
+        self.engaged.push(sim.targets_engaged());
+        self.duplicates.push(sim.duplicate_engagements());
+        self.lost.push(sim.vehicles_lost());
+        self.fuel.push(sim.fuel_left_min());
+        if let Some(t) = sim.targets() {
+            self.target_pos
+                .extend(t.truth().targets.iter().map(|x| [x.pos.x, x.pos.y]));
+        }
+        self.poses.extend(
+            sim.vehicles
+                .iter()
+                .map(|v| [v.pose.pos.x, v.pose.pos.y, v.pose.heading]),
+        );
+        if self.log_on {
+            let (log, trails) = (&mut self.log, &mut self.trails);
+            let t = LOG_START_NS + k * self.dt_ns;
+            frames::agents(sim, t, trails, log);
+            frames::metrics(sim, t, log);
+            if k % self.map_every == 0 || k == self.steps {
+                frames::search_map(sim, t, trails, log);
+                frames::target_map(sim, t, trails, log);
+            }
+            // The targets: all of them first and whenever they move; else
+            // only those whose report or engagements changed, and the new
+            // engagements (entities stay in the scene until replaced), so
+            // that a log of many static targets costs what changes.
+            if let Some(w) = sim.targets() {
+                let changed = match &self.logged_targets {
+                    Some((_, _)) if w.truth().moves() => None,
+                    Some((reported, engagements)) => {
+                        let mut js: Vec<usize> = w
+                            .detected_at()
+                            .iter()
+                            .zip(reported)
+                            .enumerate()
+                            .filter(|(_, (a, b))| a != b)
+                            .map(|(j, _)| j)
+                            .collect();
+                        js.extend(
+                            w.engagements()[*engagements..]
+                                .iter()
+                                .filter_map(|e| e.target),
+                        );
+                        js.sort_unstable();
+                        js.dedup();
+                        Some((js, *engagements))
+                    }
+                    None => None,
+                };
+                let quiet = changed
+                    .as_ref()
+                    .is_some_and(|(js, from)| js.is_empty() && *from == w.engagements().len());
+                if !quiet {
+                    let only = changed.as_ref().map(|(js, from)| (&js[..], *from));
+                    frames::targets(sim, t, trails, only, log);
+                }
+                self.logged_targets = Some((w.detected_at().to_vec(), w.engagements().len()));
+            }
+        }
+    }
+
+    /// The variant's result, `sim` being at its last recorded step.
+    pub fn finish<M: LearningMap>(self, sim: &SearchSim<M>) -> VariantResult {
+        let n = self.n;
+        let len = self.step_col.len();
+        let mut series = IndexMap::new();
+        series.insert("step".into(), Column::Int(self.step_col));
+        series.insert("uncertainty_pct".into(), Column::Float(self.unc));
+        series.insert("target_gain_pct".into(), Column::Float(self.gain));
+        series.insert("overlap_pct".into(), Column::Float(self.overlap));
+        series.insert("targets_detected".into(), Column::Int(self.detected));
+        series.insert("false_alarms".into(), Column::Int(self.alarms));
+        series.insert("targets_engaged".into(), Column::Int(self.engaged));
+        series.insert("duplicate_engagements".into(), Column::Int(self.duplicates));
+        series.insert("vehicles_lost".into(), Column::Int(self.lost));
+        series.insert("fuel_left_min".into(), Column::Float(self.fuel));
+        let final_metrics = sim.final_metrics();
+        let mut traj = vec![0.0; n * len * 2];
+        let mut headings = vec![0.0; n * len];
+        for (at, p) in self.poses.iter().enumerate() {
+            let (k, i) = (at / n, at % n);
+            let dst = i * len + k;
+            traj[2 * dst] = p[0];
+            traj[2 * dst + 1] = p[1];
+            headings[dst] = p[2];
+        }
+        let g = sim.geometry().clone();
+        let mut arrays = IndexMap::new();
+        arrays.insert(
+            "trajectories".into(),
+            Array {
+                shape: vec![n, len, 2],
+                data: traj,
+            },
+        );
+        arrays.insert(
+            "headings".into(),
+            Array {
+                shape: vec![n, len],
+                data: headings,
+            },
+        );
+        arrays.insert(
+            "final_map".into(),
+            Array {
+                shape: vec![g.rows, g.cols],
+                data: sim.team_map().values().to_vec(),
+            },
+        );
+        if let Some(t) = sim.targets() {
+            target_arrays(t, &g, n, len, &self.target_pos, &mut arrays);
+        }
+        let (width, height) = (g.cols as f64 * g.cell, g.rows as f64 * g.cell);
+        VariantResult {
+            name: self.variant,
+            final_metrics,
+            series,
+            arrays,
+            log: self.log,
+            bounds: Some([0.0, 0.0, width, height]),
+        }
+    }
+}
+
+/// The target arrays of a run: `target_tracks` (targets x (steps + 1) x 2,
+/// the real positions), `target_priority`, `target_detected_step` (the step
+/// each was first reported, -1 for never), `engagements` (one row per
+/// engagement: step, vehicle, committed cell, real target or -1) and
+/// `target_map` (each vehicle's final target map, vehicles x rows x cols).
+fn target_arrays(
+    t: &TargetWorld,
+    g: &GridGeometry,
+    n: usize,
+    len: usize,
+    step_major: &[[f64; 2]],
+    arrays: &mut IndexMap<String, Array>,
+) {
+    let count = t.truth().targets.len();
+    let mut tracks = vec![0.0; count * len * 2];
+    for (at, p) in step_major.iter().enumerate() {
+        let (k, j) = (at / count, at % count);
+        let dst = j * len + k;
+        tracks[2 * dst] = p[0];
+        tracks[2 * dst + 1] = p[1];
+    }
+    arrays.insert(
+        "target_tracks".into(),
+        Array {
+            shape: vec![count, len, 2],
+            data: tracks,
+        },
+    );
+    arrays.insert(
+        "target_priority".into(),
+        Array {
+            shape: vec![count],
+            data: t.truth().targets.iter().map(|x| x.priority).collect(),
+        },
+    );
+    arrays.insert(
+        "target_detected_step".into(),
+        Array {
+            shape: vec![count],
+            data: t
+                .detected_at()
+                .iter()
+                .map(|d| d.map_or(-1.0, |k| k as f64))
+                .collect(),
+        },
+    );
+    let e = t.engagements();
+    arrays.insert(
+        "engagements".into(),
+        Array {
+            shape: vec![e.len(), 4],
+            data: e
+                .iter()
+                .flat_map(|x| {
+                    [
+                        x.step as f64,
+                        x.vehicle as f64,
+                        f64::from(x.cell),
+                        x.target.map_or(-1.0, |t| t as f64),
+                    ]
+                })
+                .collect(),
+        },
+    );
+    let mut maps = Vec::with_capacity(n * g.len());
+    for i in 0..n {
+        maps.extend_from_slice(t.map(i).values());
+    }
+    arrays.insert(
+        "target_map".into(),
+        Array {
+            shape: vec![n, g.rows, g.cols],
+            data: maps,
+        },
+    );
+}

@@ -1,13 +1,12 @@
 //! `coop run` and `coop validate`.
 
-use std::io::BufWriter;
 use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use clap::Args;
-use coop_core::record::file::{self, AtomicFile, Tracked, WriteError};
+use coop_core::record::file::{self, AtomicFile, WriteError};
 use coop_core::{RunError, RunOptions, Scenario};
 
 use crate::output;
@@ -233,8 +232,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         Err(e) => return Err(run_failure(e)),
     };
     if let Some(out) = &args.output {
-        write_atomically(out, &cancel, |w| {
-            coop_core::record::mcap::write_log(w, &result).map_err(|e| e.to_string())
+        file::write_log_file(out, &result, Some(&cancel)).map_err(|e| match e {
+            WriteError::Cancelled => Failure::interrupted(),
+            WriteError::Failed(m) => Failure::runtime(m),
         })?;
         // The frames message, then every variant's.
         let messages = 1 + result.variants.iter().map(|v| v.log.len()).sum::<usize>();
@@ -273,18 +273,6 @@ pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
         s.variant_names().join(", "),
         s.steps()
     ))
-}
-
-/// Writes `out` all or nothing ([`coop_core::record::file::write_atomically`]).
-pub fn write_atomically(
-    out: &Path,
-    cancel: &AtomicBool,
-    write: impl FnOnce(&mut BufWriter<Tracked<'_>>) -> Result<(), String>,
-) -> Result<(), Failure> {
-    file::write_atomically(out, Some(cancel), write).map_err(|e| match e {
-        WriteError::Cancelled => Failure::interrupted(),
-        WriteError::Failed(m) => Failure::runtime(m),
-    })
 }
 
 /// Whether `a` and `b` name the same existing file (through links or

@@ -57,10 +57,7 @@ fn check_output(out: &Path) -> Result<(), String> {
 
 /// Writes the log all or nothing, as `coop run -o` does.
 fn write_atomically(out: &Path, r: &RunResult, cancel: &AtomicBool) -> Result<(), Failure> {
-    file::write_atomically(out, Some(cancel), |w| {
-        coop_core::record::mcap::write_log(w, r).map_err(|e| e.to_string())
-    })
-    .map_err(|e| match e {
+    file::write_log_file(out, r, Some(cancel)).map_err(|e| match e {
         WriteError::Cancelled => Failure::Run(RunError::Cancelled),
         WriteError::Failed(m) => Failure::Log(m),
     })

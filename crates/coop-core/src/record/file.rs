@@ -188,6 +188,20 @@ where
     file.commit().map_err(WriteError::Failed)
 }
 
+/// Writes `result` as an MCAP log at `out`, all or nothing
+/// ([`write_atomically`] around [`super::mcap::write_log`]): what `coop run
+/// -o`, `coop.run(log=...)` and the learning environment's episode logs
+/// all write through.
+pub fn write_log_file(
+    out: &Path,
+    result: &super::RunResult,
+    cancel: Option<&AtomicBool>,
+) -> Result<(), WriteError> {
+    write_atomically(out, cancel, |w| {
+        super::mcap::write_log(w, result).map_err(|e| e.to_string())
+    })
+}
+
 /// The file behind [`write_atomically`]'s buffer: it keeps the first I/O
 /// error, which encoders tend to wrap beyond recognition.
 pub struct Tracked<'a> {

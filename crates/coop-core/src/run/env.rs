@@ -867,10 +867,7 @@ impl SearchEnv {
             message,
         };
         std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
-        crate::record::file::write_atomically(&path, None, |w| {
-            crate::record::mcap::write_log(w, &result).map_err(|e| e.to_string())
-        })
-        .map_err(|e| match e {
+        crate::record::file::write_log_file(&path, &result, None).map_err(|e| match e {
             crate::record::file::WriteError::Failed(m) => fail(m),
             crate::record::file::WriteError::Cancelled => fail("cancelled".into()),
         })

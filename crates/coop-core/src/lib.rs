@@ -20,6 +20,7 @@
 
 pub(crate) mod fixed;
 pub mod geom;
+pub mod limits;
 pub mod map;
 mod prefetch;
 pub mod record;

@@ -173,10 +173,10 @@ impl EnvConfig {
                 "`builtin`: vehicle_{i} cannot be left to `external` (it has no strategy of its own)"
             ));
         }
-        if self.steps == 0 || self.steps > crate::scenario::search::MAX_STEPS {
+        if self.steps == 0 || self.steps > crate::limits::MAX_STEPS {
             return Err(format!(
                 "`steps` must be in 1..={} (got {})",
-                crate::scenario::search::MAX_STEPS,
+                crate::limits::MAX_STEPS,
                 self.steps
             ));
         }
@@ -999,7 +999,7 @@ impl VecEnv {
         check_seed(last).map_err(|_| {
             EnvError::Setup(format!(
                 "`seed` + `num_envs` - 1 must be at most {} (got {seed} + {num_envs} - 1)",
-                crate::MAX_SEED
+                crate::limits::MAX_SEED
             ))
         })?;
         if threads > super::MAX_THREADS {
@@ -1098,11 +1098,11 @@ impl VecEnv {
         episode
             .checked_mul(n)
             .and_then(|x| x.checked_add(self.seed + i as u64))
-            .filter(|&s| s <= crate::MAX_SEED)
+            .filter(|&s| s <= crate::limits::MAX_SEED)
             .ok_or_else(|| {
                 EnvError::Setup(format!(
                     "env {i}: episode {episode}'s seed would pass {}",
-                    crate::MAX_SEED
+                    crate::limits::MAX_SEED
                 ))
             })
     }

@@ -42,18 +42,6 @@ pub(super) fn check_memory(
     })
 }
 
-/// Bytes in words: `1.3 GB`, `512 MB`.
-pub fn human_bytes(b: u64) -> String {
-    let b = b as f64;
-    if b >= 1e9 {
-        format!("{:.1} GB", b / 1e9)
-    } else if b >= 1e6 {
-        format!("{:.0} MB", b / 1e6)
-    } else {
-        format!("{:.0} kB", b / 1e3)
-    }
-}
-
 /// Roughly the memory a run of `steps` steps holds at its end, in bytes,
 /// with `workers` variants set up at once; see [`memory_parts`].
 pub fn memory_estimate(scenario: &Scenario, steps: u64, log: bool, workers: usize) -> u64 {

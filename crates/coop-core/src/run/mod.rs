@@ -20,7 +20,7 @@ mod swarm_frames;
 
 pub(crate) use memory::check_env_memory;
 use memory::check_memory;
-pub use memory::{check_run_memory, human_bytes, memory_estimate, memory_parts};
+pub use memory::{check_run_memory, memory_estimate, memory_parts};
 
 /// Progress callback: (steps done, steps in total), over all variants.
 pub type ProgressFn<'a> = dyn Fn(u64, u64) + Sync + 'a;
@@ -67,7 +67,7 @@ pub enum RunError {
     #[error("seed must be in 0..={max} (got {0}): a scenario stores its seed as a TOML integer", max = MAX_SEED)]
     Seed(u64),
     /// The step count is zero or above the limit.
-    #[error("steps must be in 1..={max} (got {0})", max = crate::scenario::search::MAX_STEPS)]
+    #[error("steps must be in 1..={max} (got {0})", max = crate::limits::MAX_STEPS)]
     Steps(u64),
     /// The run would need more memory than allowed.
     #[error(
@@ -144,10 +144,7 @@ impl<'a> Control<'a> {
     }
 }
 
-/// The largest master seed: every seed a run accepts can be written back
-/// into its scenario as a TOML integer (a signed 64-bit value), so a log's
-/// stored scenario always loads again.
-pub const MAX_SEED: u64 = i64::MAX as u64;
+pub use crate::limits::{human_bytes, MAX_SEED, MAX_THREADS};
 
 /// `seed` if it is a valid master seed.
 pub fn check_seed(seed: u64) -> Result<u64, RunError> {
@@ -156,9 +153,6 @@ pub fn check_seed(seed: u64) -> Result<u64, RunError> {
     }
     Ok(seed)
 }
-
-/// The most worker threads a run may ask for.
-pub const MAX_THREADS: usize = 1024;
 
 /// The worker threads a pool of `threads` has (0: one per core).
 pub(super) fn workers(threads: usize) -> usize {

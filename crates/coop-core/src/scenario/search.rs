@@ -10,8 +10,7 @@ pub use crate::map::{MapKind, MapOptions, PolygonOptions, RbfOptions, TargetOpti
 pub use crate::search::options::*;
 pub use crate::search::rivaling::RivalingOptions;
 
-/// The most steps a run may take: every step's metrics and poses are kept.
-pub const MAX_STEPS: u64 = 100_000_000;
+pub use crate::limits::MAX_STEPS;
 
 /// The most map cells a region may have.
 pub const MAX_CELLS: u64 = 1 << 26;

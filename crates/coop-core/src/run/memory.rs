@@ -4,6 +4,7 @@
 
 use super::{workers, RunError};
 use crate::scenario::Scenario;
+use crate::search::sim::Representation;
 
 /// Refuses a run whose estimate, the sum of `parts`, is above `limit`,
 /// naming the largest part.
@@ -119,8 +120,8 @@ fn parts_of(
             ));
             let plans = o.variants.values().any(|v| v.strategy.reads_map());
             let rbf = o.map.kind == crate::map::MapKind::Rbf;
-            match crate::search::sim::knowledge_for(o) {
-                "dense" => {
+            match Representation::of(o) {
+                Representation::Dense => {
                     let per = if plans { 16.0 } else { 8.0 };
                     parts.push((
                         format!(
@@ -131,7 +132,7 @@ fn parts_of(
                         per * cells * n * at_once,
                     ));
                 }
-                "ledger" => {
+                Representation::Ledger => {
                     // Each vehicle's window of 32 x 32 tiles (20 B a cell)
                     // and its known plan points; every batch (12 B a visit)
                     // and one bit per batch per vehicle, all run long.
@@ -156,7 +157,7 @@ fn parts_of(
                             * at_once,
                     ));
                 }
-                _ => {}
+                Representation::Shared => {}
             }
             if rbf {
                 // Every vehicle's network and the team's: 8 B a weight.

@@ -151,7 +151,9 @@ fn check_region(o: &SearchOptions, c: &mut Checker) -> bool {
                 "region.cell_size",
                 format!("gives {cells} map cells; at most {MAX_CELLS} are supported"),
             );
-        } else if crate::search::sim::knowledge_for(o) == "dense" {
+        } else if crate::search::sim::Representation::of(o)
+            == crate::search::sim::Representation::Dense
+        {
             // A planner's map also keeps one prefix sum per cell.
             let plans = o.variants.values().any(|v| v.strategy.reads_map());
             let per_map = if plans { 2.0 } else { 1.0 };

@@ -62,14 +62,10 @@ impl Observation {
             let score = (0..t).fold(0.0, |acc, k| {
                 acc + self.weights[i * t + k] * self.terms[at + k]
             });
-            let turn = self.turn[i * m + j].abs();
+            let turn = self.turn[i * m + j];
             let better = match best {
                 None => true,
-                Some((bs, bt, _)) => match score.total_cmp(&bs) {
-                    std::cmp::Ordering::Greater => true,
-                    std::cmp::Ordering::Less => false,
-                    std::cmp::Ordering::Equal => turn < bt,
-                },
+                Some((bs, bt, _)) => super::vehicle::beats(score, turn, bs, bt),
             };
             if better {
                 best = Some((score, turn, j));

@@ -394,17 +394,9 @@ impl<M: LearningMap> SearchSim<M> {
         };
         stop()?;
         let team = prior_map.clone();
-        let use_shared = knowledge == Knowledge::Auto
-            && shared_knowledge_applies(o)
-            && prior_map.visits_commute();
-        let use_ledger = !use_shared
-            && v.priors.is_empty()
-            && prior_map.visits_commute()
-            && match knowledge {
-                Knowledge::Auto => vehicle_cells(o) > DENSE_UP_TO,
-                Knowledge::Ledger => true,
-                Knowledge::Dense => false,
-            };
+        let representation = Representation::choose(o, knowledge, prior_map.visits_commute());
+        let use_shared = representation == Representation::Shared;
+        let use_ledger = representation == Representation::Ledger;
         let c = &o.comms;
         let reads_map = driven || var.strategy.reads_map();
         let knowledge = if use_ledger {
@@ -1171,23 +1163,62 @@ pub fn shared_knowledge_applies(o: &SearchOptions) -> bool {
         && o.map.decay == 0.0
 }
 
-/// How a run of `o` holds the team's knowledge (`Knowledge::Auto`): one
-/// shared map where [`shared_knowledge_applies`]; otherwise the ledger
-/// where visits commute (a grid map without decay), every vehicle has the
-/// same prior and dense maps would hold more than [`DENSE_UP_TO`]
-/// vehicle-cells; otherwise a dense map per vehicle.
-pub fn knowledge_for(o: &SearchOptions) -> &'static str {
-    if shared_knowledge_applies(o) {
-        "shared"
-    } else if o.map.kind == MapKind::Grid
-        && o.map.decay == 0.0
-        && o.vehicles.priors.is_empty()
-        && vehicle_cells(o) > DENSE_UP_TO
-    {
-        "ledger"
-    } else {
-        "dense"
+/// The three ways a team's knowledge is held (`search/knowledge.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Representation {
+    /// One shared map of delivered visits, plus each vehicle's pending ones.
+    Shared,
+    /// The ledger of sensed batches, with each vehicle's window.
+    Ledger,
+    /// A dense map per vehicle.
+    Dense,
+}
+
+impl Representation {
+    /// `shared`, `ledger` or `dense`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Representation::Shared => "shared",
+            Representation::Ledger => "ledger",
+            Representation::Dense => "dense",
+        }
     }
+
+    /// The one choice: under [`Knowledge::Auto`], one shared map where
+    /// [`shared_knowledge_applies`] and visits commute; otherwise the ledger
+    /// where visits commute (a grid map without decay), every vehicle has the
+    /// same prior and dense maps would hold more than [`DENSE_UP_TO`]
+    /// vehicle-cells; otherwise a dense map per vehicle. `Knowledge::Ledger`
+    /// and `Knowledge::Dense` force the second and the third where they apply.
+    pub fn choose(o: &SearchOptions, knowledge: Knowledge, visits_commute: bool) -> Self {
+        if knowledge == Knowledge::Auto && shared_knowledge_applies(o) && visits_commute {
+            return Representation::Shared;
+        }
+        let ledger = o.vehicles.priors.is_empty()
+            && visits_commute
+            && match knowledge {
+                Knowledge::Auto => vehicle_cells(o) > DENSE_UP_TO,
+                Knowledge::Ledger => true,
+                Knowledge::Dense => false,
+            };
+        if ledger {
+            Representation::Ledger
+        } else {
+            Representation::Dense
+        }
+    }
+
+    /// How a run of `o` holds the team's knowledge (`Knowledge::Auto`), from
+    /// its options alone: visits commute on a grid map without decay.
+    pub fn of(o: &SearchOptions) -> Self {
+        let commute = o.map.kind == MapKind::Grid && o.map.decay == 0.0;
+        Self::choose(o, Knowledge::Auto, commute)
+    }
+}
+
+/// [`Representation::of`]`(o)`, by name.
+pub fn knowledge_for(o: &SearchOptions) -> &'static str {
+    Representation::of(o).name()
 }
 
 /// How far around a vehicle's plan origin, in cells, its decisions read

@@ -216,8 +216,22 @@ impl Kinematics {
     }
 }
 
-/// Picks the best feasible candidate by `score` (larger wins); exact ties go
-/// to the smaller |turn|, then the lower index. Falls back as the module says.
+/// The planner's tie rule, the one every argmax over candidates keeps:
+/// whether a candidate of `score` and `turn` beats the best so far, of
+/// `best_score` and `best_turn`. The larger score wins; an exact tie goes to
+/// the smaller |turn|; a tie in that too to the candidate tried first (so
+/// candidates are tried in index order).
+#[inline]
+pub fn beats(score: f64, turn: f64, best_score: f64, best_turn: f64) -> bool {
+    match score.total_cmp(&best_score) {
+        std::cmp::Ordering::Greater => true,
+        std::cmp::Ordering::Less => false,
+        std::cmp::Ordering::Equal => turn.abs() < best_turn.abs(),
+    }
+}
+
+/// Picks the best feasible candidate by `score` with the tie rule of
+/// [`beats`]. Falls back as the module says.
 pub fn choose(
     kin: &Kinematics,
     pose: Pose,
@@ -230,12 +244,7 @@ pub fn choose(
         best = match best {
             None => Some((s, c)),
             Some((bs, bc)) => {
-                let better = match s.total_cmp(&bs) {
-                    std::cmp::Ordering::Greater => true,
-                    std::cmp::Ordering::Less => false,
-                    std::cmp::Ordering::Equal => c.turn.abs() < bc.turn.abs(),
-                };
-                if better {
+                if beats(s, c.turn, bs, bc.turn) {
                     Some((s, c))
                 } else {
                     Some((bs, bc))

@@ -27,3 +27,26 @@ fn the_shipped_schema_and_reference_are_what_coop_prints() {
         );
     }
 }
+
+#[test]
+fn every_strategy_is_in_the_schema_and_the_reference() {
+    // The names come from the core's one list; the schema and the
+    // reference are generated, so a strategy added without regenerating
+    // them (`coop schema > scenarios/schema.json`, `coop schema --markdown
+    // > docs/scenarios.md`) fails here and in the staleness test above.
+    let schema = std::fs::read_to_string(common::root().join("scenarios/schema.json")).unwrap();
+    let reference = std::fs::read_to_string(common::root().join("docs/scenarios.md")).unwrap();
+    for s in coop_core::search::options::Strategy::ALL {
+        let quoted = format!("\"{}\"", s.name());
+        assert!(
+            schema.contains(&quoted),
+            "{} not in scenarios/schema.json",
+            s.name()
+        );
+        assert!(
+            reference.contains(s.name()),
+            "{} not in docs/scenarios.md",
+            s.name()
+        );
+    }
+}

@@ -132,19 +132,22 @@ fn env_error(py: Python<'_>, e: EnvError) -> PyErr {
 }
 
 fn strategy(name: &str, agent: &str) -> PyResult<Strategy> {
-    Ok(match name {
-        "planner" => Strategy::Planner,
-        "random" => Strategy::Random,
-        "zamboni" => Strategy::Zamboni,
-        "lawnmower" => Strategy::Lawnmower,
-        "greedy" => Strategy::Greedy,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "builtin: {agent} cannot be left to `{other}`: expected one of planner, random, \
-                 zamboni, lawnmower, greedy"
-            )))
-        }
-    })
+    match Strategy::from_name(name).filter(|s| s.built_in()) {
+        Some(s) => Ok(s),
+        None => Err(PyValueError::new_err(format!(
+            "builtin: {agent} cannot be left to `{name}`: expected one of {}",
+            builtin_strategies().join(", ")
+        ))),
+    }
+}
+
+/// The strategies a vehicle can be left to, by name (`coop.env.BUILTIN_STRATEGIES`).
+pub fn builtin_strategies() -> Vec<&'static str> {
+    Strategy::ALL
+        .iter()
+        .filter(|s| s.built_in())
+        .map(|s| s.name())
+        .collect()
 }
 
 /// Checks that episode logs can be written in `dir`, creating it as the

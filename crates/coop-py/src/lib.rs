@@ -215,6 +215,11 @@ fn cli(py: Python<'_>, argv: Vec<std::ffi::OsString>) -> u8 {
 #[pymodule]
 fn _coop(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The core's own list: coop.env re-exports it as BUILTIN_STRATEGIES.
+    m.add(
+        "BUILTIN_STRATEGIES",
+        pyo3::types::PyTuple::new(m.py(), env::builtin_strategies())?,
+    )?;
     errors::register(m)?;
     m.add_class::<PyScenario>()?;
     m.add_class::<PyRunResult>()?;

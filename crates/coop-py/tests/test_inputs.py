@@ -65,3 +65,17 @@ def test_a_vehicle_with_no_feasible_move_falls_back_in_python_too(strategy):
         for _ in range(10):
             *_, info = env.step(info["planner_action"])
         env.close()
+
+
+def test_every_builtin_strategy_of_the_core_can_be_given_to_a_vehicle():
+    pytest.importorskip("gymnasium")
+    import coop.env as cenv
+
+    # The core's list, every strategy but external.
+    assert set(cenv.BUILTIN_STRATEGIES) == {"planner", "random", "zamboni", "lawnmower", "greedy"}
+    for name in cenv.BUILTIN_STRATEGIES:
+        env = cenv.VectorEnv("scenarios/high_uncertainty_5.toml", 1, steps=3, builtin={0: name})
+        env.reset(seed=0)
+        env.close()
+    with pytest.raises(ValueError, match="expected one of planner, random, zamboni, lawnmower, greedy"):
+        cenv.VectorEnv("scenarios/high_uncertainty_5.toml", 1, builtin={0: "external"})

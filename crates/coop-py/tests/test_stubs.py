@@ -20,6 +20,11 @@ def _tree() -> ast.Module:
 def test_every_name_of_the_module_is_declared_and_back():
     tree = _tree()
     declared = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    declared |= {
+        n.target.id
+        for n in tree.body
+        if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name) and not n.target.id.startswith("__")
+    }
     runtime = {n for n in dir(ext) if not n.startswith("__")}
     # Private classes of the stub (`_Policy`) are typing protocols only.
     typing_only = {n for n in declared - runtime if n.startswith("_")}
@@ -48,7 +53,8 @@ def test_the_stub_all_is_the_module_and_the_package_exports_it():
     )
     assert set(stub_all) == {n for n in dir(ext) if not n.startswith("__")} | {"__version__"}
     # Helpers the package wraps rather than exports: coop.sweep and the
-    # `coop` command (coop._cli.main).
-    wrapped = {"sweep_rows", "cli"}
+    # `coop` command (coop._cli.main); and the strategy names, which
+    # coop.env exports.
+    wrapped = {"sweep_rows", "cli", "BUILTIN_STRATEGIES"}
     public = {n for n in stub_all if not n.startswith("_") or n == "__version__"} - wrapped
     assert public <= set(coop.__all__), sorted(public - set(coop.__all__))

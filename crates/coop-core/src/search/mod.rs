@@ -19,6 +19,7 @@ pub mod policy;
 pub mod rivaling;
 pub mod sensor;
 pub mod sim;
+pub mod strategies;
 pub mod targets;
 pub mod terms;
 pub mod vehicle;

@@ -535,6 +535,40 @@ pub enum Strategy {
 }
 
 impl Strategy {
+    /// Every strategy, in the order the docs list them.
+    pub const ALL: &'static [Strategy] = &[
+        Strategy::Planner,
+        Strategy::Random,
+        Strategy::Zamboni,
+        Strategy::Lawnmower,
+        Strategy::Greedy,
+        Strategy::External,
+    ];
+
+    /// Its name in a scenario (`strategy = "zamboni"`), as serde spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Planner => "planner",
+            Strategy::Random => "random",
+            Strategy::Zamboni => "zamboni",
+            Strategy::Lawnmower => "lawnmower",
+            Strategy::Greedy => "greedy",
+            Strategy::External => "external",
+        }
+    }
+
+    /// The strategy named `name`.
+    pub fn from_name(name: &str) -> Option<Strategy> {
+        Self::ALL.iter().copied().find(|s| s.name() == name)
+    }
+
+    /// Whether the engine runs it alone (every strategy but `external`,
+    /// which needs a policy supplied at run time): what a learning
+    /// environment's vehicles can be left to.
+    pub fn built_in(self) -> bool {
+        self != Strategy::External
+    }
+
     /// Whether its vehicles read region sums of their maps (so their maps
     /// keep prefix sums).
     pub fn reads_map(self) -> bool {
@@ -542,6 +576,21 @@ impl Strategy {
             self,
             Strategy::Planner | Strategy::Greedy | Strategy::External
         )
+    }
+}
+
+#[cfg(test)]
+mod strategy_tests {
+    use super::Strategy;
+
+    #[test]
+    fn every_strategy_is_named_as_serde_spells_it() {
+        for &s in Strategy::ALL {
+            let spelt: Strategy = serde_json::from_value(serde_json::json!(s.name())).unwrap();
+            assert_eq!(spelt, s);
+            assert_eq!(Strategy::from_name(s.name()), Some(s));
+        }
+        assert_eq!(Strategy::from_name("wander"), None);
     }
 }
 

@@ -22,14 +22,8 @@ use crate::geom::Vec2;
 use crate::map::{SearchMap, Spans};
 use crate::rng::Stream;
 
-use super::baseline::RandomSearch;
-use super::coverage::{Coverage, LaneOrder};
-use super::greedy::Greedy;
-use super::options::{SearchOptions, Strategy};
-use super::planner::Planner;
 use super::rivaling::KnownPath;
-use super::terms::Objective;
-use super::vehicle::{choose, Candidate, Kinematics, Pose};
+use super::vehicle::{Candidate, Kinematics, Pose};
 
 /// What one vehicle's policy sees when it decides.
 pub struct Context<'a> {
@@ -90,54 +84,6 @@ pub trait Policy: Send + fmt::Debug {
     fn take_sweep(&mut self, out: &mut Spans) -> bool {
         let _ = out;
         false
-    }
-}
-
-/// Builds vehicle `i`'s policy for `strategy` in `o`, with `objective` the
-/// variant's weighted terms.
-pub fn build(
-    strategy: Strategy,
-    o: &SearchOptions,
-    objective: &Objective,
-    kin: &Kinematics,
-    i: usize,
-) -> Box<dyn Policy> {
-    let coverage = |order| {
-        let n = o.vehicles.count as f64;
-        let sector = o.region.width / n;
-        Box::new(Coverage::new(
-            order,
-            sector * i as f64,
-            sector * (i + 1) as f64,
-            o.region.height,
-            o.vehicles.swath,
-            kin.turn_radius,
-            kin.step,
-        ))
-    };
-    match strategy {
-        Strategy::Planner => Box::new(Planner::new(
-            objective.clone(),
-            o.planner.lookahead as usize,
-        )),
-        Strategy::Random => Box::new(RandomSearch),
-        Strategy::Zamboni => coverage(LaneOrder::Zamboni),
-        Strategy::Lawnmower => coverage(LaneOrder::Lawnmower),
-        Strategy::Greedy => Box::new(Greedy::new(o)),
-        Strategy::External => Box::new(ExternalOnly),
-    }
-}
-
-/// The own strategy of an `external` variant, which only runs with a
-/// policy supplied at run time: where that policy leaves the choice
-/// (no candidate is feasible), the feasible candidate with the smallest
-/// turn, else the fallback toward the centre.
-#[derive(Clone, Copy, Debug)]
-pub struct ExternalOnly;
-
-impl Policy for ExternalOnly {
-    fn decide(&mut self, ctx: &mut Context<'_>) -> Move {
-        Move::Pose(choose(ctx.kin, ctx.pose, ctx.candidates, |c| -c.turn.abs()).pose)
     }
 }
 

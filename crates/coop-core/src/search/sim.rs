@@ -31,9 +31,10 @@ use super::observe::{ActionError, Observation};
 use super::options::{SearchOptions, Strategy};
 use super::path_index::PathIndex;
 use super::planner::initial_plan;
-use super::policy::{self, Context, Move, Policy};
+use super::policy::{Context, Move, Policy};
 use super::rivaling::{KnownPath, RivalingForce};
 use super::sensor::sweep_spans;
+use super::strategies;
 use super::targets::{Setting, SubGoals, TargetWorld};
 use super::terms::{Evaluation, Objective, TermInput};
 use super::vehicle::{Candidate, Kinematics, Pose};
@@ -474,7 +475,7 @@ impl<M: LearningMap> SearchSim<M> {
                 };
                 let spec = &specs[if own.is_empty() { 0 } else { i }];
                 let (kin, oi) = (&spec.kin, own.get(i).unwrap_or(o));
-                let policy = policy::build(var.strategy, oi, &spec.objective, kin, i);
+                let policy = strategies::build(var.strategy, oi, &spec.objective, kin, i);
                 let q = if driven {
                     o.planner.lookahead as usize
                 } else {
@@ -600,7 +601,7 @@ impl<M: LearningMap> SearchSim<M> {
         };
         let spec = self.params.spec(i);
         let vehicle = &mut self.vehicles[i];
-        vehicle.policy = policy::build(strategy, oi, &spec.objective, &spec.kin, i);
+        vehicle.policy = strategies::build(strategy, oi, &spec.objective, &spec.kin, i);
         vehicle.external = strategy == Strategy::External;
     }
 

@@ -7,6 +7,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "BUILTIN_STRATEGIES",
     "CoopError",
     "Interrupted",
     "LogError",
@@ -29,6 +30,8 @@ __all__ = [
 ]
 
 __version__: str
+#: The strategies a learning environment's vehicle can be left to (all but ``external``).
+BUILTIN_STRATEGIES: Tuple[str, ...]
 
 _FloatArray = npt.NDArray[np.float64]
 _IntArray = npt.NDArray[np.int64]

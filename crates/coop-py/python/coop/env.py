@@ -63,8 +63,9 @@ except ImportError as e:  # pragma: no cover - depends on the install
 
 __all__ = ["VectorEnv", "SearchParallelEnv", "parallel_env", "BUILTIN_STRATEGIES", "OPTIONS"]
 
-#: The strategies a vehicle can be left to (``builtin={"vehicle_2": "zamboni"}``).
-BUILTIN_STRATEGIES = ("planner", "random", "zamboni", "lawnmower", "greedy")
+#: The strategies a vehicle can be left to (``builtin={"vehicle_2": "zamboni"}``):
+#: the engine's own list, every strategy but ``external``.
+BUILTIN_STRATEGIES: Tuple[str, ...] = tuple(_coop.BUILTIN_STRATEGIES)
 
 #: Every option the environments take, with its default.
 OPTIONS: Dict[str, Any] = {

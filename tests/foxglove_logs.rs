@@ -237,7 +237,7 @@ fn layout_fits(log: &LogContents, s: &std::path::Path) {
     assert_eq!(
         String::from_utf8(o.stdout).unwrap(),
         shipped,
-        "scenarios/foxglove/{stem}.json is stale: regenerate it with coop layout"
+        "scenarios/foxglove/{stem}.json is stale: regenerate it with `bash scripts/regenerate.sh`"
     );
     let layout: Value = serde_json::from_str(&shipped).unwrap();
     let topics: Vec<&str> = log.channels.iter().map(|c| c.topic.as_str()).collect();

@@ -22,7 +22,7 @@ fn the_shipped_schema_and_reference_are_what_coop_prints() {
         let shipped = std::fs::read_to_string(common::root().join(file)).unwrap();
         assert!(
             printed(args) == shipped,
-            "{file} is stale: regenerate it with coop {}",
+            "{file} is stale: regenerate it with `bash scripts/regenerate.sh` (coop {})",
             args.join(" ")
         );
     }
@@ -32,8 +32,8 @@ fn the_shipped_schema_and_reference_are_what_coop_prints() {
 fn every_strategy_is_in_the_schema_and_the_reference() {
     // The names come from the core's one list; the schema and the
     // reference are generated, so a strategy added without regenerating
-    // them (`coop schema > scenarios/schema.json`, `coop schema --markdown
-    // > docs/scenarios.md`) fails here and in the staleness test above.
+    // them (`bash scripts/regenerate.sh`) fails here and in the staleness
+    // test above.
     let schema = std::fs::read_to_string(common::root().join("scenarios/schema.json")).unwrap();
     let reference = std::fs::read_to_string(common::root().join("docs/scenarios.md")).unwrap();
     for s in coop_core::search::options::Strategy::ALL {
@@ -49,4 +49,22 @@ fn every_strategy_is_in_the_schema_and_the_reference() {
             s.name()
         );
     }
+}
+
+#[test]
+fn every_term_is_registered_and_in_the_schema_and_the_reference() {
+    let o = common::search_options("search_engage.toml", &[]);
+    let schema = std::fs::read_to_string(common::root().join("scenarios/schema.json")).unwrap();
+    let reference = std::fs::read_to_string(common::root().join("docs/scenarios.md")).unwrap();
+    for name in coop_core::search::terms::names() {
+        let term = coop_core::search::terms::build(name, &o)
+            .unwrap_or_else(|| panic!("{name} is named but terms::build does not make it"));
+        assert_eq!(term.name(), name);
+        assert!(
+            schema.contains(&format!("\"{name}\"")),
+            "{name} not in scenarios/schema.json"
+        );
+        assert!(reference.contains(name), "{name} not in docs/scenarios.md");
+    }
+    assert!(coop_core::search::terms::build("S4", &o).is_none());
 }

@@ -247,6 +247,21 @@ pub fn reference_markdown() -> String {
          Where the chapter leaves a value open, the shipped scenarios choose it \
          with a comment and docs/modelling.md and docs/swarm.md justify it.\n",
     );
+    // The registries' own lists, so that a new strategy or term is named
+    // here without an edit of this file.
+    let strategies: Vec<String> = crate::search::options::Strategy::ALL
+        .iter()
+        .map(|s| format!("`{}`", s.name()))
+        .collect();
+    let terms: Vec<String> = crate::search::terms::names()
+        .map(|t| format!("`{t}`"))
+        .collect();
+    out.push_str(&format!(
+        "\nA search variant's `strategy` is one of {}. The cost terms a `weights` \
+         table may name are {}.\n",
+        strategies.join(", "),
+        terms.join(", ")
+    ));
     // Swarm sections say so in their headings, which keeps their anchors
     // apart from the search sections of the same name.
     for (title, def, kind) in [

@@ -34,7 +34,7 @@ const MAX_LANES: f64 = 1e6;
 /// The weights `w` at `path`: known term names; sub-goal weights in
 /// [0, 1] summing to 1; penalties (the turn term) >= 0.
 fn check_weights(c: &mut Checker, path: &str, w: &Weights, o: &SearchOptions) {
-    use crate::search::terms::{NAMES, PENALTIES, TARGET_TERMS};
+    use crate::search::terms::{names, PENALTIES, TARGET_TERMS};
     let mut ok = true;
     let mut sum = 0.0;
     let mut subgoals = 0;
@@ -44,12 +44,12 @@ fn check_weights(c: &mut Checker, path: &str, w: &Weights, o: &SearchOptions) {
         } else {
             format!("{path}.{name}")
         };
-        if !NAMES.contains(&name) {
+        if !names().any(|n| n == name) {
             c.fail(
                 &p,
                 format!(
                     "unknown term `{name}`, expected one of {}",
-                    NAMES.join(", ")
+                    names().collect::<Vec<_>>().join(", ")
                 ),
             );
             ok = false;

@@ -3,7 +3,7 @@
 //! In TOML either a table, `weights = { S1 = 0.25, S2 = 0.5, C1 = 0.25 }`,
 //! or the chapter's shorthand `weights = [w1, w2, w3]` for S1, S2 and C1.
 //! A term a table does not name has no weight and is not computed. The
-//! names are checked against [`super::terms::NAMES`] when the scenario is.
+//! names are checked against [`super::terms::REGISTRY`] when the scenario is.
 
 use std::fmt;
 
@@ -96,9 +96,14 @@ impl schemars::JsonSchema for Weights {
     }
 
     fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-        let names = crate::search::terms::NAMES;
+        let names: Vec<&str> = crate::search::terms::names().collect();
+        let description = format!(
+            "The cost terms' weights: a table by term name ({}), or the chapter's shorthand \
+             [w1, w2, w3] for S1, S2, C1",
+            names.join(", ")
+        );
         schemars::json_schema!({
-            "description": "The cost terms' weights: a table by term name, or the chapter's shorthand [w1, w2, w3] for S1, S2, C1",
+            "description": description,
             "oneOf": [
                 {
                     "type": "array",

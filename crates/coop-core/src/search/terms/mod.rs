@@ -3,8 +3,8 @@
 //! and the chapter's normalisation, and J is the weighted sum of the
 //! normalised values over whichever terms a variant names ([`Objective`]).
 //!
-//! Adding a term is one file here implementing [`Term`], plus its name in
-//! [`NAMES`] and one line in [`build`] (see docs/extending.md).
+//! Adding a term is one file here implementing [`Term`], declared with
+//! `mod`, plus one line in [`REGISTRY`] (see docs/extending.md).
 
 mod c1;
 mod e1;
@@ -33,29 +33,41 @@ pub use s2::S2;
 pub use se1::SE1;
 pub use turn::Turn;
 
+/// Makes a term with its parameters from the scenario.
+pub type Builder = fn(&SearchOptions) -> Arc<dyn Term>;
+
+/// The registry: every term a scenario may weight, by name, in the order J
+/// sums them, with what makes it. Everything that lists terms reads it (the
+/// scenario check, the schema and docs/scenarios.md, [`Objective`]).
+pub const REGISTRY: &[(&str, Builder)] = &[
+    ("S1", |o| Arc::new(S1::new(o))),
+    ("S2", |o| Arc::new(S2::new(o))),
+    ("C1", |o| Arc::new(C1::new(o))),
+    ("SE1", |o| Arc::new(SE1::new(o))),
+    ("E1", |_| Arc::new(E1)),
+    ("EC1", |o| Arc::new(EC1::new(o))),
+    ("turn", |_| Arc::new(Turn)),
+];
+
 /// Every term a scenario may weight, in the order J sums them.
-pub const NAMES: [&str; 7] = ["S1", "S2", "C1", "SE1", "E1", "EC1", "turn"];
+pub fn names() -> impl Iterator<Item = &'static str> {
+    REGISTRY.iter().map(|(name, _)| *name)
+}
 
 /// Terms that read the targets: a variant may weight them only where the
 /// scenario has `[targets]` (and E1 only with `[engage]`).
-pub const TARGET_TERMS: [&str; 3] = ["SE1", "E1", "EC1"];
+pub const TARGET_TERMS: &[&str] = &["SE1", "E1", "EC1"];
 
 /// Terms that penalise rather than reward: their weight is any number
 /// >= 0 and does not count toward the sub-goal weights' sum of 1.
-pub const PENALTIES: [&str; 1] = ["turn"];
+pub const PENALTIES: &[&str] = &["turn"];
 
 /// The term named `name`, with its parameters from `o`.
 pub fn build(name: &str, o: &SearchOptions) -> Option<Arc<dyn Term>> {
-    Some(match name {
-        "S1" => Arc::new(S1::new(o)),
-        "S2" => Arc::new(S2::new(o)),
-        "C1" => Arc::new(C1::new(o)),
-        "SE1" => Arc::new(SE1::new(o)),
-        "E1" => Arc::new(E1),
-        "EC1" => Arc::new(EC1::new(o)),
-        "turn" => Arc::new(Turn),
-        _ => return None,
-    })
+    REGISTRY
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, make)| make(o))
 }
 
 /// What a term sees of one decision.
@@ -130,13 +142,13 @@ pub struct Evaluation {
 }
 
 impl Objective {
-    /// The terms `weights` names, in [`NAMES`] order, plus the turn penalty
+    /// The terms `weights` names, in [`REGISTRY`] order, plus the turn penalty
     /// `planner.turn_penalty` when the weights do not name `turn` and it is
     /// not zero. Unknown names are skipped (the scenario check rejects them).
     pub fn new(o: &SearchOptions, weights: &Weights) -> Self {
         let mut terms = Vec::new();
         let mut ws = Vec::new();
-        for name in NAMES {
+        for name in names() {
             let w = match weights.get(name) {
                 Some(w) => w,
                 None if name == "turn" && o.planner.turn_penalty > 0.0 => o.planner.turn_penalty,

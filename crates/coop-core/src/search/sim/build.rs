@@ -1,0 +1,362 @@
+//! Setting a variant up: the prior map (`Prior`, made once and cloned for
+//! each copy of a batch) and [`SearchSim::build_from`], which makes the
+//! vehicles, their policies, kinematics and terms, and the team's knowledge.
+
+use super::*;
+
+/// The part of a variant's set-up that no seed changes: the target field
+/// and the prior map (the polygons drawn, and with `planning` its planning
+/// sums too).
+#[derive(Clone, Debug)]
+pub struct Prior<M> {
+    target_p: Vec<f64>,
+    map: M,
+    planning: Option<M>,
+}
+
+impl<M: LearningMap> Prior<M> {
+    /// The prior of `o`'s map, stopping soon after `cancel` is set.
+    pub fn new(
+        o: &SearchOptions,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<Self, prior::Cancelled> {
+        let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
+        let target_p = prior::target_field(&geometry, &o.map, cancel)?;
+        let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
+        let map = M::from_prior(geometry, theta0, &o.map);
+        // Read only with a target prior: otherwise all zeros, and not kept
+        // (a sim's sums over it are then 0 either way).
+        let target_p = if o.map.targets.is_some() {
+            target_p
+        } else {
+            Vec::new()
+        };
+        Ok(Self {
+            target_p,
+            map,
+            planning: None,
+        })
+    }
+
+    /// The same, keeping the planning map built too (for sims that read
+    /// region sums: cloned, it saves their set-up the prefix sums).
+    pub fn with_planning(mut self) -> Self {
+        self.planning = Some(self.map.clone().for_planning());
+        self
+    }
+}
+
+impl Prior<AnyMap> {
+    /// Whether the map is held as states ([`Prior::for_batch`]).
+    pub fn is_compact(&self) -> bool {
+        matches!(self.map, AnyMap::States(_))
+    }
+
+    /// The prior for many copies of one scenario whose vehicles read region
+    /// sums (the learning environment's): held as [`AnyMap::compact`]
+    /// makes it where it can be, each copy then a fraction of the memory
+    /// with the same bits (and the map its own planning map); else with
+    /// the planning map built ([`Prior::with_planning`]).
+    pub fn for_batch(self) -> Self {
+        match self.map.compact() {
+            map @ AnyMap::States(_) => Self {
+                target_p: self.target_p,
+                map,
+                planning: None,
+            },
+            map => Self { map, ..self }.with_planning(),
+        }
+    }
+}
+
+/// How far around a vehicle's plan origin, in cells, its decisions read
+/// its map, and how far behind it (against its heading): the planner's q
+/// moves of look-ahead, then the S2 triangle's far corners and half a
+/// swath, with two cells to spare; behind, half a swath and two cells (its
+/// moves turn at most q theta_m, under 90 degrees, so they only go ahead).
+/// The ledger materialises each vehicle's map this far (`super::window`);
+/// a read beyond is exact too, only slower.
+fn map_reach(o: &SearchOptions, specs: &[Spec]) -> (f64, f64) {
+    let step = specs.iter().map(|s| s.kin.step).fold(0.0, f64::max);
+    let swath = specs.iter().map(|s| s.swath).fold(0.0, f64::max);
+    let q = f64::from(o.planner.lookahead);
+    let half = o.planner.ahead_half_angle_deg.to_radians();
+    let s2 = o.planner.ahead_length / half.cos().max(0.05);
+    let cell = o.region.cell_size;
+    (
+        (q * step + s2 + swath / 2.0) / cell + 2.0,
+        (swath / 2.0) / cell + 2.0,
+    )
+}
+
+impl<M: LearningMap> SearchSim<M> {
+    /// The variant `variant` of `o` under master seed `seed`, on maps of
+    /// kind `M`; `driven` for moves from outside.
+    pub fn build(
+        o: &SearchOptions,
+        variant: &str,
+        seed: u64,
+        knowledge: Knowledge,
+        driven: bool,
+    ) -> Self {
+        Self::build_with(o, variant, seed, knowledge, driven, None).expect("no cancel flag")
+    }
+
+    /// As [`SearchSim::build`], stopping with [`prior::Cancelled`] soon
+    /// after `cancel` is set: the set-up of a large map (its prior, polygons
+    /// and sums) takes seconds, and Ctrl-C must not wait for it.
+    pub fn build_with(
+        o: &SearchOptions,
+        variant: &str,
+        seed: u64,
+        knowledge: Knowledge,
+        driven: bool,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<Self, prior::Cancelled> {
+        let prior = Prior::new(o, cancel)?;
+        Self::build_from(o, variant, seed, knowledge, driven, cancel, prior)
+    }
+
+    /// As [`SearchSim::build_with`], from `prior` (built for `o`): many
+    /// episodes of one scenario (the learning environment's) set up their
+    /// map once.
+    pub(crate) fn build_from(
+        o: &SearchOptions,
+        variant: &str,
+        seed: u64,
+        knowledge: Knowledge,
+        driven: bool,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+        prior: Prior<M>,
+    ) -> Result<Self, prior::Cancelled> {
+        let stop = || match cancel {
+            Some(c) if c.load(std::sync::atomic::Ordering::Relaxed) => Err(prior::Cancelled),
+            _ => Ok(()),
+        };
+        let v = &o.vehicles;
+        let n = v.count as usize;
+        let turn_limit = v.turn_limit_deg.to_radians();
+        let kin_at = |speed: f64| {
+            Kinematics::new(
+                speed,
+                v.dt,
+                turn_limit,
+                v.headings as usize,
+                o.region.width,
+                o.region.height,
+            )
+        };
+        // Specialised agents: vehicle i sees the scenario with its own speed
+        // and swath (its kinematics, its terms, its coverage lanes).
+        let own: Vec<SearchOptions> = if v.differ() {
+            (0..n)
+                .map(|i| {
+                    let mut oi = o.clone();
+                    oi.vehicles.speed = v.speed_of(i);
+                    oi.vehicles.swath = v.swath_of(i);
+                    oi
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
+        let Prior {
+            target_p,
+            map: prior_map,
+            planning: planned,
+        } = prior;
+        let var = &o.variants[variant];
+        let weights = var.weights.as_ref().unwrap_or(&o.planner.weights);
+        let spec_of = |oi: &SearchOptions| Spec {
+            kin: kin_at(oi.vehicles.speed),
+            swath: oi.vehicles.swath,
+            objective: Objective::new(oi, weights),
+        };
+        let specs: Vec<Spec> = if own.is_empty() {
+            vec![spec_of(o)]
+        } else {
+            own.iter().map(spec_of).collect()
+        };
+        stop()?;
+        let team = prior_map.clone();
+        let representation = Representation::choose(o, knowledge, prior_map.visits_commute());
+        let use_shared = representation == Representation::Shared;
+        let use_ledger = representation == Representation::Ledger;
+        let c = &o.comms;
+        let reads_map = driven || var.strategy.reads_map();
+        let knowledge = if use_ledger {
+            // The ledger reads the prior itself, without planning sums.
+            let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
+            TeamKnowledge::ledger(
+                n,
+                prior_map,
+                Gossip::new(n, comms, c),
+                reads_map.then(|| map_reach(o, &specs)),
+                o.rivaling.max_distance,
+            )
+        } else {
+            let planning = match (reads_map, planned) {
+                (true, Some(p)) => p,
+                (true, None) => prior_map.for_planning(),
+                (false, _) => prior_map,
+            };
+            stop()?;
+            if use_shared {
+                TeamKnowledge::shared(
+                    n,
+                    planning,
+                    PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
+                    c.delay,
+                )
+            } else {
+                let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
+                let comms = Gossip::new(n, comms, c);
+                if v.priors.is_empty() {
+                    TeamKnowledge::dense(n, planning, comms)
+                } else {
+                    // Specialised agents: a vehicle with its own polygons
+                    // starts from the common prior with them drawn over it.
+                    let mut maps = Vec::with_capacity(n);
+                    for i in 0..n {
+                        let mut own = v
+                            .priors
+                            .iter()
+                            .filter(|p| p.vehicle as usize == i)
+                            .peekable();
+                        if own.peek().is_none() {
+                            maps.push(planning.clone());
+                            continue;
+                        }
+                        let mut mo = o.map.clone();
+                        mo.polygons
+                            .extend(own.flat_map(|p| p.polygons.iter().cloned()));
+                        let theta = prior::initial_certainty(&geometry, &mo, &target_p, cancel)?;
+                        let m = M::from_prior(geometry.clone(), theta, &o.map);
+                        maps.push(if reads_map { m.for_planning() } else { m });
+                    }
+                    TeamKnowledge::dense_each(maps, comms)
+                }
+            }
+        };
+        let starts = v.starts(seed);
+        let vehicles = (0..n)
+            .map(|i| {
+                let s = starts[i];
+                let mut jitter = Stream::derive(seed, "start", i as u64);
+                let (dx, dy) = jitter.in_disc(v.start_jitter);
+                let dh = if v.heading_jitter_deg > 0.0 {
+                    jitter.range(-v.heading_jitter_deg, v.heading_jitter_deg)
+                } else {
+                    0.0
+                };
+                let pos = Vec2::new(
+                    (s[0] + dx).clamp(0.0, o.region.width),
+                    (s[1] + dy).clamp(0.0, o.region.height),
+                );
+                let pose = Pose {
+                    pos,
+                    heading: crate::geom::wrap_angle((s[2] + dh).to_radians()),
+                };
+                let spec = &specs[if own.is_empty() { 0 } else { i }];
+                let (kin, oi) = (&spec.kin, own.get(i).unwrap_or(o));
+                let policy = strategies::build(var.strategy, oi, &spec.objective, kin, i);
+                let q = if driven {
+                    o.planner.lookahead as usize
+                } else {
+                    policy.lookahead()
+                };
+                let reads_force = driven || policy.needs_force();
+                Vehicle {
+                    id: i,
+                    reads_force,
+                    pose,
+                    plan: initial_plan(kin, pose, q).into(),
+                    plan_sweeps: std::iter::repeat_with(|| None).take(q).collect(),
+                    spare: Vec::new(),
+                    force: Vec2::zeros(),
+                    last_move: (pos, pos),
+                    last_turn: 0.0,
+                    sensed: Vec::new(),
+                    footprint: Spans::default(),
+                    rng: Stream::derive(seed, &format!("random/{variant}"), i as u64),
+                    policy,
+                    cands: Vec::new(),
+                    near: Vec::new(),
+                    others: Vec::new(),
+                    held: None,
+                    external: var.strategy == Strategy::External,
+                    observed: false,
+                    observed_force: Vec2::zeros(),
+                    eval: Evaluation::default(),
+                }
+            })
+            .collect();
+        stop()?;
+        // The map's own values: an RBF network's fit of the prior is smooth.
+        let uncertainty_sum = team.uncertainty_total();
+        let target_total: f64 = target_p.iter().sum();
+        let objects = o.targets.as_ref().map(|t| {
+            let prior: &[f64] = if o.map.targets.is_some() {
+                &target_p
+            } else {
+                &[]
+            };
+            let names = specs[0].objective.names();
+            // Only a policy that follows J can follow E1's goal.
+            let follows_j =
+                matches!(var.strategy, Strategy::Planner | Strategy::External) || driven;
+            let goals = SubGoals {
+                e1: follows_j && names.contains(&"E1"),
+                ec1: follows_j && names.contains(&"EC1"),
+            };
+            let at = Setting {
+                geometry: &geometry,
+                swath: v.swath,
+                comms: &o.comms,
+            };
+            TargetWorld::new(t, o.engage.as_ref(), goals, at, prior, seed, variant, n)
+        });
+        Ok(Self {
+            params: Params {
+                specs,
+                decision_period: v.decision_period,
+                rivaling: RivalingForce::from_options(&o.rivaling),
+                periods: v.comms_period.clone().unwrap_or_else(|| vec![c.period; n]),
+                driven,
+                external: var.strategy == Strategy::External,
+            },
+            first_visitor: FirstVisitors::new(geometry.len(), n),
+            geometry,
+            vehicles,
+            team,
+            knowledge,
+            decay: o.map.decay,
+            uncertainty_sum,
+            target_p,
+            target_total,
+            has_targets: o.map.targets.is_some(),
+            objects,
+            flying: vec![true; n],
+            loss_at: (0..n)
+                .map(|i| {
+                    o.losses.as_ref().and_then(|l| {
+                        l.at.iter()
+                            .filter(|a| a.vehicle as usize == i)
+                            .map(|a| a.step)
+                            .min()
+                    })
+                })
+                .collect(),
+            hazard: o.losses.as_ref().map_or(0.0, |l| l.hazard),
+            hazard_streams: (0..n)
+                .map(|i| Stream::derive(seed, "losses", i as u64))
+                .collect(),
+            step: 0,
+            begun: false,
+            visits: 0,
+            overlap_visits: 0,
+            gain: 0.0,
+        })
+    }
+}

@@ -6,6 +6,8 @@
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 
+pub use super::comms::{Blackout, CommsOptions};
+
 pub use super::weights::Weights;
 
 fn d_cell_size() -> f64 {
@@ -34,9 +36,6 @@ fn d_ahead_length() -> f64 {
 }
 fn d_ahead_half_angle() -> f64 {
     30.0
-}
-fn d_period() -> u64 {
-    5
 }
 fn d_map_every() -> u64 {
     10
@@ -371,101 +370,6 @@ impl Default for PlannerOptions {
             ahead_length: d_ahead_length(),
             ahead_half_angle_deg: d_ahead_half_angle(),
             turn_penalty: 0.0,
-        }
-    }
-}
-
-/// Inter-vehicle communication (sections 2 and 4.2).
-#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct CommsOptions {
-    /// T_c / T_m: steps between exchanges (default: 5).
-    #[serde(default = "d_period")]
-    pub period: u64,
-    /// Fixed delivery delay, steps (default: 0).
-    #[serde(default)]
-    pub delay: u64,
-    /// Extra seeded delay, uniform in 0..=delay_jitter steps (default: 0).
-    #[serde(default)]
-    pub delay_jitter: u64,
-    /// Range limit, region units; omitted means unlimited.
-    #[serde(default)]
-    pub range: Option<f64>,
-    /// Probability that one message to one receiver is lost (default: 0).
-    #[serde(default)]
-    pub loss: f64,
-    /// Windows of steps in which no message gets through, optionally only
-    /// to or from a region: `[{ from = 600, to = 800 }, { from = 900, to =
-    /// 950, region = [x0, y0, x1, y1] }]` (default: none).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub blackouts: Vec<Blackout>,
-    /// Relaying: a vehicle forwards, with its next message, each map batch
-    /// it hears within this many hops of the vehicle that sensed it, so
-    /// information crosses a range-limited team in hops; 0 forwards
-    /// nothing (default: 0).
-    #[serde(default, skip_serializing_if = "is_zero_u32")]
-    pub relay: u32,
-    /// Periodic resynchronisation: every `resync` messages, a vehicle's
-    /// message also carries every map batch it learnt (sensed or heard)
-    /// since its previous resynchronisation, repairing what was lost; 0
-    /// never (default: 0).
-    #[serde(default, skip_serializing_if = "is_zero_u64")]
-    pub resync: u64,
-}
-
-fn is_zero_u32(v: &u32) -> bool {
-    *v == 0
-}
-
-fn is_zero_u64(v: &u64) -> bool {
-    *v == 0
-}
-
-/// A communication blackout: a message sent at a step in `from..=to` is
-/// lost, if the blackout has no region or the sender or the receiver is in
-/// it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Blackout {
-    /// First step of the window (steps completed when the message is sent)
-    /// (required).
-    pub from: u64,
-    /// Last step of the window, >= `from` (required).
-    pub to: u64,
-    /// The rectangle `[x0, y0, x1, y1]` it covers; omitted: everywhere.
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        deserialize_with = "crate::fixed::some_array"
-    )]
-    pub region: Option<[f64; 4]>,
-}
-
-impl Blackout {
-    /// Whether a message sent at step `now` from `a` to `b` is lost to it.
-    pub fn blocks(&self, now: u64, a: crate::geom::Vec2, b: crate::geom::Vec2) -> bool {
-        let inside = |p: crate::geom::Vec2, r: &[f64; 4]| {
-            (r[0]..=r[2]).contains(&p.x) && (r[1]..=r[3]).contains(&p.y)
-        };
-        (self.from..=self.to).contains(&now)
-            && self
-                .region
-                .as_ref()
-                .map_or(true, |r| inside(a, r) || inside(b, r))
-    }
-}
-
-impl Default for CommsOptions {
-    fn default() -> Self {
-        Self {
-            period: d_period(),
-            delay: 0,
-            delay_jitter: 0,
-            range: None,
-            loss: 0.0,
-            blackouts: Vec::new(),
-            relay: 0,
-            resync: 0,
         }
     }
 }

@@ -4,6 +4,7 @@
 
 use super::{workers, RunError};
 use crate::scenario::Scenario;
+use crate::search::options::SearchOptions;
 use crate::search::sim::Representation;
 
 /// Refuses a run whose estimate, the sum of `parts`, is above `limit`,
@@ -72,6 +73,157 @@ pub fn memory_parts(
     parts_of(scenario, steps, log, at_once, false)
 }
 
+/// What `at_once` search variants set up at the same time hold however long
+/// they run (the ledger's batches for `steps` steps + 1), as named parts: the map, each representation's knowledge, RBF
+/// networks, targets and what each vehicle knows of its neighbours.
+fn search_held(
+    o: &SearchOptions,
+    steps: f64,
+    at_once: f64,
+    compact: bool,
+    parts: &mut Vec<(String, f64)>,
+) {
+    let n = f64::from(o.vehicles.count);
+    let r = &o.region;
+    let (cols, rows) = (
+        (r.width / r.cell_size).round(),
+        (r.height / r.cell_size).round(),
+    );
+    let cells = cols * rows;
+    let targets = o.map.targets.is_some();
+    // Besides the first visitors (a byte a cell up to 254 vehicles,
+    // two up to 65534, else four): as grids, 32 B a cell; as states,
+    // a byte a cell for the team's map and for the shared one; eight
+    // more for a target field (measured: 160 kB a copy of
+    // high_uncertainty_5 as states, against 1.5 MB as grids).
+    let visitors =
+        crate::search::visitors::FirstVisitors::bytes_per_cell(o.vehicles.count as usize) as f64;
+    let (per_cell, held) = match (compact, targets) {
+        (false, false) => (32.0 + visitors, ""),
+        (false, true) => (40.0 + visitors, ""),
+        (true, false) => (2.0 + visitors, ", held as a byte a cell"),
+        (true, true) => (10.0 + visitors, ", held as a byte a cell"),
+    };
+    parts.push((
+        format!("`region` of {cols} x {rows} cells: the team's map, its prior and sums{held}"),
+        per_cell * cells * at_once,
+    ));
+    let plans = o.variants.values().any(|v| v.strategy.reads_map());
+    let rbf = o.map.kind == crate::map::MapKind::Rbf;
+    match Representation::of(o) {
+        Representation::Dense => {
+            let per = if plans { 16.0 } else { 8.0 };
+            parts.push((
+                format!(
+                    "`vehicles.count` = {n} maps of {cells} cells: each vehicle's own \
+                     (a decaying `map`, an RBF map or `vehicles.priors`, on a channel \
+                     that is not ideal)"
+                ),
+                per * cells * n * at_once,
+            ));
+        }
+        Representation::Ledger => {
+            // Each vehicle's window of 32 x 32 tiles (20 B a cell)
+            // and its known plan points; every batch (12 B a visit)
+            // and one bit per batch per vehicle, all run long.
+            let reach = ((f64::from(o.planner.lookahead) + 1.0) * o.vehicles.speed * o.vehicles.dt
+                + o.planner.ahead_length
+                + o.vehicles.swath)
+                / r.cell_size
+                + 2.0;
+            let w = (2.0 * reach / 32.0).ceil() + 1.0;
+            let visits =
+                o.vehicles.speed * o.vehicles.dt * o.vehicles.swath / (r.cell_size * r.cell_size);
+            let period = o.comms.period.max(1) as f64;
+            let per_step = n * visits * 12.0 + n * n / (8.0 * period) + 40.0 * n / period;
+            parts.push((
+                format!(
+                    "`vehicles.count` = {n} and `steps`: the ledger of {:.0} sensed \
+                     batches and who heard each, and each vehicle's map around it",
+                    n * steps / period
+                ),
+                (w * w * 1024.0 * 20.0 * n + 32.0 * n * n + per_step * steps + 8.0 * cells)
+                    * at_once,
+            ));
+        }
+        Representation::Shared => {}
+    }
+    if rbf {
+        // Every vehicle's network and the team's: 8 B a weight.
+        let rb = o.map.rbf();
+        let (px, py) = (
+            rb.points_along(r.width, r.cell_size) as f64,
+            rb.points_along(r.height, r.cell_size) as f64,
+        );
+        parts.push((
+            format!(
+                "`map.rbf.spacing`: {n} + 1 RBF networks of {px} x {py} weights \
+                 (one per vehicle and the team's)"
+            ),
+            8.0 * px * py * (n + 1.0) * at_once,
+        ));
+    }
+    if let Some(t) = &o.targets {
+        let count = t.list.len() as f64 + t.draw.as_ref().map_or(0.0, |d| f64::from(d.count));
+        parts.push((
+            format!(
+                "`targets`: {n} target maps of {cells} cells (one per vehicle) \
+                 and {count} targets"
+            ),
+            (8.0 * cells * n + 8.0 * cells + 64.0 * count) * at_once,
+        ));
+    }
+    // What each vehicle holds of the others within the rivaling
+    // force's reach, and its own state.
+    let reach = std::f64::consts::PI * o.rivaling.max_distance.powi(2);
+    let near = ((n - 1.0).max(0.0) * reach / (r.width * r.height)).min((n - 1.0).max(0.0));
+    parts.push((
+        format!(
+            "`vehicles.count` = {n}: each vehicle's state and what it knows of \
+             its ~{near:.0} neighbours within `rivaling.max_distance`"
+        ),
+        (8192.0 + 85.0 * near) * n * at_once,
+    ));
+}
+
+/// A search variant's bytes per step, and what its result holds to the end
+/// whatever the step count.
+fn search_per_step(o: &SearchOptions, log: bool) -> (f64, f64) {
+    let n = f64::from(o.vehicles.count);
+    let r = &o.region;
+    let cells = (r.width / r.cell_size).round() * (r.height / r.cell_size).round();
+    let mut end_of_variant;
+    // Per step: the metric series, poses and summary (measured 1.7
+    // kB a step for 5 vehicles, with the growth slack of their
+    // buffers), each target's position twice (as run, and in the
+    // `target_tracks` array); with the log its messages (3.6 kB a
+    // vehicle-step of scenes, 1.4 B a cell a map, 850 B a target
+    // each step it is drawn: every step if they move, else once),
+    // and 15 % for the slack of the log's buffers.
+    let count = o.targets.as_ref().map_or(0.0, |t| {
+        t.list.len() as f64 + t.draw.as_ref().map_or(0.0, |d| f64::from(d.count))
+    });
+    let moving = o
+        .targets
+        .as_ref()
+        .is_some_and(|t| t.motion != Default::default());
+    let maps = if o.targets.is_some() { 2.0 } else { 1.0 };
+    let mut b = 200.0 + 300.0 * n + 32.0 * count;
+    // Held by every variant's result to the end: its final map (and
+    // with targets each vehicle's target map), and with the log the
+    // first scene of every target.
+    end_of_variant = 8.0 * cells * if o.targets.is_some() { n + 1.0 } else { 1.0 };
+    if log {
+        let scenes = 300.0
+            + 3600.0 * n
+            + maps * 1.4 * cells / o.record.map_every.max(1) as f64
+            + if moving { 850.0 * count } else { 0.0 };
+        b += 1.15 * scenes;
+        end_of_variant += 1.15 * 850.0 * count;
+    }
+    (b, end_of_variant)
+}
+
 /// [`memory_parts`], with `compact` for maps held as states
 /// (`Prior::for_batch`, the learning environment's copies).
 fn parts_of(
@@ -90,140 +242,9 @@ fn parts_of(
     let mut end_of_variant = 0.0;
     let per_variant_step = match scenario {
         Scenario::Search(o) => {
-            let n = f64::from(o.vehicles.count);
-            let r = &o.region;
-            let (cols, rows) = (
-                (r.width / r.cell_size).round(),
-                (r.height / r.cell_size).round(),
-            );
-            let cells = cols * rows;
-            let targets = o.map.targets.is_some();
-            // Besides the first visitors (a byte a cell up to 254 vehicles,
-            // two up to 65534, else four): as grids, 32 B a cell; as states,
-            // a byte a cell for the team's map and for the shared one; eight
-            // more for a target field (measured: 160 kB a copy of
-            // high_uncertainty_5 as states, against 1.5 MB as grids).
-            let visitors =
-                crate::search::visitors::FirstVisitors::bytes_per_cell(o.vehicles.count as usize)
-                    as f64;
-            let (per_cell, held) = match (compact, targets) {
-                (false, false) => (32.0 + visitors, ""),
-                (false, true) => (40.0 + visitors, ""),
-                (true, false) => (2.0 + visitors, ", held as a byte a cell"),
-                (true, true) => (10.0 + visitors, ", held as a byte a cell"),
-            };
-            parts.push((
-                format!(
-                    "`region` of {cols} x {rows} cells: the team's map, its prior and sums{held}"
-                ),
-                per_cell * cells * at_once,
-            ));
-            let plans = o.variants.values().any(|v| v.strategy.reads_map());
-            let rbf = o.map.kind == crate::map::MapKind::Rbf;
-            match Representation::of(o) {
-                Representation::Dense => {
-                    let per = if plans { 16.0 } else { 8.0 };
-                    parts.push((
-                        format!(
-                            "`vehicles.count` = {n} maps of {cells} cells: each vehicle's own \
-                             (a decaying `map`, an RBF map or `vehicles.priors`, on a channel \
-                             that is not ideal)"
-                        ),
-                        per * cells * n * at_once,
-                    ));
-                }
-                Representation::Ledger => {
-                    // Each vehicle's window of 32 x 32 tiles (20 B a cell)
-                    // and its known plan points; every batch (12 B a visit)
-                    // and one bit per batch per vehicle, all run long.
-                    let reach =
-                        ((f64::from(o.planner.lookahead) + 1.0) * o.vehicles.speed * o.vehicles.dt
-                            + o.planner.ahead_length
-                            + o.vehicles.swath)
-                            / r.cell_size
-                            + 2.0;
-                    let w = (2.0 * reach / 32.0).ceil() + 1.0;
-                    let visits = o.vehicles.speed * o.vehicles.dt * o.vehicles.swath
-                        / (r.cell_size * r.cell_size);
-                    let period = o.comms.period.max(1) as f64;
-                    let per_step = n * visits * 12.0 + n * n / (8.0 * period) + 40.0 * n / period;
-                    parts.push((
-                        format!(
-                            "`vehicles.count` = {n} and `steps`: the ledger of {:.0} sensed \
-                             batches and who heard each, and each vehicle's map around it",
-                            n * steps / period
-                        ),
-                        (w * w * 1024.0 * 20.0 * n + 32.0 * n * n + per_step * steps + 8.0 * cells)
-                            * at_once,
-                    ));
-                }
-                Representation::Shared => {}
-            }
-            if rbf {
-                // Every vehicle's network and the team's: 8 B a weight.
-                let rb = o.map.rbf();
-                let (px, py) = (
-                    rb.points_along(r.width, r.cell_size) as f64,
-                    rb.points_along(r.height, r.cell_size) as f64,
-                );
-                parts.push((
-                    format!(
-                        "`map.rbf.spacing`: {n} + 1 RBF networks of {px} x {py} weights \
-                         (one per vehicle and the team's)"
-                    ),
-                    8.0 * px * py * (n + 1.0) * at_once,
-                ));
-            }
-            if let Some(t) = &o.targets {
-                let count =
-                    t.list.len() as f64 + t.draw.as_ref().map_or(0.0, |d| f64::from(d.count));
-                parts.push((
-                    format!(
-                        "`targets`: {n} target maps of {cells} cells (one per vehicle) \
-                         and {count} targets"
-                    ),
-                    (8.0 * cells * n + 8.0 * cells + 64.0 * count) * at_once,
-                ));
-            }
-            // What each vehicle holds of the others within the rivaling
-            // force's reach, and its own state.
-            let reach = std::f64::consts::PI * o.rivaling.max_distance.powi(2);
-            let near = ((n - 1.0).max(0.0) * reach / (r.width * r.height)).min((n - 1.0).max(0.0));
-            parts.push((
-                format!(
-                    "`vehicles.count` = {n}: each vehicle's state and what it knows of \
-                     its ~{near:.0} neighbours within `rivaling.max_distance`"
-                ),
-                (8192.0 + 85.0 * near) * n * at_once,
-            ));
-            // Per step: the metric series, poses and summary (measured 1.7
-            // kB a step for 5 vehicles, with the growth slack of their
-            // buffers), each target's position twice (as run, and in the
-            // `target_tracks` array); with the log its messages (3.6 kB a
-            // vehicle-step of scenes, 1.4 B a cell a map, 850 B a target
-            // each step it is drawn: every step if they move, else once),
-            // and 15 % for the slack of the log's buffers.
-            let count = o.targets.as_ref().map_or(0.0, |t| {
-                t.list.len() as f64 + t.draw.as_ref().map_or(0.0, |d| f64::from(d.count))
-            });
-            let moving = o
-                .targets
-                .as_ref()
-                .is_some_and(|t| t.motion != Default::default());
-            let maps = if o.targets.is_some() { 2.0 } else { 1.0 };
-            let mut b = 200.0 + 300.0 * n + 32.0 * count;
-            // Held by every variant's result to the end: its final map (and
-            // with targets each vehicle's target map), and with the log the
-            // first scene of every target.
-            end_of_variant = 8.0 * cells * if o.targets.is_some() { n + 1.0 } else { 1.0 };
-            if log {
-                let scenes = 300.0
-                    + 3600.0 * n
-                    + maps * 1.4 * cells / o.record.map_every.max(1) as f64
-                    + if moving { 850.0 * count } else { 0.0 };
-                b += 1.15 * scenes;
-                end_of_variant += 1.15 * 850.0 * count;
-            }
+            search_held(o, steps, at_once, compact, &mut parts);
+            let (b, end) = search_per_step(o, log);
+            end_of_variant = end;
             b
         }
         Scenario::Swarm(o) => {

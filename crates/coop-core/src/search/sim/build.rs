@@ -181,83 +181,19 @@ impl<M: LearningMap> SearchSim<M> {
         stop()?;
         let team = prior_map.clone();
         let representation = Representation::choose(o, knowledge, prior_map.visits_commute());
-        let use_shared = representation == Representation::Shared;
-        let use_ledger = representation == Representation::Ledger;
         let c = &o.comms;
         let reads_map = driven || var.strategy.reads_map();
-        let knowledge = if use_ledger {
-            // The ledger reads the prior itself, without planning sums.
-            let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
-            TeamKnowledge::ledger(
-                n,
-                prior_map,
-                Gossip::new(n, comms, c),
-                reads_map.then(|| map_reach(o, &specs)),
-                o.rivaling.max_distance,
-            )
-        } else {
-            let planning = match (reads_map, planned) {
-                (true, Some(p)) => p,
-                (true, None) => prior_map.for_planning(),
-                (false, _) => prior_map,
-            };
-            stop()?;
-            if use_shared {
-                TeamKnowledge::shared(
-                    n,
-                    planning,
-                    PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
-                    c.delay,
-                )
-            } else {
-                let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
-                let comms = Gossip::new(n, comms, c);
-                if v.priors.is_empty() {
-                    TeamKnowledge::dense(n, planning, comms)
-                } else {
-                    // Specialised agents: a vehicle with its own polygons
-                    // starts from the common prior with them drawn over it.
-                    let mut maps = Vec::with_capacity(n);
-                    for i in 0..n {
-                        let mut own = v
-                            .priors
-                            .iter()
-                            .filter(|p| p.vehicle as usize == i)
-                            .peekable();
-                        if own.peek().is_none() {
-                            maps.push(planning.clone());
-                            continue;
-                        }
-                        let mut mo = o.map.clone();
-                        mo.polygons
-                            .extend(own.flat_map(|p| p.polygons.iter().cloned()));
-                        let theta = prior::initial_certainty(&geometry, &mo, &target_p, cancel)?;
-                        let m = M::from_prior(geometry.clone(), theta, &o.map);
-                        maps.push(if reads_map { m.for_planning() } else { m });
-                    }
-                    TeamKnowledge::dense_each(maps, comms)
-                }
-            }
+        let maps = Maps {
+            prior: prior_map,
+            planned,
+            geometry: &geometry,
+            target_p: &target_p,
         };
+        let knowledge = team_knowledge(o, representation, maps, reads_map, &specs, seed, cancel)?;
         let starts = v.starts(seed);
         let vehicles = (0..n)
             .map(|i| {
-                let s = starts[i];
-                let mut jitter = Stream::derive(seed, "start", i as u64);
-                let (dx, dy) = jitter.in_disc(v.start_jitter);
-                let dh = if v.heading_jitter_deg > 0.0 {
-                    jitter.range(-v.heading_jitter_deg, v.heading_jitter_deg)
-                } else {
-                    0.0
-                };
-                let pos = Vec2::new(
-                    (s[0] + dx).clamp(0.0, o.region.width),
-                    (s[1] + dy).clamp(0.0, o.region.height),
-                );
-                let pose = Pose {
-                    pos,
-                    heading: crate::geom::wrap_angle((s[2] + dh).to_radians()),
-                };
+                let pose = start_pose(o, seed, i, starts[i]);
                 let spec = &specs[if own.is_empty() { 0 } else { i }];
                 let (kin, oi) = (&spec.kin, own.get(i).unwrap_or(o));
                 let policy = strategies::build(var.strategy, oi, &spec.objective, kin, i);
@@ -266,30 +202,8 @@ impl<M: LearningMap> SearchSim<M> {
                 } else {
                     policy.lookahead()
                 };
-                let reads_force = driven || policy.needs_force();
-                Vehicle {
-                    id: i,
-                    reads_force,
-                    pose,
-                    plan: initial_plan(kin, pose, q).into(),
-                    plan_sweeps: std::iter::repeat_with(|| None).take(q).collect(),
-                    spare: Vec::new(),
-                    force: Vec2::zeros(),
-                    last_move: (pos, pos),
-                    last_turn: 0.0,
-                    sensed: Vec::new(),
-                    footprint: Spans::default(),
-                    rng: Stream::derive(seed, &format!("random/{variant}"), i as u64),
-                    policy,
-                    cands: Vec::new(),
-                    near: Vec::new(),
-                    others: Vec::new(),
-                    held: None,
-                    external: var.strategy == Strategy::External,
-                    observed: false,
-                    observed_force: Vec2::zeros(),
-                    eval: Evaluation::default(),
-                }
+                let rng = Stream::derive(seed, &format!("random/{variant}"), i as u64);
+                Vehicle::new(i, pose, kin, q, policy, rng, driven, var.strategy)
             })
             .collect();
         stop()?;
@@ -338,16 +252,7 @@ impl<M: LearningMap> SearchSim<M> {
             has_targets: o.map.targets.is_some(),
             objects,
             flying: vec![true; n],
-            loss_at: (0..n)
-                .map(|i| {
-                    o.losses.as_ref().and_then(|l| {
-                        l.at.iter()
-                            .filter(|a| a.vehicle as usize == i)
-                            .map(|a| a.step)
-                            .min()
-                    })
-                })
-                .collect(),
+            loss_at: loss_steps(o),
             hazard: o.losses.as_ref().map_or(0.0, |l| l.hazard),
             hazard_streams: (0..n)
                 .map(|i| Stream::derive(seed, "losses", i as u64))
@@ -359,4 +264,142 @@ impl<M: LearningMap> SearchSim<M> {
             gain: 0.0,
         })
     }
+}
+
+/// Vehicle `i`'s start pose: its start, moved within `start_jitter` and
+/// turned within `heading_jitter_deg` by its own stream, clamped into the
+/// region.
+fn start_pose(o: &SearchOptions, seed: u64, i: usize, s: [f64; 3]) -> Pose {
+    let v = &o.vehicles;
+    let mut jitter = Stream::derive(seed, "start", i as u64);
+    let (dx, dy) = jitter.in_disc(v.start_jitter);
+    let dh = if v.heading_jitter_deg > 0.0 {
+        jitter.range(-v.heading_jitter_deg, v.heading_jitter_deg)
+    } else {
+        0.0
+    };
+    let pos = Vec2::new(
+        (s[0] + dx).clamp(0.0, o.region.width),
+        (s[1] + dy).clamp(0.0, o.region.height),
+    );
+    Pose {
+        pos,
+        heading: crate::geom::wrap_angle((s[2] + dh).to_radians()),
+    }
+}
+
+/// Each vehicle's own prior map (specialised agents, `vehicles.priors`): a
+/// vehicle with its own polygons starts from the common prior with them
+/// drawn over it; the others from `planning` itself.
+fn own_prior_maps<M: LearningMap>(
+    o: &SearchOptions,
+    geometry: &GridGeometry,
+    target_p: &[f64],
+    planning: &M,
+    reads_map: bool,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<Vec<M>, prior::Cancelled> {
+    let v = &o.vehicles;
+    let n = v.count as usize;
+    let mut maps = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut own = v
+            .priors
+            .iter()
+            .filter(|p| p.vehicle as usize == i)
+            .peekable();
+        if own.peek().is_none() {
+            maps.push(planning.clone());
+            continue;
+        }
+        let mut mo = o.map.clone();
+        mo.polygons
+            .extend(own.flat_map(|p| p.polygons.iter().cloned()));
+        let theta = prior::initial_certainty(geometry, &mo, target_p, cancel)?;
+        let m = M::from_prior(geometry.clone(), theta, &o.map);
+        maps.push(if reads_map { m.for_planning() } else { m });
+    }
+    Ok(maps)
+}
+
+/// The prior a team's knowledge starts from.
+struct Maps<'a, M> {
+    prior: M,
+    /// The prior with planning sums, where it was made once for a batch.
+    planned: Option<M>,
+    geometry: &'a GridGeometry,
+    target_p: &'a [f64],
+}
+
+/// The team's knowledge in `representation`, from the prior (with planning
+/// sums where its vehicles read the map: `reads_map`).
+fn team_knowledge<M: LearningMap>(
+    o: &SearchOptions,
+    representation: Representation,
+    maps: Maps<'_, M>,
+    reads_map: bool,
+    specs: &[Spec],
+    seed: u64,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<TeamKnowledge<M>, prior::Cancelled> {
+    let (n, c, v) = (o.vehicles.count as usize, &o.comms, &o.vehicles);
+    let Maps {
+        prior: prior_map,
+        planned,
+        geometry,
+        target_p,
+    } = maps;
+    let stop = || match cancel {
+        Some(c) if c.load(std::sync::atomic::Ordering::Relaxed) => Err(prior::Cancelled),
+        _ => Ok(()),
+    };
+    Ok(if representation == Representation::Ledger {
+        // The ledger reads the prior itself, without planning sums.
+        let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
+        TeamKnowledge::ledger(
+            n,
+            prior_map,
+            Gossip::new(n, comms, c),
+            reads_map.then(|| map_reach(o, specs)),
+            o.rivaling.max_distance,
+        )
+    } else {
+        let planning = match (reads_map, planned) {
+            (true, Some(p)) => p,
+            (true, None) => prior_map.for_planning(),
+            (false, _) => prior_map,
+        };
+        stop()?;
+        if representation == Representation::Shared {
+            TeamKnowledge::shared(
+                n,
+                planning,
+                PathIndex::new(o.region.width, o.region.height, o.rivaling.max_distance),
+                c.delay,
+            )
+        } else {
+            let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
+            let comms = Gossip::new(n, comms, c);
+            if v.priors.is_empty() {
+                TeamKnowledge::dense(n, planning, comms)
+            } else {
+                let maps = own_prior_maps(o, geometry, target_p, &planning, reads_map, cancel)?;
+                TeamKnowledge::dense_each(maps, comms)
+            }
+        }
+    })
+}
+
+/// Per vehicle, the first step at whose end `losses.at` loses it.
+fn loss_steps(o: &SearchOptions) -> Vec<Option<u64>> {
+    (0..o.vehicles.count as usize)
+        .map(|i| {
+            o.losses.as_ref().and_then(|l| {
+                l.at.iter()
+                    .filter(|a| a.vehicle as usize == i)
+                    .map(|a| a.step)
+                    .min()
+            })
+        })
+        .collect()
 }

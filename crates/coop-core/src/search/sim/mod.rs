@@ -105,6 +105,44 @@ enum Held {
 }
 
 impl Vehicle {
+    /// Vehicle `i` at `pose`, with `q` planned poses ahead (its policy's
+    /// look-ahead, or the planner's when driven), before its first step.
+    #[allow(clippy::too_many_arguments)] // one vehicle's whole set-up, named at the call
+    fn new(
+        i: usize,
+        pose: Pose,
+        kin: &Kinematics,
+        q: usize,
+        policy: Box<dyn Policy>,
+        rng: Stream,
+        driven: bool,
+        strategy: Strategy,
+    ) -> Self {
+        Vehicle {
+            id: i,
+            reads_force: driven || policy.needs_force(),
+            pose,
+            plan: initial_plan(kin, pose, q).into(),
+            plan_sweeps: std::iter::repeat_with(|| None).take(q).collect(),
+            spare: Vec::new(),
+            force: Vec2::zeros(),
+            last_move: (pose.pos, pose.pos),
+            last_turn: 0.0,
+            sensed: Vec::new(),
+            footprint: Spans::default(),
+            rng,
+            policy,
+            cands: Vec::new(),
+            near: Vec::new(),
+            others: Vec::new(),
+            held: None,
+            external: strategy == Strategy::External,
+            observed: false,
+            observed_force: Vec2::zeros(),
+            eval: Evaluation::default(),
+        }
+    }
+
     /// The plan point others learn: p(k+q) and its heading (p(k) without a plan).
     pub fn plan_point(&self) -> KnownPath {
         let p = self.plan.back().copied().unwrap_or(self.pose);

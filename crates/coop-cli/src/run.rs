@@ -71,19 +71,14 @@ pub struct LayoutArgs {
 
 /// Reads and validates a scenario, naming the file in every problem.
 pub fn load(args: &ScenarioArgs) -> Result<Scenario, Failure> {
-    let s = load_with(args, &[])?;
-    warn_new_variants(args, &s);
-    Ok(s)
+    load_with(args, &[], true)
 }
 
-/// Says on stderr which variants the `--set` overrides added to the file's,
+/// Says on stderr which variants the overrides added to the file's `text`,
 /// with the nearest existing name: `--set variants.cooprative.strategy=...`
 /// is more likely a typo than a fourth variant.
-pub fn warn_new_variants(args: &ScenarioArgs, loaded: &Scenario) {
-    let Ok(text) = crate::input::read_scenario(&args.scenario) else {
-        return;
-    };
-    let Ok(file) = Scenario::load(&text, &[]) else {
+fn warn_new_variants(args: &ScenarioArgs, text: &str, loaded: &Scenario) {
+    let Ok(file) = Scenario::load(text, &[]) else {
         return;
     };
     let shipped = file.variant_names();
@@ -120,29 +115,31 @@ pub fn load_scenario_or_log(args: &ScenarioArgs) -> Result<Scenario, Failure> {
             path.display()
         )));
     };
-    let mut overrides = Vec::new();
-    for s in &args.set {
-        overrides.push(
-            coop_core::scenario::parse_override(s)
-                .map_err(|e| Failure::input(format!("--set {s}: {}", e.problems[0].message)))?,
-        );
-    }
-    Scenario::load(text, &overrides)
+    Scenario::load(text, &set_overrides(args)?)
         .map_err(|e| Failure::input(format!("{} (its stored scenario): {e}", path.display())))
 }
 
+/// The `--set KEY=VALUE` overrides, as (key, TOML value).
+fn set_overrides(args: &ScenarioArgs) -> Result<Vec<(String, String)>, Failure> {
+    args.set
+        .iter()
+        .map(|s| {
+            coop_core::scenario::parse_override(s)
+                .map_err(|e| Failure::input(format!("--set {s}: {}", e.problems[0].message)))
+        })
+        .collect()
+}
+
 /// [`load`] with `extra` overrides applied after `--set`'s (a sweep's
-/// `--grid` point).
-pub fn load_with(args: &ScenarioArgs, extra: &[(String, String)]) -> Result<Scenario, Failure> {
+/// `--grid` point); `warn`: say which variants the overrides added.
+pub fn load_with(
+    args: &ScenarioArgs,
+    extra: &[(String, String)],
+    warn: bool,
+) -> Result<Scenario, Failure> {
     let path = &args.scenario;
     let text = crate::input::read_scenario(path).map_err(Failure::input)?;
-    let mut overrides = Vec::new();
-    for s in &args.set {
-        overrides.push(
-            coop_core::scenario::parse_override(s)
-                .map_err(|e| Failure::input(format!("--set {s}: {}", e.problems[0].message)))?,
-        );
-    }
+    let mut overrides = set_overrides(args)?;
     overrides.extend_from_slice(extra);
     // A problem with a sweep's grid point names the --grid it came from.
     let grid_point = |p: &coop_core::scenario::Problem| {
@@ -175,6 +172,9 @@ pub fn load_with(args: &ScenarioArgs, extra: &[(String, String)]) -> Result<Scen
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     scenario.set_default_name(&stem);
+    if warn && !overrides.is_empty() {
+        warn_new_variants(args, &text, &scenario);
+    }
     Ok(scenario)
 }
 
@@ -232,12 +232,10 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         Err(e) => return Err(run_failure(e)),
     };
     if let Some(out) = &args.output {
-        file::write_log_file(out, &result, Some(&cancel)).map_err(|e| match e {
+        let messages = file::write_log_file(out, &result, Some(&cancel)).map_err(|e| match e {
             WriteError::Cancelled => Failure::interrupted(),
             WriteError::Failed(m) => Failure::runtime(m),
         })?;
-        // The frames message, then every variant's.
-        let messages = 1 + result.variants.iter().map(|v| v.log.len()).sum::<usize>();
         let size = std::fs::metadata(out).map_or(0, |m| m.len());
         let _ = writeln!(
             std::io::stderr().lock(),

@@ -275,10 +275,10 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     let points = grid_points(&axes);
     let scenarios = points
         .iter()
-        .map(|p| load_with(&args.scenario, p))
+        .enumerate()
+        .map(|(i, p)| load_with(&args.scenario, p, i == 0))
         .collect::<Result<Vec<Scenario>, Failure>>()?;
     let scenario = &scenarios[0];
-    crate::run::warn_new_variants(&args.scenario, scenario);
     let seeds = parse_seeds(&args.seeds).map_err(Failure::input)?;
     if args.steps == Some(0) {
         return Err(Failure::input("--steps must be >= 1 (got 0)"));
@@ -425,8 +425,9 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
             if let Some(b) = &bar {
                 b.finish();
             }
+            let cancelled = matches!(e, coop_core::RunError::Cancelled);
             let mut f = run_failure(e);
-            if f.code == 130 && out.bytes > 0 {
+            if cancelled && out.bytes > 0 {
                 // What went out stays out: say how much, and that it is
                 // incomplete (JSON without its closing brackets).
                 let _ = out.w.flush();

@@ -57,10 +57,12 @@ fn check_output(out: &Path) -> Result<(), String> {
 
 /// Writes the log all or nothing, as `coop run -o` does.
 fn write_atomically(out: &Path, r: &RunResult, cancel: &AtomicBool) -> Result<(), Failure> {
-    file::write_log_file(out, r, Some(cancel)).map_err(|e| match e {
-        WriteError::Cancelled => Failure::Run(RunError::Cancelled),
-        WriteError::Failed(m) => Failure::Log(m),
-    })
+    file::write_log_file(out, r, Some(cancel))
+        .map(drop)
+        .map_err(|e| match e {
+            WriteError::Cancelled => Failure::Run(RunError::Cancelled),
+            WriteError::Failed(m) => Failure::Log(m),
+        })
 }
 
 /// `policies=`: a dict of variant names to objects with `decide`, each

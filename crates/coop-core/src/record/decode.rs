@@ -288,12 +288,7 @@ impl Decoded {
                 if at as usize > step {
                     break;
                 }
-                for (j, t) in &s.targets {
-                    state[*j] = Some(*t);
-                }
-                for (i, e) in &s.engagements {
-                    engaged.insert(*i, *e);
-                }
+                s.apply(&mut state, &mut engaged);
                 scenes.next();
             }
             for (j, t) in state.iter().enumerate() {
@@ -305,14 +300,7 @@ impl Decoded {
             }
         }
         // Scenes after the last step (none in coop's logs) still count.
-        for s in scenes {
-            for (j, t) in &s.targets {
-                state[*j] = Some(*t);
-            }
-            for (i, e) in &s.engagements {
-                engaged.insert(*i, *e);
-            }
-        }
+        scenes.for_each(|s| s.apply(&mut state, &mut engaged));
         let mut priority = vec![f64::NAN; count];
         let mut detected = vec![-1.0; count];
         for (j, t) in state.iter().enumerate() {
@@ -352,6 +340,19 @@ impl Decoded {
                 },
             ),
         ]
+    }
+}
+
+impl TargetScene {
+    /// Draws this scene over what the scenes before it drew: each target it
+    /// names, and each engagement, by index.
+    fn apply(&self, state: &mut [Option<[f64; 4]>], engaged: &mut BTreeMap<usize, [f64; 4]>) {
+        for (j, t) in &self.targets {
+            state[*j] = Some(*t);
+        }
+        for (i, e) in &self.engagements {
+            engaged.insert(*i, *e);
+        }
     }
 }
 

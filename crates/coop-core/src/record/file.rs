@@ -191,15 +191,18 @@ where
 /// Writes `result` as an MCAP log at `out`, all or nothing
 /// ([`write_atomically`] around [`super::mcap::write_log`]): what `coop run
 /// -o`, `coop.run(log=...)` and the learning environment's episode logs
-/// all write through.
+/// all write through. Returns how many messages the log holds.
 pub fn write_log_file(
     out: &Path,
     result: &super::RunResult,
     cancel: Option<&AtomicBool>,
-) -> Result<(), WriteError> {
+) -> Result<u64, WriteError> {
+    let mut messages = 0;
     write_atomically(out, cancel, |w| {
-        super::mcap::write_log(w, result).map_err(|e| e.to_string())
-    })
+        messages = super::mcap::write_log(w, result).map_err(|e| e.to_string())?;
+        Ok(())
+    })?;
+    Ok(messages)
 }
 
 /// The file behind [`write_atomically`]'s buffer: it keeps the first I/O

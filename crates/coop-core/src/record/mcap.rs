@@ -42,8 +42,9 @@ pub enum LogError {
     Trailing(usize),
 }
 
-/// Writes `result` (whose variants carry log messages) as MCAP to `w`.
-pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<(), LogError> {
+/// Writes `result` (whose variants carry log messages) as MCAP to `w`;
+/// returns how many messages it wrote (`/tf`'s and every variant's).
+pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<u64, LogError> {
     let options = ::mcap::WriteOptions::new()
         .compression(Some(::mcap::Compression::Zstd))
         .compression_threads(0)
@@ -102,6 +103,7 @@ pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<(), LogErr
         }
     }
     order.sort_unstable();
+    let messages = 1 + order.len() as u64;
     for (t, vi, mi) in order {
         let m = &result.variants[vi].log[mi];
         let entry = channels
@@ -141,7 +143,7 @@ pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<(), LogErr
         metadata: summary,
     })?;
     out.finish()?;
-    Ok(())
+    Ok(messages)
 }
 
 /// One channel of a log.

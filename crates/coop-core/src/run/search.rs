@@ -205,36 +205,33 @@ impl Recorder {
             // engagements (entities stay in the scene until replaced), so
             // that a log of many static targets costs what changes.
             if let Some(w) = sim.targets() {
-                let changed = match &self.logged_targets {
-                    Some((_, _)) if w.truth().moves() => None,
-                    Some((reported, engagements)) => {
-                        let mut js: Vec<usize> = w
-                            .detected_at()
-                            .iter()
-                            .zip(reported)
-                            .enumerate()
-                            .filter(|(_, (a, b))| a != b)
-                            .map(|(j, _)| j)
+                let (reported_now, engaged_now) = (w.detected_at(), w.engagements().len());
+                let only = match &self.logged_targets {
+                    Some((reported, from)) if !w.truth().moves() => {
+                        let mut js: Vec<usize> = (0..reported_now.len())
+                            .filter(|&j| reported_now[j] != reported[j])
                             .collect();
-                        js.extend(
-                            w.engagements()[*engagements..]
-                                .iter()
-                                .filter_map(|e| e.target),
-                        );
+                        js.extend(w.engagements()[*from..].iter().filter_map(|e| e.target));
                         js.sort_unstable();
                         js.dedup();
-                        Some((js, *engagements))
+                        Some((js, *from))
                     }
-                    None => None,
+                    _ => None,
                 };
-                let quiet = changed
+                let quiet = only
                     .as_ref()
-                    .is_some_and(|(js, from)| js.is_empty() && *from == w.engagements().len());
+                    .is_some_and(|(js, from)| js.is_empty() && *from == engaged_now);
                 if !quiet {
-                    let only = changed.as_ref().map(|(js, from)| (&js[..], *from));
+                    let only = only.as_ref().map(|(js, from)| (&js[..], *from));
                     frames::targets(sim, t, trails, only, log);
                 }
-                self.logged_targets = Some((w.detected_at().to_vec(), w.engagements().len()));
+                match &mut self.logged_targets {
+                    Some((reported, from)) => {
+                        reported.copy_from_slice(reported_now);
+                        *from = engaged_now;
+                    }
+                    None => self.logged_targets = Some((reported_now.to_vec(), engaged_now)),
+                }
             }
         }
     }

@@ -145,17 +145,17 @@ fn plain_types(message: &str) -> String {
         ("i32", "an integer"),
     ] {
         let from = format!("expected {rust}");
-        let to = format!("expected {words}");
-        for end in ["", ",", " ", ";"] {
-            let f = format!("{from}{end}");
-            if end.is_empty() {
-                if m.ends_with(&f) {
-                    m.truncate(m.len() - f.len());
-                    m.push_str(&to);
-                }
-            } else {
-                m = m.replace(&f, &format!("{to}{end}"));
+        let mut at = 0;
+        while let Some(i) = m[at..].find(&from).map(|i| i + at) {
+            let end = i + from.len();
+            // `expected u8` is not the start of `expected u8x`.
+            if m[end..].starts_with(|c: char| c.is_alphanumeric() || c == '_') {
+                at = end;
+                continue;
             }
+            let to = format!("expected {words}");
+            m.replace_range(i..end, &to);
+            at = i + to.len();
         }
     }
     m
@@ -495,7 +495,10 @@ impl Source {
                 if !problems.is_empty() && (key.is_empty() || missing || removed.contains(&key)) {
                     break;
                 }
-                problems.extend(self.toml_error(&e, &key).problems);
+                // A span is into the text read: the file's own only before
+                // any key was taken out.
+                let spans = removed.is_empty();
+                problems.extend(self.toml_error(&e, &key, spans).problems);
                 if key.is_empty() || missing || problems.len() >= MAX_PROBLEMS {
                     break;
                 }
@@ -523,9 +526,12 @@ impl Source {
         })
     }
 
-    fn toml_error(&self, e: &toml::de::Error, path: &str) -> ScenarioError {
+    /// The problem `e` names at `path` (the key, as [`named_key`] gives it);
+    /// `spans`: its span is into the merged text (else the line comes from
+    /// the key alone).
+    fn toml_error(&self, e: &toml::de::Error, path: &str, spans: bool) -> ScenarioError {
         let message = plain_types(e.message().trim());
-        let mut path = named_key(&message, path);
+        let mut path = path.to_owned();
         let message = match super::error::did_you_mean(&message, &path) {
             Some(hint) => format!("{message}; did you mean `{hint}`?"),
             None => message,
@@ -540,7 +546,7 @@ impl Source {
         } else {
             self.line_of(&path).or_else(|| {
                 // Fall back to the span in the merged text (same text when no overrides).
-                if self.overridden.is_empty() {
+                if self.overridden.is_empty() && spans {
                     e.span().map(|s| line_at(&self.merged, s.start))
                 } else {
                     None

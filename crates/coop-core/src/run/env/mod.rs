@@ -600,10 +600,12 @@ impl SearchEnv {
             message,
         };
         std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
-        crate::record::file::write_log_file(&path, &result, None).map_err(|e| match e {
-            crate::record::file::WriteError::Failed(m) => fail(m),
-            crate::record::file::WriteError::Cancelled => fail("cancelled".into()),
-        })
+        crate::record::file::write_log_file(&path, &result, None)
+            .map(drop)
+            .map_err(|e| match e {
+                crate::record::file::WriteError::Failed(m) => fail(m),
+                crate::record::file::WriteError::Cancelled => fail("cancelled".into()),
+            })
     }
 
     /// Writes the log of the episode in progress (if it logs and took a

@@ -129,10 +129,7 @@ impl<M: LearningMap> SearchSim<M> {
         cancel: Option<&std::sync::atomic::AtomicBool>,
         prior: Prior<M>,
     ) -> Result<Self, prior::Cancelled> {
-        let stop = || match cancel {
-            Some(c) if c.load(std::sync::atomic::Ordering::Relaxed) => Err(prior::Cancelled),
-            _ => Ok(()),
-        };
+        let stop = || stop_if(cancel);
         let v = &o.vehicles;
         let n = v.count as usize;
         let turn_limit = v.turn_limit_deg.to_radians();
@@ -349,10 +346,7 @@ fn team_knowledge<M: LearningMap>(
         geometry,
         target_p,
     } = maps;
-    let stop = || match cancel {
-        Some(c) if c.load(std::sync::atomic::Ordering::Relaxed) => Err(prior::Cancelled),
-        _ => Ok(()),
-    };
+    let stop = || stop_if(cancel);
     Ok(if representation == Representation::Ledger {
         // The ledger reads the prior itself, without planning sums.
         let comms = Comms::from_options(c, Stream::derive(seed, "comms", 0));
@@ -402,4 +396,13 @@ fn loss_steps(o: &SearchOptions) -> Vec<Option<u64>> {
             })
         })
         .collect()
+}
+
+/// [`prior::Cancelled`] once `cancel` is set: set-up checks it between its
+/// phases.
+fn stop_if(cancel: Option<&std::sync::atomic::AtomicBool>) -> Result<(), prior::Cancelled> {
+    match cancel {
+        Some(c) if c.load(std::sync::atomic::Ordering::Relaxed) => Err(prior::Cancelled),
+        _ => Ok(()),
+    }
 }

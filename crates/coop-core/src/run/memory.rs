@@ -108,42 +108,27 @@ fn search_held(
         format!("`region` of {cols} x {rows} cells: the team's map, its prior and sums{held}"),
         per_cell * cells * at_once,
     ));
-    let plans = o.variants.values().any(|v| v.strategy.reads_map());
     let rbf = o.map.kind == crate::map::MapKind::Rbf;
-    match Representation::of(o) {
-        Representation::Dense => {
-            let per = if plans { 16.0 } else { 8.0 };
-            parts.push((
-                format!(
-                    "`vehicles.count` = {n} maps of {cells} cells: each vehicle's own \
-                     (a decaying `map`, an RBF map or `vehicles.priors`, on a channel \
-                     that is not ideal)"
-                ),
-                per * cells * n * at_once,
-            ));
-        }
+    let representation = Representation::of(o);
+    let held = representation.bytes(o, steps) * at_once;
+    match representation {
+        Representation::Dense => parts.push((
+            format!(
+                "`vehicles.count` = {n} maps of {cells} cells: each vehicle's own \
+                 (a decaying `map`, an RBF map or `vehicles.priors`, on a channel \
+                 that is not ideal)"
+            ),
+            held,
+        )),
         Representation::Ledger => {
-            // Each vehicle's window of 32 x 32 tiles (20 B a cell)
-            // and its known plan points; every batch (12 B a visit)
-            // and one bit per batch per vehicle, all run long.
-            let reach = ((f64::from(o.planner.lookahead) + 1.0) * o.vehicles.speed * o.vehicles.dt
-                + o.planner.ahead_length
-                + o.vehicles.swath)
-                / r.cell_size
-                + 2.0;
-            let w = (2.0 * reach / 32.0).ceil() + 1.0;
-            let visits =
-                o.vehicles.speed * o.vehicles.dt * o.vehicles.swath / (r.cell_size * r.cell_size);
             let period = o.comms.period.max(1) as f64;
-            let per_step = n * visits * 12.0 + n * n / (8.0 * period) + 40.0 * n / period;
             parts.push((
                 format!(
                     "`vehicles.count` = {n} and `steps`: the ledger of {:.0} sensed \
                      batches and who heard each, and each vehicle's map around it",
                     n * steps / period
                 ),
-                (w * w * 1024.0 * 20.0 * n + 32.0 * n * n + per_step * steps + 8.0 * cells)
-                    * at_once,
+                held,
             ));
         }
         Representation::Shared => {}

@@ -194,7 +194,7 @@ impl Window {
     /// A window reaching `reach` cells around the vehicle, and no more than
     /// `behind` cells behind it (against its heading).
     pub fn new(reach: f64, behind: f64) -> Self {
-        let w = ((2.0 * reach / TILE as f64).ceil() as usize + 1).next_power_of_two();
+        let w = Self::tiles_across(reach);
         Self {
             w,
             shift: w.trailing_zeros(),
@@ -208,6 +208,19 @@ impl Window {
             held: (0, 0, 0, 0),
             last: None,
         }
+    }
+
+    /// Tiles across (and down) a window of `reach`: enough for the disc
+    /// whatever the vehicle's place within its tile, a power of two.
+    pub fn tiles_across(reach: f64) -> usize {
+        ((2.0 * reach / TILE as f64).ceil() as usize + 1).next_power_of_two()
+    }
+
+    /// Bytes a window of `reach` holds once full: its tiles' counts,
+    /// certainties and row sums (20 B a cell).
+    pub fn bytes(reach: f64) -> f64 {
+        let w = Self::tiles_across(reach) as f64;
+        w * w * (TILE * TILE) as f64 * 20.0
     }
 
     /// The slot of tile column `tx`, row `ty`.

@@ -69,26 +69,6 @@ impl Prior<AnyMap> {
     }
 }
 
-/// How far around a vehicle's plan origin, in cells, its decisions read
-/// its map, and how far behind it (against its heading): the planner's q
-/// moves of look-ahead, then the S2 triangle's far corners and half a
-/// swath, with two cells to spare; behind, half a swath and two cells (its
-/// moves turn at most q theta_m, under 90 degrees, so they only go ahead).
-/// The ledger materialises each vehicle's map this far (`super::window`);
-/// a read beyond is exact too, only slower.
-fn map_reach(o: &SearchOptions, specs: &[Spec]) -> (f64, f64) {
-    let step = specs.iter().map(|s| s.kin.step).fold(0.0, f64::max);
-    let swath = specs.iter().map(|s| s.swath).fold(0.0, f64::max);
-    let q = f64::from(o.planner.lookahead);
-    let half = o.planner.ahead_half_angle_deg.to_radians();
-    let s2 = o.planner.ahead_length / half.cos().max(0.05);
-    let cell = o.region.cell_size;
-    (
-        (q * step + s2 + swath / 2.0) / cell + 2.0,
-        (swath / 2.0) / cell + 2.0,
-    )
-}
-
 impl<M: LearningMap> SearchSim<M> {
     /// The variant `variant` of `o` under master seed `seed`, on maps of
     /// kind `M`; `driven` for moves from outside.
@@ -186,7 +166,7 @@ impl<M: LearningMap> SearchSim<M> {
             geometry: &geometry,
             target_p: &target_p,
         };
-        let knowledge = team_knowledge(o, representation, maps, reads_map, &specs, seed, cancel)?;
+        let knowledge = team_knowledge(o, representation, maps, reads_map, seed, cancel)?;
         let starts = v.starts(seed);
         let vehicles = (0..n)
             .map(|i| {
@@ -335,7 +315,6 @@ fn team_knowledge<M: LearningMap>(
     representation: Representation,
     maps: Maps<'_, M>,
     reads_map: bool,
-    specs: &[Spec],
     seed: u64,
     cancel: Option<&std::sync::atomic::AtomicBool>,
 ) -> Result<TeamKnowledge<M>, prior::Cancelled> {
@@ -354,7 +333,7 @@ fn team_knowledge<M: LearningMap>(
             n,
             prior_map,
             Gossip::new(n, comms, c),
-            reads_map.then(|| map_reach(o, specs)),
+            reads_map.then(|| map_reach(o)),
             o.rivaling.max_distance,
         )
     } else {

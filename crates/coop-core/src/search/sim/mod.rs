@@ -46,7 +46,7 @@ mod representation;
 
 pub use build::Prior;
 pub use representation::{
-    knowledge_for, shared_knowledge_applies, Knowledge, Representation, DENSE_UP_TO,
+    knowledge_for, map_reach, shared_knowledge_applies, Knowledge, Representation, DENSE_UP_TO,
 };
 
 /// Vehicle counts from which decisions run in parallel.

@@ -66,12 +66,62 @@ impl Representation {
         }
     }
 
+    /// What this representation holds for a run of `o` of `steps` steps,
+    /// beyond the team's map (for the memory estimate): each file's own
+    /// count; the shared one's pending visits are a few footprints a
+    /// vehicle, counted with its state.
+    pub fn bytes(self, o: &SearchOptions, steps: f64) -> f64 {
+        let v = &o.vehicles;
+        let r = &o.region;
+        let n = f64::from(v.count);
+        let cells = (r.width / r.cell_size).round() * (r.height / r.cell_size).round();
+        match self {
+            Representation::Shared => 0.0,
+            Representation::Dense => {
+                let plans = o.variants.values().any(|v| v.strategy.reads_map());
+                crate::search::knowledge::dense::bytes(n, cells, plans)
+            }
+            Representation::Ledger => {
+                let visits = v.speed * v.dt * v.swath / (r.cell_size * r.cell_size);
+                let period = o.comms.period.max(1) as f64;
+                let (reach, _) = map_reach(o);
+                crate::search::knowledge::ledger::bytes(n, cells, reach, visits, period, steps)
+            }
+        }
+    }
+
     /// How a run of `o` holds the team's knowledge (`Knowledge::Auto`), from
     /// its options alone: visits commute on a grid map without decay.
     pub fn of(o: &SearchOptions) -> Self {
         let commute = o.map.kind == MapKind::Grid && o.map.decay == 0.0;
         Self::choose(o, Knowledge::Auto, commute)
     }
+}
+
+/// How far around a vehicle's plan origin, in cells, its decisions read
+/// its map, and how far behind it (against its heading): the planner's q
+/// moves of look-ahead (the longest step of any vehicle), then the S2
+/// triangle's far corners and half the widest swath, with two cells to
+/// spare; behind, half a swath and two cells (its moves turn at most q
+/// theta_m, under 90 degrees, so they only go ahead). The ledger
+/// materialises each vehicle's map this far (`crate::search::window`), and
+/// the memory estimate counts that window; a read beyond is exact too,
+/// only slower. The one reach formula.
+pub fn map_reach(o: &SearchOptions) -> (f64, f64) {
+    let v = &o.vehicles;
+    let (mut step, mut swath) = (0.0, 0.0);
+    for i in 0..v.count as usize {
+        step = f64::max(step, v.speed_of(i) * v.dt);
+        swath = f64::max(swath, v.swath_of(i));
+    }
+    let q = f64::from(o.planner.lookahead);
+    let half = o.planner.ahead_half_angle_deg.to_radians();
+    let s2 = o.planner.ahead_length / half.cos().max(0.05);
+    let cell = o.region.cell_size;
+    (
+        (q * step + s2 + swath / 2.0) / cell + 2.0,
+        (swath / 2.0) / cell + 2.0,
+    )
 }
 
 /// [`Representation::of`]`(o)`, by name.

@@ -7,9 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
 
 use coop_core::record::file::AtomicFile;
-use coop_core::run::env::{
-    Batch, EnvConfig, EnvError, Infeasible, Layout, Out, Reward, VecEnv, OTHER_FEATURES,
-};
+use coop_core::run::env::{Batch, EnvConfig, EnvError, Infeasible, Layout, Out, Reward, VecEnv};
 use coop_core::search::options::Strategy;
 use coop_core::Scenario;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray2};
@@ -21,102 +19,66 @@ use crate::conv;
 use crate::errors::{coop_error, log_error};
 use crate::scenario::{as_scenario, PyScenario};
 
-/// Fresh numpy arrays for one batch's outputs.
-struct Arrays<'py> {
-    patch: Bound<'py, PyArrayDyn<f32>>,
-    pose: Bound<'py, PyArrayDyn<f32>>,
-    others: Bound<'py, PyArrayDyn<f32>>,
-    others_mask: Bound<'py, PyArrayDyn<i8>>,
-    raw_terms: Bound<'py, PyArrayDyn<f32>>,
-    terms: Bound<'py, PyArrayDyn<f32>>,
-    action_mask: Bound<'py, PyArrayDyn<i8>>,
-    planner_action: Bound<'py, PyArrayDyn<i64>>,
-    reward: Bound<'py, PyArrayDyn<f64>>,
-    terminated: Bound<'py, PyArrayDyn<bool>>,
-    truncated: Bound<'py, PyArrayDyn<bool>>,
-    metrics: Bound<'py, PyArrayDyn<f64>>,
-    step: Bound<'py, PyArrayDyn<u64>>,
-    seed: Bound<'py, PyArrayDyn<u64>>,
+/// Fresh numpy arrays for one batch's outputs: one per output of the
+/// core's record (`coop_core::env_outputs!`), shaped `(envs, *shape)`.
+macro_rules! declare_arrays {
+    ($( $name:ident: $ty:ty, $shape:expr, $group:ident $key:literal, $doc:literal; )*) => {
+        struct Arrays<'py> {
+            $( $name: Bound<'py, PyArrayDyn<$ty>>, )*
+        }
+
+        impl<'py> Arrays<'py> {
+            fn new(py: Python<'py>, e: usize, l: &Layout) -> Self {
+                // Zeroed rather than uninitialised: every element is
+                // written, but zeroing costs little next to a step and
+                // rules out stale memory.
+                Self {
+                    $( $name: {
+                        let mut shape = vec![e];
+                        shape.extend_from_slice(&($shape)(l));
+                        PyArrayDyn::zeros(py, shape, false)
+                    }, )*
+                }
+            }
+
+            /// Runs `f` on the batch and views of the arrays with the GIL
+            /// released (see [`PyVecEnv::with_env`] for the lock).
+            fn fill<R: Send>(
+                &self,
+                py: Python<'_>,
+                env: &Mutex<VecEnv>,
+                f: impl for<'a> FnOnce(&mut VecEnv, Out<'a>) -> R + Send,
+            ) -> R {
+                // SAFETY: the arrays were just created here, are contiguous
+                // and are not yet visible to any Python code, so nothing
+                // else reads or writes them while `f` runs.
+                unsafe {
+                    let out = Out {
+                        $( $name: self.$name.as_slice_mut().expect("contiguous"), )*
+                    };
+                    py.detach(move || f(&mut env.lock().unwrap_or_else(PoisonError::into_inner), out))
+                }
+            }
+
+            /// `(observations, results)`: the arrays of group `obs` and of
+            /// group `rest`, by their keys, in the record's order.
+            fn into_dicts(
+                self,
+                py: Python<'py>,
+            ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+                let obs = PyDict::new(py);
+                let rest = PyDict::new(py);
+                $(
+                    let group = if stringify!($group) == "obs" { &obs } else { &rest };
+                    group.set_item($key, self.$name)?;
+                )*
+                Ok((obs, rest))
+            }
+        }
+    };
 }
 
-impl<'py> Arrays<'py> {
-    fn new(py: Python<'py>, e: usize, l: &Layout) -> Self {
-        let (n, m, t, p, k) = (l.n, l.m, l.t, l.patch, l.k);
-        // Zeroed rather than uninitialised: every element is written, but
-        // zeroing costs little next to a step and rules out stale memory.
-        Self {
-            patch: PyArrayDyn::zeros(py, vec![e, n, p, p], false),
-            pose: PyArrayDyn::zeros(py, vec![e, n, 3], false),
-            others: PyArrayDyn::zeros(py, vec![e, n, k, OTHER_FEATURES], false),
-            others_mask: PyArrayDyn::zeros(py, vec![e, n, k], false),
-            raw_terms: PyArrayDyn::zeros(py, vec![e, n, m, t], false),
-            terms: PyArrayDyn::zeros(py, vec![e, n, m, t], false),
-            action_mask: PyArrayDyn::zeros(py, vec![e, n, m], false),
-            planner_action: PyArrayDyn::zeros(py, vec![e, n], false),
-            reward: PyArrayDyn::zeros(py, vec![e, n], false),
-            terminated: PyArrayDyn::zeros(py, vec![e, n], false),
-            truncated: PyArrayDyn::zeros(py, vec![e], false),
-            metrics: PyArrayDyn::zeros(py, vec![e, l.metric_names.len()], false),
-            step: PyArrayDyn::zeros(py, vec![e], false),
-            seed: PyArrayDyn::zeros(py, vec![e], false),
-        }
-    }
-
-    /// Runs `f` on the batch and views of the arrays with the GIL released
-    /// (see [`PyVecEnv::with_env`] for the lock).
-    fn fill<R: Send>(
-        &self,
-        py: Python<'_>,
-        env: &Mutex<VecEnv>,
-        f: impl for<'a> FnOnce(&mut VecEnv, Out<'a>) -> R + Send,
-    ) -> R {
-        // SAFETY: the arrays were just created here, are contiguous and are
-        // not yet visible to any Python code, so nothing else reads or
-        // writes them while `f` runs.
-        unsafe {
-            let out = Out {
-                patch: self.patch.as_slice_mut().expect("contiguous"),
-                pose: self.pose.as_slice_mut().expect("contiguous"),
-                others: self.others.as_slice_mut().expect("contiguous"),
-                others_mask: self.others_mask.as_slice_mut().expect("contiguous"),
-                raw_terms: self.raw_terms.as_slice_mut().expect("contiguous"),
-                terms: self.terms.as_slice_mut().expect("contiguous"),
-                action_mask: self.action_mask.as_slice_mut().expect("contiguous"),
-                planner_action: self.planner_action.as_slice_mut().expect("contiguous"),
-                reward: self.reward.as_slice_mut().expect("contiguous"),
-                terminated: self.terminated.as_slice_mut().expect("contiguous"),
-                truncated: self.truncated.as_slice_mut().expect("contiguous"),
-                metrics: self.metrics.as_slice_mut().expect("contiguous"),
-                step: self.step.as_slice_mut().expect("contiguous"),
-                seed: self.seed.as_slice_mut().expect("contiguous"),
-            };
-            py.detach(move || f(&mut env.lock().unwrap_or_else(PoisonError::into_inner), out))
-        }
-    }
-
-    /// `(observations, results)`: the observation arrays by key, and the
-    /// rest (reward, terminated, truncated, metrics, step, seed,
-    /// planner_action) by key.
-    fn into_dicts(self, py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-        let obs = PyDict::new(py);
-        obs.set_item("map", self.patch)?;
-        obs.set_item("pose", self.pose)?;
-        obs.set_item("others", self.others)?;
-        obs.set_item("others_mask", self.others_mask)?;
-        obs.set_item("raw_terms", self.raw_terms)?;
-        obs.set_item("terms", self.terms)?;
-        obs.set_item("action_mask", self.action_mask)?;
-        let rest = PyDict::new(py);
-        rest.set_item("reward", self.reward)?;
-        rest.set_item("terminated", self.terminated)?;
-        rest.set_item("truncated", self.truncated)?;
-        rest.set_item("metrics", self.metrics)?;
-        rest.set_item("step", self.step)?;
-        rest.set_item("seed", self.seed)?;
-        rest.set_item("planner_action", self.planner_action)?;
-        Ok((obs, rest))
-    }
-}
+coop_core::env_outputs!(declare_arrays);
 
 /// A count or index argument as a `usize` (see [`conv::unsigned`]).
 fn usize_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {

@@ -248,7 +248,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         format!("{}\n", result.summary())
     } else {
         let idle = match &scenario {
-            Scenario::Search(o) => coop_core::search::targets::idle_metrics(o),
+            Scenario::Search(o) => coop_core::search::sim::idle_metrics(o),
             Scenario::Swarm(_) => Vec::new(),
         };
         output::table(&result, &idle)

@@ -472,7 +472,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
             // unless some grid point makes them apply.
             let idle = |k: &str| {
                 scenarios.iter().all(|s| match s {
-                    Scenario::Search(o) => coop_core::search::targets::idle_metrics(o).contains(&k),
+                    Scenario::Search(o) => coop_core::search::sim::idle_metrics(o).contains(&k),
                     Scenario::Swarm(_) => false,
                 })
             };

@@ -283,53 +283,20 @@ pub fn metrics_schema(kind: &str) -> String {
             ),
         ]
     } else {
-        vec![
-            (
-                "uncertainty_pct",
-                number.clone(),
-                "the team's uncertainty, % of the region",
-            ),
-            (
-                "target_gain_pct",
-                maybe.clone(),
-                "target-prior mass swept, % (null without a prior)",
-            ),
-            (
-                "overlap_pct",
-                number,
-                "visits on ground another vehicle sensed first, %",
-            ),
-            (
-                "targets_detected",
-                count.clone(),
-                "real targets reported (with targets)",
-            ),
-            (
-                "false_alarms",
-                count.clone(),
-                "reports with no target (with targets)",
-            ),
-            (
-                "targets_engaged",
-                count.clone(),
-                "targets engaged at least once (with targets)",
-            ),
-            (
-                "duplicate_engagements",
-                count.clone(),
-                "engagements of a target already engaged (with targets)",
-            ),
-            (
-                "vehicles_lost",
-                count.clone(),
-                "vehicles lost so far (with targets)",
-            ),
-            (
-                "fuel_left_min",
-                maybe,
-                "the least fuel left (null without [engage])",
-            ),
-        ]
+        use crate::search::sim::{MetricKind, Scope, METRICS};
+        METRICS
+            .iter()
+            .filter(|d| d.scope == Scope::Series)
+            .map(|d| {
+                let ty = match d.kind {
+                    MetricKind::Value => number.clone(),
+                    MetricKind::Maybe => maybe.clone(),
+                    MetricKind::Count => count.clone(),
+                    MetricKind::MaybeCount => json!({"type": ["integer", "null"], "minimum": 0}),
+                };
+                (d.name, ty, d.doc)
+            })
+            .collect()
     };
     let mut props = serde_json::Map::new();
     let mut step = count;

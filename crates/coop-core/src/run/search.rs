@@ -11,7 +11,7 @@ use crate::record::foxglove::LOG_START_NS;
 use crate::record::{Array, Column, VariantResult};
 use crate::search::observe::Decider;
 use crate::search::options::{SearchOptions, Strategy};
-use crate::search::sim::{Knowledge, SearchSim};
+use crate::search::sim::{Knowledge, Metric, MetricDef, MetricKind, Scope, SearchSim, METRICS};
 use crate::search::targets::TargetWorld;
 
 use super::search_frames as frames;
@@ -109,15 +109,11 @@ pub struct Recorder {
     steps: u64,
     dt_ns: u64,
     step_col: Vec<u64>,
-    unc: Vec<Option<f64>>,
-    gain: Vec<Option<f64>>,
-    overlap: Vec<Option<f64>>,
-    detected: Vec<u64>,
-    alarms: Vec<u64>,
-    engaged: Vec<u64>,
-    duplicates: Vec<u64>,
-    lost: Vec<u64>,
-    fuel: Vec<Option<f64>>,
+    /// One column per series metric ([`crate::search::sim::Scope::Series`]),
+    /// in the table's order.
+    series: Vec<(&'static str, Column)>,
+    /// Scratch for a step's series values.
+    now: Vec<(&'static MetricDef, Metric)>,
     /// Real target positions, step-major.
     target_pos: Vec<[f64; 2]>,
     /// Step-major while running; transposed to vehicle-major at the end.
@@ -152,15 +148,18 @@ impl Recorder {
             steps,
             dt_ns: (dt * 1e9).round() as u64,
             step_col: Vec::new(),
-            unc: Vec::new(),
-            gain: Vec::new(),
-            overlap: Vec::new(),
-            detected: Vec::new(),
-            alarms: Vec::new(),
-            engaged: Vec::new(),
-            duplicates: Vec::new(),
-            lost: Vec::new(),
-            fuel: Vec::new(),
+            series: METRICS
+                .iter()
+                .filter(|d| d.scope == Scope::Series)
+                .map(|d| {
+                    let column = match d.kind {
+                        MetricKind::Count | MetricKind::MaybeCount => Column::Int(Vec::new()),
+                        MetricKind::Value | MetricKind::Maybe => Column::Float(Vec::new()),
+                    };
+                    (d.name, column)
+                })
+                .collect(),
+            now: Vec::new(),
             target_pos: Vec::new(),
             poses: Vec::new(),
             log: Vec::new(),
@@ -173,15 +172,15 @@ impl Recorder {
     pub fn record<M: LearningMap>(&mut self, sim: &SearchSim<M>) {
         let k = sim.step_index();
         self.step_col.push(k);
-        self.unc.push(Some(sim.uncertainty_pct()));
-        self.gain.push(sim.target_gain_pct());
-        self.overlap.push(Some(sim.overlap_pct()));
-        self.detected.push(sim.targets_detected());
-        self.alarms.push(sim.false_alarms());
-        self.engaged.push(sim.targets_engaged());
-        self.duplicates.push(sim.duplicate_engagements());
-        self.lost.push(sim.vehicles_lost());
-        self.fuel.push(sim.fuel_left_min());
+        sim.series_metrics(&mut self.now);
+        for ((_, column), (_, v)) in self.series.iter_mut().zip(&self.now) {
+            match (column, *v) {
+                (Column::Int(c), Metric::Count(x)) => c.push(x),
+                (Column::Float(c), Metric::Value(x)) => c.push(Some(x)),
+                (Column::Float(c), Metric::Maybe(x)) => c.push(x),
+                _ => unreachable!("a series column has its metric's kind"),
+            }
+        }
         if let Some(t) = sim.targets() {
             self.target_pos
                 .extend(t.truth().targets.iter().map(|x| [x.pos.x, x.pos.y]));
@@ -195,7 +194,7 @@ impl Recorder {
             let (log, trails) = (&mut self.log, &mut self.trails);
             let t = LOG_START_NS + k * self.dt_ns;
             frames::agents(sim, t, trails, log);
-            frames::metrics(sim, t, log);
+            frames::metrics(sim, t, &self.now, log);
             if k % self.map_every == 0 || k == self.steps {
                 frames::search_map(sim, t, trails, log);
                 frames::target_map(sim, t, trails, log);
@@ -242,15 +241,9 @@ impl Recorder {
         let len = self.step_col.len();
         let mut series = IndexMap::new();
         series.insert("step".into(), Column::Int(self.step_col));
-        series.insert("uncertainty_pct".into(), Column::Float(self.unc));
-        series.insert("target_gain_pct".into(), Column::Float(self.gain));
-        series.insert("overlap_pct".into(), Column::Float(self.overlap));
-        series.insert("targets_detected".into(), Column::Int(self.detected));
-        series.insert("false_alarms".into(), Column::Int(self.alarms));
-        series.insert("targets_engaged".into(), Column::Int(self.engaged));
-        series.insert("duplicate_engagements".into(), Column::Int(self.duplicates));
-        series.insert("vehicles_lost".into(), Column::Int(self.lost));
-        series.insert("fuel_left_min".into(), Column::Float(self.fuel));
+        for (name, column) in self.series {
+            series.insert(name.into(), column);
+        }
         let final_metrics = sim.final_metrics();
         let mut traj = vec![0.0; n * len * 2];
         let mut headings = vec![0.0; n * len];
@@ -374,4 +367,74 @@ fn target_arrays(
             data: maps,
         },
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::record::foxglove::metrics_schema;
+    use crate::record::Topic;
+    use crate::run::{run, RunOptions};
+    use crate::search::sim::{Scope, METRICS};
+    use crate::Scenario;
+
+    /// The metric table is the one list: the final metrics, the series, the
+    /// log's metrics messages (with and without targets) and their schema
+    /// all name its metrics, in its order.
+    #[test]
+    fn every_metric_list_comes_from_the_table_in_its_order() {
+        let all: Vec<&str> = METRICS.iter().map(|d| d.name).collect();
+        let series: Vec<&str> = METRICS
+            .iter()
+            .filter(|d| d.scope == Scope::Series)
+            .map(|d| d.name)
+            .collect();
+        let with_step = |names: &[&'static str]| {
+            let mut v = vec!["step"];
+            v.extend_from_slice(names);
+            v
+        };
+        let schema: serde_json::Value = serde_json::from_str(&metrics_schema("search")).unwrap();
+        let props: Vec<&str> = schema["properties"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .collect();
+        assert_eq!(props, with_step(&series));
+        for (text, targets) in [
+            (
+                include_str!("../../../../scenarios/search_engage.toml"),
+                true,
+            ),
+            (
+                include_str!("../../../../scenarios/high_uncertainty_2.toml"),
+                false,
+            ),
+        ] {
+            let scenario = Scenario::load(text, &[]).unwrap();
+            let opts = RunOptions {
+                steps: Some(3),
+                threads: 1,
+                log: true,
+                ..RunOptions::default()
+            };
+            let r = run(&scenario, &opts).unwrap();
+            let v = &r.variants[0];
+            assert_eq!(v.final_metrics.keys().collect::<Vec<_>>(), all);
+            assert_eq!(v.series.keys().collect::<Vec<_>>(), with_step(&series));
+            let logged: Vec<&str> = METRICS
+                .iter()
+                .filter(|d| d.scope == Scope::Series && (d.logged_always || targets))
+                .map(|d| d.name)
+                .collect();
+            let mut messages = 0;
+            for m in v.log.iter().filter(|m| m.topic == Topic::Metrics) {
+                let j: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+                let keys: Vec<&str> = j.as_object().unwrap().keys().map(String::as_str).collect();
+                assert_eq!(keys, with_step(&logged));
+                messages += 1;
+            }
+            assert_eq!(messages, 4, "a message a step, step 0 included");
+        }
+    }
 }

@@ -14,7 +14,7 @@ use crate::record::json::{push_point, JsonOut};
 use crate::record::{LogMessage, Topic};
 
 use crate::search::sensor::sweep_corners;
-use crate::search::sim::SearchSim;
+use crate::search::sim::{Metric, MetricDef, SearchSim};
 
 /// Trail points per trail entity; finished blocks stay in the scene unchanged.
 const TRAIL_BLOCK: usize = 25;
@@ -135,28 +135,27 @@ pub fn agents<M: LearningMap>(
     });
 }
 
-/// The `/VARIANT/metrics` message at time `t`.
-pub fn metrics<M: LearningMap>(sim: &SearchSim<M>, t: u64, log: &mut Vec<LogMessage>) {
+/// The `/VARIANT/metrics` message at time `t`: the step, then the series
+/// metrics `now` (`SearchSim::series_metrics`), those logged only with
+/// targets left out without them.
+pub fn metrics<M: LearningMap>(
+    sim: &SearchSim<M>,
+    t: u64,
+    now: &[(&'static MetricDef, Metric)],
+    log: &mut Vec<LogMessage>,
+) {
     let mut j = JsonOut::with_capacity(128);
     j.raw(r#"{"step":"#).int(sim.step_index());
-    j.raw(r#","uncertainty_pct":"#).num(sim.uncertainty_pct());
-    j.raw(r#","target_gain_pct":"#);
-    match sim.target_gain_pct() {
-        Some(g) => j.num(g),
-        None => j.raw("null"),
-    };
-    j.raw(r#","overlap_pct":"#).num(sim.overlap_pct());
-    if sim.targets().is_some() {
-        j.raw(r#","targets_detected":"#).int(sim.targets_detected());
-        j.raw(r#","false_alarms":"#).int(sim.false_alarms());
-        j.raw(r#","targets_engaged":"#).int(sim.targets_engaged());
-        j.raw(r#","duplicate_engagements":"#)
-            .int(sim.duplicate_engagements());
-        j.raw(r#","vehicles_lost":"#).int(sim.vehicles_lost());
-        j.raw(r#","fuel_left_min":"#);
-        match sim.fuel_left_min() {
-            Some(f) => j.num(f),
-            None => j.raw("null"),
+    let targets = sim.targets().is_some();
+    for (d, v) in now {
+        if !(d.logged_always || targets) {
+            continue;
+        }
+        j.raw(",\"").raw(d.name).raw("\":");
+        match *v {
+            Metric::Value(x) | Metric::Maybe(Some(x)) => j.num(x),
+            Metric::Count(x) | Metric::MaybeCount(Some(x)) => j.int(x),
+            Metric::Maybe(None) | Metric::MaybeCount(None) => j.raw("null"),
         };
     }
     j.raw("}");

@@ -1,14 +1,131 @@
-//! What a variant reports: the per-step metrics and the channel's counts,
-//! from one table ([`SearchSim::metric_list`]).
+//! What a variant reports: the metric table, declared once
+//! ([`METRICS`]), from which the per-step and final metrics, the recorded
+//! series, the `/VARIANT/metrics` log messages and their schema, the idle
+//! metrics of the `coop run` table and the learning environment's
+//! `metrics` columns all come.
 
 use super::*;
 
-/// How many metrics [`SearchSim::metrics`] reports.
-const METRICS: usize = 10;
+/// How a metric's value is typed, as `coop run --json` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MetricKind {
+    /// A number.
+    Value,
+    /// A number, or null where it does not apply.
+    Maybe,
+    /// A count.
+    Count,
+    /// A count (a step), or null.
+    MaybeCount,
+}
 
-/// One metric's value, typed as `coop run --json` writes it.
+/// When a metric is reported.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// Every step ([`SearchSim::metrics`]), recorded as a series column and
+    /// written to the log's metrics messages.
+    Series,
+    /// Every step ([`SearchSim::metrics`]), but neither recorded as a
+    /// series nor logged (it is known from the series).
+    Step,
+    /// At the end only ([`SearchSim::final_metrics`]): the channel's counts.
+    Final,
+}
+
+/// The runs in which a metric cannot change (the `coop run` table leaves
+/// it out there; `--json` reports it, 0 or null).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Idle {
+    /// None: it can always change.
+    Never,
+    /// Runs without `[targets]`.
+    NoTargets,
+    /// Runs without `[engage]` or without `[targets]`.
+    NoEngagement,
+    /// Runs without `[engage]` where nothing can be lost (`losses`).
+    NoLosses,
+}
+
+/// One metric of [`METRICS`].
 #[derive(Clone, Copy, Debug)]
-enum Metric {
+pub struct MetricDef {
+    /// Its key (JSON, series, log field, Python).
+    pub name: &'static str,
+    /// Its type.
+    pub kind: MetricKind,
+    /// When it is reported.
+    pub scope: Scope,
+    /// Whether its log field is written without `[targets]` too (else
+    /// only with targets); for [`Scope::Series`] metrics.
+    pub logged_always: bool,
+    /// Where it cannot change.
+    pub idle: Idle,
+    /// What it measures (the log schema's description).
+    pub doc: &'static str,
+}
+
+/// Declares [`METRICS`] and [`SearchSim::metric_list`] from one table:
+/// each metric is a method of [`SearchSim`] of the same name.
+macro_rules! metric_table {
+    ($( $name:ident: $kind:ident, $scope:ident, $logged:literal, $idle:ident, $doc:literal; )*) => {
+        /// Every metric a search variant reports, in the order of
+        /// [`SearchSim::final_metrics`] (and of every list taken from it).
+        pub const METRICS: &[MetricDef] = &[
+            $( MetricDef {
+                name: stringify!($name),
+                kind: MetricKind::$kind,
+                scope: Scope::$scope,
+                logged_always: $logged,
+                idle: Idle::$idle,
+                doc: $doc,
+            }, )*
+        ];
+
+        const COUNT: usize = [$(stringify!($name)),*].len();
+
+        impl<M: LearningMap> SearchSim<M> {
+            /// Every metric's value at the current step, in [`METRICS`]' order.
+            fn metric_list(&self) -> [Metric; COUNT] {
+                [ $( Metric::$kind(self.$name()) ),* ]
+            }
+        }
+    };
+}
+
+metric_table! {
+    uncertainty_pct: Value, Series, true, Never,
+        "the team's uncertainty, % of the region";
+    target_gain_pct: Maybe, Series, true, Never,
+        "target-prior mass swept, % (null without a prior)";
+    overlap_pct: Value, Series, true, Never,
+        "visits on ground another vehicle sensed first, %";
+    targets_detected: Count, Series, false, NoTargets,
+        "real targets reported (with targets)";
+    false_alarms: Count, Series, false, NoTargets,
+        "reports with no target (with targets)";
+    first_detection_step: MaybeCount, Step, false, NoTargets,
+        "the step of the first real report (null before it)";
+    targets_engaged: Count, Series, false, NoEngagement,
+        "targets engaged at least once (with targets)";
+    duplicate_engagements: Count, Series, false, NoEngagement,
+        "engagements of a target already engaged (with targets)";
+    fuel_left_min: Maybe, Series, false, NoEngagement,
+        "the least fuel left (null without [engage])";
+    vehicles_lost: Count, Series, false, NoLosses,
+        "vehicles lost so far (with targets)";
+    messages_sent: Count, Final, false, Never,
+        "messages sent in all";
+    messages_dropped: Count, Final, false, Never,
+        "messages the channel dropped in all";
+    bytes_sent: Count, Final, false, Never,
+        "bytes transmitted in all (a broadcast counted once)";
+    bytes_per_vehicle_step: Value, Final, false, Never,
+        "bytes_sent per vehicle-step";
+}
+
+/// One metric's value.
+#[derive(Clone, Copy, Debug)]
+pub enum Metric {
     /// A number.
     Value(f64),
     /// A number, or null where it does not apply.
@@ -20,7 +137,8 @@ enum Metric {
 }
 
 impl Metric {
-    fn json(self) -> Value {
+    /// As `coop run --json` writes it.
+    pub fn json(self) -> Value {
         match self {
             Metric::Value(x) => json!(x),
             Metric::Maybe(x) => json!(x),
@@ -30,7 +148,7 @@ impl Metric {
     }
 
     /// As a float: NaN for null.
-    fn value(self) -> f64 {
+    pub fn value(self) -> f64 {
         match self {
             Metric::Value(x) => x,
             Metric::Maybe(x) => x.unwrap_or(f64::NAN),
@@ -40,46 +158,69 @@ impl Metric {
     }
 }
 
+/// The metrics that cannot change in a run of `o` ([`Idle`]), by name.
+pub fn idle_metrics(o: &SearchOptions) -> Vec<&'static str> {
+    let losses = o
+        .losses
+        .as_ref()
+        .is_some_and(|l| !l.at.is_empty() || l.hazard > 0.0);
+    METRICS
+        .iter()
+        .filter(|d| match d.idle {
+            Idle::Never => false,
+            Idle::NoTargets => o.targets.is_none(),
+            Idle::NoEngagement => o.engage.is_none() || o.targets.is_none(),
+            Idle::NoLosses => o.engage.is_none() && !losses,
+        })
+        .map(|d| d.name)
+        .collect()
+}
+
 impl<M: LearningMap> SearchSim<M> {
-    /// The metrics at the current step.
+    /// The metrics at the current step: those of [`METRICS`] reported every
+    /// step.
     pub fn metrics(&self) -> IndexMap<String, Value> {
-        let all = self.metric_list();
-        all[..METRICS]
+        METRICS
             .iter()
-            .map(|(k, v)| ((*k).to_owned(), v.json()))
+            .zip(self.metric_list())
+            .filter(|(d, _)| d.scope != Scope::Final)
+            .map(|(d, v)| (d.name.to_owned(), v.json()))
             .collect()
     }
 
-    /// Every metric of [`SearchSim::final_metrics`], in its order: those of
-    /// [`SearchSim::metrics`] (the first [`METRICS`]), then the channel's.
-    fn metric_list(&self) -> [(&'static str, Metric); METRICS + 4] {
-        let (sent, dropped) = self.message_counts();
+    /// The metrics recorded each step ([`Scope::Series`]), in [`METRICS`]'
+    /// order, into `out` (cleared first).
+    pub fn series_metrics(&self, out: &mut Vec<(&'static MetricDef, Metric)>) {
+        out.clear();
+        out.extend(
+            METRICS
+                .iter()
+                .zip(self.metric_list())
+                .filter(|(d, _)| d.scope == Scope::Series),
+        );
+    }
+
+    /// The step of the first real target report (`None` before it, or
+    /// without targets).
+    pub fn first_detection_step(&self) -> Option<u64> {
+        self.objects.as_ref().and_then(|t| t.first_detection_step())
+    }
+
+    /// Messages sent so far.
+    pub fn messages_sent(&self) -> u64 {
+        self.message_counts().0
+    }
+
+    /// Messages the channel dropped so far.
+    pub fn messages_dropped(&self) -> u64 {
+        self.message_counts().1
+    }
+
+    /// [`SearchSim::bytes_sent`] per vehicle-step (per vehicle before the
+    /// first step).
+    pub fn bytes_per_vehicle_step(&self) -> f64 {
         let vehicle_steps = (self.vehicles.len() as f64 * self.step as f64).max(1.0);
-        [
-            ("uncertainty_pct", Metric::Value(self.uncertainty_pct())),
-            ("target_gain_pct", Metric::Maybe(self.target_gain_pct())),
-            ("overlap_pct", Metric::Value(self.overlap_pct())),
-            ("targets_detected", Metric::Count(self.targets_detected())),
-            ("false_alarms", Metric::Count(self.false_alarms())),
-            (
-                "first_detection_step",
-                Metric::MaybeCount(self.objects.as_ref().and_then(|t| t.first_detection_step())),
-            ),
-            ("targets_engaged", Metric::Count(self.targets_engaged())),
-            (
-                "duplicate_engagements",
-                Metric::Count(self.duplicate_engagements()),
-            ),
-            ("fuel_left_min", Metric::Maybe(self.fuel_left_min())),
-            ("vehicles_lost", Metric::Count(self.vehicles_lost())),
-            ("messages_sent", Metric::Count(sent)),
-            ("messages_dropped", Metric::Count(dropped)),
-            ("bytes_sent", Metric::Count(self.bytes_sent())),
-            (
-                "bytes_per_vehicle_step",
-                Metric::Value(self.bytes_sent() as f64 / vehicle_steps),
-            ),
-        ]
+        self.bytes_sent() as f64 / vehicle_steps
     }
 
     /// Real targets engaged at least once (0 without targets).
@@ -124,9 +265,10 @@ impl<M: LearningMap> SearchSim<M> {
     /// and the channel's `messages_sent`, `messages_dropped`, `bytes_sent`
     /// (in all, like the message counts) and `bytes_per_vehicle_step`.
     pub fn final_metrics(&self) -> IndexMap<String, Value> {
-        self.metric_list()
+        METRICS
             .iter()
-            .map(|(k, v)| ((*k).to_owned(), v.json()))
+            .zip(self.metric_list())
+            .map(|(d, v)| (d.name.to_owned(), v.json()))
             .collect()
     }
 
@@ -134,7 +276,7 @@ impl<M: LearningMap> SearchSim<M> {
     /// where it has null), without building the map: the learning
     /// environment writes them every step.
     pub fn final_metric_values(&self, out: &mut [f64]) {
-        for (dst, (_, v)) in out.iter_mut().zip(self.metric_list()) {
+        for (dst, v) in out.iter_mut().zip(self.metric_list()) {
             *dst = v.value();
         }
     }

@@ -45,6 +45,7 @@ mod metrics;
 mod representation;
 
 pub use build::Prior;
+pub use metrics::{idle_metrics, Idle, Metric, MetricDef, MetricKind, Scope, METRICS};
 pub use representation::{
     knowledge_for, map_reach, shared_knowledge_applies, Knowledge, Representation, DENSE_UP_TO,
 };

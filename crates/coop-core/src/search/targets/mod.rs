@@ -27,28 +27,6 @@ use super::comms::Comms;
 use super::options::CommsOptions;
 use super::rivaling::KnownPath;
 
-/// The metrics that cannot change in a run of `o`: the target metrics
-/// without `[targets]`, the engagement and fuel ones without `[engage]`,
-/// `vehicles_lost` when nothing can be lost. `--json` reports them all (0
-/// or null); the `coop run` table leaves these out.
-pub fn idle_metrics(o: &crate::search::SearchOptions) -> Vec<&'static str> {
-    let mut idle = Vec::new();
-    if o.targets.is_none() {
-        idle.extend(["targets_detected", "false_alarms", "first_detection_step"]);
-    }
-    if o.engage.is_none() || o.targets.is_none() {
-        idle.extend(["targets_engaged", "duplicate_engagements", "fuel_left_min"]);
-    }
-    let losses = o
-        .losses
-        .as_ref()
-        .is_some_and(|l| !l.at.is_empty() || l.hazard > 0.0);
-    if o.engage.is_none() && !losses {
-        idle.push("vehicles_lost");
-    }
-    idle
-}
-
 /// The priority a false alarm reports: the lowest a target has by default.
 pub const FALSE_ALARM_PRIORITY: f64 = 1.0;
 

@@ -83,7 +83,7 @@ fn j_c1_prefers_the_candidate_aligned_with_the_force() {
         force,
     };
     let mut j = vec![0.0; 3];
-    C1::with_gamma0(1.0).normalise(&x, &raw, &mut j);
+    C1::new(1.0).normalise(&x, &raw, &mut j);
     let raw = hs.map(|h| (2.0 * (h / 2.0).cos()).exp());
     for i in 0..3 {
         assert!((j[i] - raw[i] / raw[0]).abs() < 1e-12);

@@ -109,7 +109,7 @@ fn a_built_in_zamboni_flies_as_it_does_alone() {
     c.strategies[2] = Some(Strategy::Zamboni);
     let mut env = SearchEnv::new(&sc, "cooperative", c, 3).unwrap();
     // The driven zamboni variant: every vehicle by its own strategy.
-    let mut alone = SearchSim::driven(o, "standard", 3);
+    let mut alone = SearchSim::setup(o, "standard", 3).driven(true).build();
     let mut rng = 1u64;
     while !env.done() {
         let mut b = Buffers::new(env.layout(), 1);

@@ -117,8 +117,12 @@ fn assert_same_as_dense(
     } else {
         Knowledge::Auto
     };
-    let mut auto = SearchSim::with_knowledge(o, variant, seed, knowledge);
-    let mut dense = SearchSim::with_knowledge(o, variant, seed, Knowledge::Dense);
+    let mut auto = SearchSim::setup(o, variant, seed)
+        .knowledge(knowledge)
+        .build();
+    let mut dense = SearchSim::setup(o, variant, seed)
+        .knowledge(Knowledge::Dense)
+        .build();
     assert_eq!(auto.knowledge_representation(), expect);
     assert_eq!(dense.knowledge_representation(), "dense");
     for k in 0..steps {
@@ -221,7 +225,9 @@ fn decay_rbf_and_own_priors_keep_dense_maps() {
     let o = options(&text, &[("comms.loss", "0.1"), ("map.decay", "0.001")]);
     assert_same_as_dense(&o, "cooperative", 0, 40, "dense");
     let o = options(&text, &[("comms.loss", "0.1"), ("map.kind", "\"rbf\"")]);
-    let sim = SearchSim::with_knowledge(&o, "cooperative", 0, Knowledge::Ledger);
+    let sim = SearchSim::setup(&o, "cooperative", 0)
+        .knowledge(Knowledge::Ledger)
+        .build();
     assert_eq!(sim.knowledge_representation(), "dense");
 }
 

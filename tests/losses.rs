@@ -194,7 +194,7 @@ fn robustness_without_its_losses_and_blackout_is_the_fig_1_10_study() {
 #[test]
 fn a_driven_run_ignores_the_actions_of_a_lost_vehicle() {
     let o = options(&[("losses.at", "[{ vehicle = 0, step = 2 }]")]);
-    let mut sim = SearchSim::driven(&o, "cooperative", 0);
+    let mut sim = SearchSim::setup(&o, "cooperative", 0).driven(true).build();
     for _ in 0..2 {
         sim.observe();
         sim.step_with(&[1, 1, 1, 1, 1]).unwrap();

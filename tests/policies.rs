@@ -37,7 +37,7 @@ fn poses(sim: &SearchSim) -> Vec<[u64; 3]> {
 /// checks every step against the variant run by its own strategy.
 fn argmax_reproduces(o: &SearchOptions, variant: &str, steps: u64) {
     let mut own = SearchSim::new(o, variant, 3);
-    let mut driven = SearchSim::driven(o, variant, 3);
+    let mut driven = SearchSim::setup(o, variant, 3).driven(true).build();
     for _ in 0..steps {
         let obs = driven.observe();
         let actions: Vec<i64> = (0..obs.vehicles.len())
@@ -64,7 +64,10 @@ fn the_planners_argmax_of_the_observation_is_the_planner() {
             ("vehicles.headings", "5"),
         ],
     );
-    let obs = SearchSim::driven(&o, "cooperative", 0).observe();
+    let obs = SearchSim::setup(&o, "cooperative", 0)
+        .driven(true)
+        .build()
+        .observe();
     assert_eq!(obs.term_names, ["S1", "S2", "C1", "turn"]);
     argmax_reproduces(&o, "cooperative", 300);
 }
@@ -72,7 +75,7 @@ fn the_planners_argmax_of_the_observation_is_the_planner() {
 #[test]
 fn observations_report_the_planners_terms() {
     let o = load("high_uncertainty_5.toml", &[]);
-    let mut sim = SearchSim::driven(&o, "cooperative", 0);
+    let mut sim = SearchSim::setup(&o, "cooperative", 0).driven(true).build();
     for _ in 0..50 {
         sim.step_with(&[-1; 5]).unwrap();
     }
@@ -127,7 +130,7 @@ fn bad_actions_name_the_vehicle_and_the_step_and_change_nothing() {
             "[[5, 5, 0], [50, 50, 0], [100, 100, 0], [150, 150, 0], [199, 100, 0]]",
         )],
     );
-    let mut sim = SearchSim::driven(&o, "cooperative", 0);
+    let mut sim = SearchSim::setup(&o, "cooperative", 0).driven(true).build();
     sim.step_with(&[-1; 5]).unwrap();
     let before = poses(&sim);
     let e = sim.step_with(&[-1; 4]).unwrap_err();
@@ -166,7 +169,7 @@ fn with_variant(extra: &str) -> SearchOptions {
 #[test]
 fn an_external_variant_runs_only_driven() {
     let o = with_variant("[variants.mine]\nstrategy = \"external\"\n");
-    let mut sim = SearchSim::driven(&o, "mine", 0);
+    let mut sim = SearchSim::setup(&o, "mine", 0).driven(true).build();
     assert!(sim.is_external());
     let e = sim.step_with(&[-1, -1, -1]).unwrap_err();
     assert!(e.to_string().contains("external"), "{e}");

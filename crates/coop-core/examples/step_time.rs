@@ -9,7 +9,7 @@
 use std::process::ExitCode;
 
 use coop_core::map::{Grid, LearningMap, MapKind, RbfMap};
-use coop_core::search::{Knowledge, SearchOptions, SearchSim};
+use coop_core::search::{SearchOptions, Setup};
 use coop_core::Scenario;
 
 fn main() -> ExitCode {
@@ -69,7 +69,7 @@ fn main() -> ExitCode {
 /// Set-up seconds, and seconds per step over `steps` steps.
 fn time<M: LearningMap>(o: &SearchOptions, variant: &str, steps: u64) -> (f64, f64) {
     let t = std::time::Instant::now();
-    let mut sim = SearchSim::<M>::build(o, variant, o.seed, Knowledge::Auto, false);
+    let mut sim = Setup::<M>::new(o, variant, o.seed).build();
     let setup = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     for _ in 0..steps {

@@ -73,7 +73,7 @@ fn build_sim(sc: &Scenario, variant: &str, seed: u64, with_policy: bool) -> Sim 
         Scenario::Search(o) => {
             let external = o.variants[variant].strategy == Strategy::External;
             Sim::Search(Box::new(if with_policy || external {
-                SearchSim::driven(o, variant, seed)
+                SearchSim::setup(o, variant, seed).driven(true).build()
             } else {
                 SearchSim::new(o, variant, seed)
             }))

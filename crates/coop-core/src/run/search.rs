@@ -11,7 +11,7 @@ use crate::record::foxglove::LOG_START_NS;
 use crate::record::{Array, Column, VariantResult};
 use crate::search::observe::Decider;
 use crate::search::options::{SearchOptions, Strategy};
-use crate::search::sim::{Knowledge, Metric, MetricDef, MetricKind, Scope, SearchSim, METRICS};
+use crate::search::sim::{Metric, MetricDef, MetricKind, Scope, SearchSim, Setup, METRICS};
 use crate::search::targets::TargetWorld;
 
 use super::search_frames as frames;
@@ -56,15 +56,11 @@ fn run_on<M: LearningMap>(
     ctl: &Control<'_>,
     policy: Option<&dyn Decider>,
 ) -> Result<VariantResult, RunError> {
-    let mut sim: SearchSim<M> = SearchSim::build_with(
-        o,
-        variant,
-        seed,
-        Knowledge::Auto,
-        policy.is_some(),
-        ctl.cancel_flag(),
-    )
-    .map_err(|_| RunError::Cancelled)?;
+    let mut sim: SearchSim<M> = Setup::new(o, variant, seed)
+        .driven(policy.is_some())
+        .cancel(ctl.cancel_flag())
+        .try_build()
+        .map_err(|_| RunError::Cancelled)?;
     let failed = |message: String| RunError::Policy {
         variant: variant.to_owned(),
         message,

@@ -99,7 +99,7 @@ mod tests {
             },
             force,
         };
-        let c1 = C1::with_gamma0(1.0);
+        let c1 = C1::new(1.0);
         let mut j = vec![0.0; 3];
         c1.normalise(&x(force), &raw, &mut j);
         assert!(j[0] > j[1] && j[1] > j[2], "{j:?}");

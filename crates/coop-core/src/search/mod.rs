@@ -30,4 +30,4 @@ pub mod window;
 pub use observe::{ActionError, Decider, Observation};
 pub use options::SearchOptions;
 pub use policy::{Context, Move, Policy};
-pub use sim::{Knowledge, SearchSim};
+pub use sim::{Knowledge, SearchSim, Setup};

@@ -41,7 +41,7 @@ use crate::scenario::Scenario;
 use crate::search::knowledge::CellScratch;
 use crate::search::observe::Observation;
 use crate::search::options::{SearchOptions, Strategy};
-use crate::search::sim::{Knowledge, Prior, SearchSim};
+use crate::search::sim::{Prior, SearchSim};
 
 use super::search::Recorder;
 use crate::map::{AnyMap, MAGIC};
@@ -283,9 +283,10 @@ impl SearchEnv {
         prior: &Prior<AnyMap>,
     ) -> SearchSim {
         // From the prior set up once: an episode's set-up is then a copy.
-        let mut sim =
-            SearchSim::build_from(o, variant, seed, Knowledge::Auto, true, None, prior.clone())
-                .expect("no cancel flag");
+        let mut sim = SearchSim::setup(o, variant, seed)
+            .driven(true)
+            .prior(prior.clone())
+            .build();
         for (i, s) in config.strategies.iter().enumerate() {
             if let Some(s) = s {
                 sim.set_strategy(o, i, *s);

@@ -1,5 +1,5 @@
 //! Setting a variant up: the prior map (`Prior`, made once and cloned for
-//! each copy of a batch) and [`SearchSim::build_from`], which makes the
+//! each copy of a batch) and [`Setup`], whose build makes the
 //! vehicles, their policies, kinematics and terms, and the team's knowledge.
 
 use super::*;
@@ -69,46 +69,97 @@ impl Prior<AnyMap> {
     }
 }
 
-impl<M: LearningMap> SearchSim<M> {
+/// How a variant is set up: [`SearchSim::setup`] (or [`Setup::new`] for
+/// maps of a kind `M` of the caller's choice), then what differs from the
+/// defaults, then [`Setup::build`]. The defaults: [`Knowledge::Auto`],
+/// vehicles moved by their own strategy (not driven), no cancel flag, the
+/// prior made from `o`.
+#[must_use]
+pub struct Setup<'a, M> {
+    o: &'a SearchOptions,
+    variant: &'a str,
+    seed: u64,
+    knowledge: Knowledge,
+    driven: bool,
+    cancel: Option<&'a std::sync::atomic::AtomicBool>,
+    prior: Option<Prior<M>>,
+}
+
+impl<'a, M: LearningMap> Setup<'a, M> {
     /// The variant `variant` of `o` under master seed `seed`, on maps of
-    /// kind `M`; `driven` for moves from outside.
-    pub fn build(
-        o: &SearchOptions,
-        variant: &str,
-        seed: u64,
-        knowledge: Knowledge,
-        driven: bool,
-    ) -> Self {
-        Self::build_with(o, variant, seed, knowledge, driven, None).expect("no cancel flag")
+    /// kind `M`.
+    pub fn new(o: &'a SearchOptions, variant: &'a str, seed: u64) -> Self {
+        Self {
+            o,
+            variant,
+            seed,
+            knowledge: Knowledge::Auto,
+            driven: false,
+            cancel: None,
+            prior: None,
+        }
     }
 
-    /// As [`SearchSim::build`], stopping with [`prior::Cancelled`] soon
-    /// after `cancel` is set: the set-up of a large map (its prior, polygons
-    /// and sums) takes seconds, and Ctrl-C must not wait for it.
-    pub fn build_with(
-        o: &SearchOptions,
-        variant: &str,
-        seed: u64,
-        knowledge: Knowledge,
-        driven: bool,
-        cancel: Option<&std::sync::atomic::AtomicBool>,
-    ) -> Result<Self, prior::Cancelled> {
-        let prior = Prior::new(o, cancel)?;
-        Self::build_from(o, variant, seed, knowledge, driven, cancel, prior)
+    /// How vehicles store what they know.
+    pub fn knowledge(mut self, knowledge: Knowledge) -> Self {
+        self.knowledge = knowledge;
+        self
     }
 
-    /// As [`SearchSim::build_with`], from `prior` (built for `o`): many
-    /// episodes of one scenario (the learning environment's) set up their
-    /// map once.
-    pub(crate) fn build_from(
-        o: &SearchOptions,
-        variant: &str,
-        seed: u64,
-        knowledge: Knowledge,
-        driven: bool,
-        cancel: Option<&std::sync::atomic::AtomicBool>,
-        prior: Prior<M>,
-    ) -> Result<Self, prior::Cancelled> {
+    /// With `driven`, moves come from outside ([`SearchSim::step_with`]).
+    pub fn driven(mut self, driven: bool) -> Self {
+        self.driven = driven;
+        self
+    }
+
+    /// Stops with [`prior::Cancelled`] soon after `cancel` is set
+    /// ([`Setup::try_build`]): the set-up of a large map (its prior,
+    /// polygons and sums) takes seconds, and Ctrl-C must not wait for it.
+    pub fn cancel(mut self, cancel: Option<&'a std::sync::atomic::AtomicBool>) -> Self {
+        self.cancel = cancel;
+        self
+    }
+
+    /// From `prior` (made for the same options): many episodes of one
+    /// scenario (the learning environment's) make their map once.
+    pub fn prior(mut self, prior: Prior<M>) -> Self {
+        self.prior = Some(prior);
+        self
+    }
+
+    /// The variant, set up.
+    ///
+    /// # Panics
+    /// With a cancel flag ([`Setup::try_build`] is for that).
+    pub fn build(self) -> SearchSim<M> {
+        assert!(self.cancel.is_none(), "a cancellable set-up uses try_build");
+        self.try_build().expect("no cancel flag")
+    }
+
+    /// The variant, set up, or [`prior::Cancelled`] once the cancel flag is
+    /// set.
+    pub fn try_build(mut self) -> Result<SearchSim<M>, prior::Cancelled> {
+        let prior = match self.prior.take() {
+            Some(p) => p,
+            None => Prior::new(self.o, self.cancel)?,
+        };
+        SearchSim::build_from(self, prior)
+    }
+}
+
+impl<M: LearningMap> SearchSim<M> {
+    /// Makes the vehicles, their policies, kinematics and terms, and the
+    /// team's knowledge, from `prior`.
+    fn build_from(setup: Setup<'_, M>, prior: Prior<M>) -> Result<Self, prior::Cancelled> {
+        let Setup {
+            o,
+            variant,
+            seed,
+            knowledge,
+            driven,
+            cancel,
+            ..
+        } = setup;
         let stop = || stop_if(cancel);
         let v = &o.vehicles;
         let n = v.count as usize;

@@ -44,7 +44,7 @@ mod build;
 mod metrics;
 mod representation;
 
-pub use build::Prior;
+pub use build::{Prior, Setup};
 pub use metrics::{idle_metrics, Idle, Metric, MetricDef, MetricKind, Scope, METRICS};
 pub use representation::{
     knowledge_for, map_reach, shared_knowledge_applies, Knowledge, Representation, DENSE_UP_TO,
@@ -228,25 +228,17 @@ pub struct SearchSim<M = AnyMap> {
 }
 
 impl SearchSim<AnyMap> {
-    /// The variant `variant` of `o` under master seed `seed`, on the map kind it names.
+    /// The variant `variant` of `o` under master seed `seed`, on the map
+    /// kind it names, with the defaults of [`Setup`].
     pub fn new(o: &SearchOptions, variant: &str, seed: u64) -> Self {
-        Self::build(o, variant, seed, Knowledge::Auto, false)
+        Self::setup(o, variant, seed).build()
     }
 
-    /// As [`SearchSim::new`], choosing how vehicles store what they know.
-    pub fn with_knowledge(
-        o: &SearchOptions,
-        variant: &str,
-        seed: u64,
-        knowledge: Knowledge,
-    ) -> Self {
-        Self::build(o, variant, seed, knowledge, false)
-    }
-
-    /// As [`SearchSim::new`], with moves to come from outside
-    /// ([`SearchSim::step_with`]).
-    pub fn driven(o: &SearchOptions, variant: &str, seed: u64) -> Self {
-        Self::build(o, variant, seed, Knowledge::Auto, true)
+    /// The set-up of variant `variant` of `o` under master seed `seed`, on
+    /// the map kind it names: `SearchSim::setup(o, "cooperative",
+    /// 0).knowledge(Knowledge::Dense).driven(true).build()`.
+    pub fn setup<'a>(o: &'a SearchOptions, variant: &'a str, seed: u64) -> Setup<'a, AnyMap> {
+        Setup::new(o, variant, seed)
     }
 }
 

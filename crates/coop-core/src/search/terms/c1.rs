@@ -3,7 +3,6 @@
 
 use crate::geom::heading_of;
 use crate::search::cost::c1_cos_from;
-use crate::search::options::SearchOptions;
 use crate::search::vehicle::Candidate;
 
 use super::{Term, TermInput, TermScratch};
@@ -19,15 +18,8 @@ pub struct C1 {
 }
 
 impl C1 {
-    /// With the rivaling gamma0.
-    pub fn new(o: &SearchOptions) -> Self {
-        Self {
-            gamma0: o.rivaling.gamma0,
-        }
-    }
-
-    /// With `gamma0`.
-    pub fn with_gamma0(gamma0: f64) -> Self {
+    /// With the rivaling force's gain gamma0.
+    pub fn new(gamma0: f64) -> Self {
         Self { gamma0 }
     }
 }

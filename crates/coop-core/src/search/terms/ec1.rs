@@ -1,10 +1,9 @@
 //! EC1 (Engagement-Cooperation): engage targets with minimum overlap.
 
-use crate::search::options::SearchOptions;
 use crate::search::vehicle::Candidate;
 
 use super::se1::SE1;
-use super::{by_max, Term, TermInput, TermScratch};
+use super::{by_max, Term, TermInput, TermScratch, Triangle};
 
 /// J_EC1: SE1's coverage of the detected targets, without the ones another
 /// vehicle has announced it is committed to (unless their priority reaches
@@ -19,8 +18,10 @@ pub struct EC1 {
 
 impl EC1 {
     /// With SE1's regions.
-    pub fn new(o: &SearchOptions) -> Self {
-        Self { cover: SE1::new(o) }
+    pub fn new(swath: f64, ahead: Triangle) -> Self {
+        Self {
+            cover: SE1::new(swath, ahead),
+        }
     }
 }
 

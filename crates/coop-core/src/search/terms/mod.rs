@@ -4,7 +4,9 @@
 //! normalised values over whichever terms a variant names ([`Objective`]).
 //!
 //! Adding a term is one file here implementing [`Term`], declared with
-//! `mod`, plus one line in [`REGISTRY`] (see docs/extending.md).
+//! `mod`, plus one line in [`REGISTRY`] (see docs/extending.md). A term
+//! takes its own parameters; its registry line is the one place that reads
+//! them from the scenario.
 
 mod c1;
 mod e1;
@@ -33,6 +35,27 @@ pub use s2::S2;
 pub use se1::SE1;
 pub use turn::Turn;
 
+/// The S2 triangle ahead of a candidate (S2, SE1, EC1): its length along
+/// the heading and the tangent of its half-angle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Triangle {
+    /// Length along the heading.
+    pub length: f64,
+    /// tan of the half-angle.
+    pub tan_half: f64,
+}
+
+impl Triangle {
+    /// The planner's triangle (`planner.ahead_length`,
+    /// `planner.ahead_half_angle_deg`).
+    pub fn of(o: &SearchOptions) -> Self {
+        Self {
+            length: o.planner.ahead_length,
+            tan_half: o.planner.ahead_half_angle_deg.to_radians().tan(),
+        }
+    }
+}
+
 /// Makes a term with its parameters from the scenario.
 pub type Builder = fn(&SearchOptions) -> Arc<dyn Term>;
 
@@ -40,12 +63,16 @@ pub type Builder = fn(&SearchOptions) -> Arc<dyn Term>;
 /// sums them, with what makes it. Everything that lists terms reads it (the
 /// scenario check, the schema and docs/scenarios.md, [`Objective`]).
 pub const REGISTRY: &[(&str, Builder)] = &[
-    ("S1", |o| Arc::new(S1::new(o))),
-    ("S2", |o| Arc::new(S2::new(o))),
-    ("C1", |o| Arc::new(C1::new(o))),
-    ("SE1", |o| Arc::new(SE1::new(o))),
+    ("S1", |o| Arc::new(S1::new(o.vehicles.swath))),
+    ("S2", |o| Arc::new(S2::new(Triangle::of(o)))),
+    ("C1", |o| Arc::new(C1::new(o.rivaling.gamma0))),
+    ("SE1", |o| {
+        Arc::new(SE1::new(o.vehicles.swath, Triangle::of(o)))
+    }),
     ("E1", |_| Arc::new(E1)),
-    ("EC1", |o| Arc::new(EC1::new(o))),
+    ("EC1", |o| {
+        Arc::new(EC1::new(o.vehicles.swath, Triangle::of(o)))
+    }),
     ("turn", |_| Arc::new(Turn)),
 ];
 

@@ -2,7 +2,6 @@
 
 use crate::map::Spans;
 use crate::search::cost::j_s1;
-use crate::search::options::SearchOptions;
 use crate::search::vehicle::Candidate;
 
 use super::{by_max, Term, TermInput, TermScratch};
@@ -16,10 +15,8 @@ pub struct S1 {
 
 impl S1 {
     /// With the vehicles' swath W.
-    pub fn new(o: &SearchOptions) -> Self {
-        Self {
-            swath: o.vehicles.swath,
-        }
+    pub fn new(swath: f64) -> Self {
+        Self { swath }
     }
 }
 

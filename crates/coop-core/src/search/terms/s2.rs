@@ -1,10 +1,9 @@
 //! S2 (eq. 5): the uncertainty left in the triangle ahead of a candidate.
 
 use crate::search::cost::j_s2;
-use crate::search::options::SearchOptions;
 use crate::search::vehicle::Candidate;
 
-use super::{by_max, Term, TermInput, TermScratch};
+use super::{by_max, Term, TermInput, TermScratch, Triangle};
 
 /// J_S2: raw, the uncertainty sum 1 - S over the triangle ahead of the
 /// candidate's position along its heading; normalised by the maximum.
@@ -16,10 +15,10 @@ pub struct S2 {
 
 impl S2 {
     /// With the planner's triangle length and half-angle.
-    pub fn new(o: &SearchOptions) -> Self {
+    pub fn new(ahead: Triangle) -> Self {
         Self {
-            length: o.planner.ahead_length,
-            tan_half: o.planner.ahead_half_angle_deg.to_radians().tan(),
+            length: ahead.length,
+            tan_half: ahead.tan_half,
         }
     }
 }

@@ -2,12 +2,11 @@
 //! highest-priority detected targets.
 
 use crate::map::Spans;
-use crate::search::options::SearchOptions;
 use crate::search::sensor::{sweep_spans, triangle_spans_axis};
 use crate::search::targets::VehicleTargets;
 use crate::search::vehicle::Candidate;
 
-use super::{by_max, Term, TermInput, TermScratch};
+use super::{by_max, Term, TermInput, TermScratch, Triangle};
 
 /// J_SE1: raw, the sum over the detected targets (the cells the vehicle
 /// has had reports from, its own or heard) that the candidate's sweep
@@ -23,11 +22,11 @@ pub struct SE1 {
 
 impl SE1 {
     /// With the vehicles' swath and the planner's S2 triangle.
-    pub fn new(o: &SearchOptions) -> Self {
+    pub fn new(swath: f64, ahead: Triangle) -> Self {
         Self {
-            swath: o.vehicles.swath,
-            length: o.planner.ahead_length,
-            tan_half: o.planner.ahead_half_angle_deg.to_radians().tan(),
+            swath,
+            length: ahead.length,
+            tan_half: ahead.tan_half,
         }
     }
 

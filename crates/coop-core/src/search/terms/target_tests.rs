@@ -113,7 +113,7 @@ fn se1_counts_priority_times_probability_of_the_detected_targets_in_reach() {
     let mut s = TermScratch::default();
     let mut raw = vec![0.0; 3];
     let mut norm = vec![0.0; 3];
-    let se1 = SE1::new(&o);
+    let se1 = SE1::new(o.vehicles.swath, Triangle::of(&o));
     se1.raw(&x, cands, &mut s, &mut raw);
     // A (3 x 1) is in every sweep rectangle. B (2 x 1) is 26.6 degrees off
     // the straight candidate's axis and 11.4 off the left one's, inside
@@ -158,10 +158,10 @@ fn ec1_leaves_out_a_target_another_vehicle_committed_to() {
     let x = d.input(Some(w.vehicle(0)));
     let mut s = TermScratch::default();
     let mut raw = vec![0.0; 3];
-    EC1::new(&o).raw(&x, &d.cands, &mut s, &mut raw);
+    EC1::new(o.vehicles.swath, Triangle::of(&o)).raw(&x, &d.cands, &mut s, &mut raw);
     // A is left to vehicle 1: only B counts, where it is in reach.
     assert_eq!(by_turn(&d.cands, &raw), [0.0, 2.0, 2.0]);
-    SE1::new(&o).raw(&x, &d.cands, &mut s, &mut raw);
+    SE1::new(o.vehicles.swath, Triangle::of(&o)).raw(&x, &d.cands, &mut s, &mut raw);
     assert_eq!(by_turn(&d.cands, &raw), [3.0, 5.0, 5.0]);
 }
 

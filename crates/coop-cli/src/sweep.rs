@@ -307,20 +307,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         Sink::Table
     };
     if sink == Sink::Json {
-        let mut head = format!(
-            "{{\"scenario\":{},\"seeds\":{}",
-            json!(scenario.name()),
-            json!(seeds)
-        );
-        if !axes.is_empty() {
-            let grid: serde_json::Map<String, Value> = axes
-                .iter()
-                .map(|(k, vs)| (k.clone(), vs.iter().map(|v| value_json(v)).collect()))
-                .collect();
-            head.push_str(&format!(",\"grid\":{}", Value::Object(grid)));
-        }
-        head.push_str(",\"rows\":[");
-        out.put(&head);
+        out.put(&json_head(scenario, &seeds, &axes));
     }
     // Metric columns: those of the first seed's rows (they do not depend
     // on the seed), in order of first appearance; the CSV header waits
@@ -345,48 +332,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
             max_memory: crate::memory_limit(args.max_memory),
         };
         let stats = &mut stats[pi];
-        let mut emit = |r: &SweepRow, keys: &[String], out: &mut Out<_>| -> bool {
-            let vi = variants.iter().position(|v| *v == r.variant).unwrap_or(0);
-            let st = &mut stats[vi];
-            st.resize(keys.len(), Stats::default());
-            for (ki, k) in keys.iter().enumerate() {
-                if let Some(x) = r.metrics.get(k).and_then(|v| v.as_f64().map(|x| (x, v))) {
-                    st[ki].push(x.0, x.1.is_u64() || x.1.is_i64());
-                }
-            }
-            match sink {
-                Sink::Table => true,
-                Sink::Csv => {
-                    let mut line = format!("{},{}", r.seed, output::csv_field(&r.variant));
-                    for (_, v) in point {
-                        line.push(',');
-                        line.push_str(&output::csv_field(v));
-                    }
-                    for k in keys {
-                        line.push(',');
-                        if let Some(v) = r.metrics.get(k) {
-                            line.push_str(&v.to_string());
-                        }
-                    }
-                    line.push('\n');
-                    out.rows += 1;
-                    out.put(&line)
-                }
-                Sink::Json => {
-                    let mut o = serde_json::Map::new();
-                    o.insert("seed".into(), json!(r.seed));
-                    o.insert("variant".into(), json!(r.variant));
-                    for (k, v) in point {
-                        o.insert(k.clone(), value_json(v));
-                    }
-                    for (k, v) in &r.metrics {
-                        o.insert(k.clone(), v.clone());
-                    }
-                    let sep = if out.rows == 0 { "" } else { "," };
-                    out.rows += 1;
-                    out.put(&format!("{sep}{}", Value::Object(o)))
-                }
-            }
+        let mut emit = |r: &SweepRow, keys: &[String], out: &mut Out<_>| {
+            write_row(sink, r, keys, point, &variants, stats, out)
         };
         let result = coop_core::sweep_each(sc, &seeds, &opts, |r| {
             if let Some(k) = &keys {
@@ -405,17 +352,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
                 }
             }
             if sink == Sink::Csv {
-                let mut header = String::from("seed,variant");
-                for name in grid_keys
-                    .iter()
-                    .copied()
-                    .chain(k.iter().map(String::as_str))
-                {
-                    header.push(',');
-                    header.push_str(&output::csv_field(name));
-                }
-                header.push('\n');
-                out.put(&header);
+                out.put(&csv_header(&grid_keys, &k));
             }
             let go = waiting.iter().all(|row| emit(row, &k, &mut out));
             keys = Some(k);
@@ -425,25 +362,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
             if let Some(b) = &bar {
                 b.finish();
             }
-            let cancelled = matches!(e, coop_core::RunError::Cancelled);
-            let mut f = run_failure(e);
-            if cancelled && out.bytes > 0 {
-                // What went out stays out: say how much, and that it is
-                // incomplete (JSON without its closing brackets).
-                let _ = out.w.flush();
-                f.message = format!(
-                    "interrupted after {} rows ({} bytes) were written to stdout; \
-                     the sweep's output is incomplete{}",
-                    out.rows,
-                    out.bytes,
-                    if sink == Sink::Json {
-                        " (not closed JSON)"
-                    } else {
-                        ""
-                    }
-                );
-            }
-            return Err(f);
+            return Err(stopped(e, sink, &mut out));
         }
         done_before += steps_each[pi] * variants.len() as u64 * seeds.len() as u64;
         if out.gone || out.error.is_some() {
@@ -460,43 +379,185 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         }
         Sink::Csv => {}
         Sink::Table => {
-            let mut text = format!(
-                "{} ({}), {} seeds ({}), mean ± sd [min, max]\n",
-                scenario.name(),
-                scenario.kind(),
-                seeds.len(),
-                args.seeds
-            );
-            // As in `coop run`'s table, metrics that cannot apply to the
-            // scenario (targets, engagement, fuel without them) are left out,
-            // unless some grid point makes them apply.
-            let idle = |k: &str| {
-                scenarios.iter().all(|s| match s {
-                    Scenario::Search(o) => coop_core::search::sim::idle_metrics(o).contains(&k),
-                    Scenario::Swarm(_) => false,
-                })
+            let table = Summary {
+                scenarios: &scenarios,
+                seeds: (seeds.len(), &args.seeds),
+                points: &points,
+                grid_keys: &grid_keys,
+                variants: &variants,
+                keys: &keys,
+                stats: &stats,
             };
-            let shown: Vec<usize> = (0..keys.len()).filter(|&ki| !idle(&keys[ki])).collect();
-            let mut table = vec![std::iter::once("variant".to_owned())
-                .chain(grid_keys.iter().map(|k| (*k).to_owned()))
-                .chain(shown.iter().map(|&ki| keys[ki].clone()))
-                .collect::<Vec<_>>()];
-            for (pi, point) in points.iter().enumerate() {
-                for (vi, v) in variants.iter().enumerate() {
-                    let mut row = vec![v.clone()];
-                    row.extend(point.iter().map(|(_, value)| value.clone()));
-                    let st = &stats[pi][vi];
-                    for &ki in &shown {
-                        row.push(st.get(ki).map_or_else(|| "-".into(), Stats::cell));
-                    }
-                    table.push(row);
-                }
-            }
-            text.push_str(&align(&table));
-            out.put(&text);
+            out.put(&table.text());
         }
     }
     out.finish()
+}
+
+/// The JSON output's opening: the scenario, the seeds, the grid and the
+/// opening of `rows`.
+fn json_head(scenario: &Scenario, seeds: &[u64], axes: &[(String, Vec<String>)]) -> String {
+    let mut head = format!(
+        "{{\"scenario\":{},\"seeds\":{}",
+        json!(scenario.name()),
+        json!(seeds)
+    );
+    if !axes.is_empty() {
+        let grid: serde_json::Map<String, Value> = axes
+            .iter()
+            .map(|(k, vs)| (k.clone(), vs.iter().map(|v| value_json(v)).collect()))
+            .collect();
+        head.push_str(&format!(",\"grid\":{}", Value::Object(grid)));
+    }
+    head.push_str(",\"rows\":[");
+    head
+}
+
+/// The CSV header: seed, variant, the grid's keys, the metric columns.
+fn csv_header(grid_keys: &[&str], keys: &[String]) -> String {
+    let mut header = String::from("seed,variant");
+    for name in grid_keys
+        .iter()
+        .copied()
+        .chain(keys.iter().map(String::as_str))
+    {
+        header.push(',');
+        header.push_str(&output::csv_field(name));
+    }
+    header.push('\n');
+    header
+}
+
+/// Adds row `r` (of grid point `point`) to its variant's `stats` and
+/// writes it to `out` in `sink`'s format, its metrics in the columns
+/// `keys`; false once stdout is gone.
+fn write_row<W: Write>(
+    sink: Sink,
+    r: &SweepRow,
+    keys: &[String],
+    point: &[(String, String)],
+    variants: &[String],
+    stats: &mut [Vec<Stats>],
+    out: &mut Out<W>,
+) -> bool {
+    let vi = variants.iter().position(|v| *v == r.variant).unwrap_or(0);
+    let st = &mut stats[vi];
+    st.resize(keys.len(), Stats::default());
+    for (ki, k) in keys.iter().enumerate() {
+        if let Some(x) = r.metrics.get(k).and_then(|v| v.as_f64().map(|x| (x, v))) {
+            st[ki].push(x.0, x.1.is_u64() || x.1.is_i64());
+        }
+    }
+    match sink {
+        Sink::Table => true,
+        Sink::Csv => {
+            let mut line = format!("{},{}", r.seed, output::csv_field(&r.variant));
+            for (_, v) in point {
+                line.push(',');
+                line.push_str(&output::csv_field(v));
+            }
+            for k in keys {
+                line.push(',');
+                if let Some(v) = r.metrics.get(k) {
+                    line.push_str(&v.to_string());
+                }
+            }
+            line.push('\n');
+            out.rows += 1;
+            out.put(&line)
+        }
+        Sink::Json => {
+            let mut o = serde_json::Map::new();
+            o.insert("seed".into(), json!(r.seed));
+            o.insert("variant".into(), json!(r.variant));
+            for (k, v) in point {
+                o.insert(k.clone(), value_json(v));
+            }
+            for (k, v) in &r.metrics {
+                o.insert(k.clone(), v.clone());
+            }
+            let sep = if out.rows == 0 { "" } else { "," };
+            out.rows += 1;
+            out.put(&format!("{sep}{}", Value::Object(o)))
+        }
+    }
+}
+
+/// The failure of a sweep stopped by `e`: once rows went out, an
+/// interrupted sweep says how much, and that it is incomplete (JSON
+/// without its closing brackets): what went out stays out.
+fn stopped<W: Write>(e: coop_core::RunError, sink: Sink, out: &mut Out<W>) -> Failure {
+    let cancelled = matches!(e, coop_core::RunError::Cancelled);
+    let mut f = run_failure(e);
+    if cancelled && out.bytes > 0 {
+        let _ = out.w.flush();
+        f.message = format!(
+            "interrupted after {} rows ({} bytes) were written to stdout; \
+             the sweep's output is incomplete{}",
+            out.rows,
+            out.bytes,
+            if sink == Sink::Json {
+                " (not closed JSON)"
+            } else {
+                ""
+            }
+        );
+    }
+    f
+}
+
+/// The summary table of a sweep: per grid point and variant, each metric's
+/// mean ± sd [min, max] over the seeds.
+struct Summary<'a> {
+    scenarios: &'a [Scenario],
+    /// How many seeds, and as given.
+    seeds: (usize, &'a str),
+    points: &'a [Vec<(String, String)>],
+    grid_keys: &'a [&'a str],
+    variants: &'a [String],
+    keys: &'a [String],
+    stats: &'a [Vec<Vec<Stats>>],
+}
+
+impl Summary<'_> {
+    fn text(&self) -> String {
+        let scenario = &self.scenarios[0];
+        let mut text = format!(
+            "{} ({}), {} seeds ({}), mean ± sd [min, max]\n",
+            scenario.name(),
+            scenario.kind(),
+            self.seeds.0,
+            self.seeds.1
+        );
+        // As in `coop run`'s table, metrics that cannot apply to the
+        // scenario (targets, engagement, fuel without them) are left out,
+        // unless some grid point makes them apply.
+        let idle = |k: &str| {
+            self.scenarios.iter().all(|s| match s {
+                Scenario::Search(o) => coop_core::search::sim::idle_metrics(o).contains(&k),
+                Scenario::Swarm(_) => false,
+            })
+        };
+        let keys = self.keys;
+        let shown: Vec<usize> = (0..keys.len()).filter(|&ki| !idle(&keys[ki])).collect();
+        let mut table = vec![std::iter::once("variant".to_owned())
+            .chain(self.grid_keys.iter().map(|k| (*k).to_owned()))
+            .chain(shown.iter().map(|&ki| keys[ki].clone()))
+            .collect::<Vec<_>>()];
+        for (pi, point) in self.points.iter().enumerate() {
+            for (vi, v) in self.variants.iter().enumerate() {
+                let mut row = vec![v.clone()];
+                row.extend(point.iter().map(|(_, value)| value.clone()));
+                let st = &self.stats[pi][vi];
+                for &ki in &shown {
+                    row.push(st.get(ki).map_or_else(|| "-".into(), Stats::cell));
+                }
+                table.push(row);
+            }
+        }
+        text.push_str(&align(&table));
+        text
+    }
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use std::sync::{Mutex, PoisonError};
 
 use coop_core::record::file::AtomicFile;
 use coop_core::run::env::{Batch, EnvConfig, EnvError, Infeasible, Layout, Out, Reward, VecEnv};
-use coop_core::search::options::Strategy;
+use coop_core::search::options::{SearchOptions, Strategy};
 use coop_core::Scenario;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -79,6 +79,91 @@ macro_rules! declare_arrays {
 }
 
 coop_core::env_outputs!(declare_arrays);
+
+/// `_VectorEnv`'s batch, as a dict of `coop.env.VectorEnv`'s arguments of
+/// the same names: how many copies, their seeds and threads.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct BatchArgs<'py> {
+    num_envs: Bound<'py, PyAny>,
+    seed: Option<Bound<'py, PyAny>>,
+    autoreset: bool,
+    threads: Bound<'py, PyAny>,
+    max_memory: Option<Bound<'py, PyAny>>,
+}
+
+/// `_VectorEnv`'s configuration, as a dict of `coop.env.VectorEnv`'s
+/// options of the same names: what each copy observes, is rewarded by and
+/// leaves to built-in strategies.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct ConfigArgs<'py> {
+    patch: Bound<'py, PyAny>,
+    patch_cell: Option<f64>,
+    max_others: Option<Bound<'py, PyAny>>,
+    others_range: Option<f64>,
+    reward: String,
+    builtin: Vec<(usize, String)>,
+    steps: Option<Bound<'py, PyAny>>,
+    log_dir: Option<PathBuf>,
+    infeasible: String,
+}
+
+impl ConfigArgs<'_> {
+    /// The engine's configuration for scenario `o`, the defaults of
+    /// [`EnvConfig::new`] where an option is `None` (or `"auto"`).
+    fn config(&self, o: &SearchOptions) -> PyResult<EnvConfig> {
+        let patch = usize_arg(&self.patch, "patch")?;
+        let max_others = conv::opt_usize(self.max_others.as_ref(), "max_others")?;
+        let steps = conv::opt_unsigned(self.steps.as_ref(), "steps", u64::MAX)?;
+        let mut config = EnvConfig::new(o);
+        config.patch = patch;
+        if let Some(c) = self.patch_cell {
+            config.patch_cell = c;
+        }
+        if let Some(k) = max_others {
+            config.max_others = k;
+        }
+        if let Some(r) = self.others_range {
+            config.others_range = r;
+        }
+        config.reward = match self.reward.as_str() {
+            "auto" => config.reward,
+            "uncertainty" => Reward::Uncertainty,
+            "target_gain" => Reward::TargetGain,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "reward must be \"auto\", \"uncertainty\" or \"target_gain\" (got {other:?})"
+                )))
+            }
+        };
+        let n = config.strategies.len();
+        for (i, s) in &self.builtin {
+            let agent = format!("vehicle_{i}");
+            if *i >= n {
+                return Err(PyValueError::new_err(format!(
+                    "builtin: there is no {agent} (the scenario has vehicle_0 to vehicle_{})",
+                    n.saturating_sub(1)
+                )));
+            }
+            config.strategies[*i] = Some(strategy(s, &agent)?);
+        }
+        if let Some(s) = steps {
+            config.steps = s;
+        }
+        config.log_dir = self.log_dir.clone();
+        config.infeasible = match self.infeasible.as_str() {
+            "nearest" => Infeasible::Nearest,
+            "error" => Infeasible::Error,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "infeasible must be \"nearest\" or \"error\" (got {other:?})"
+                )))
+            }
+        };
+        Ok(config)
+    }
+}
 
 /// A count or index argument as a `usize` (see [`conv::unsigned`]).
 fn usize_arg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
@@ -155,39 +240,19 @@ pub struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (
-        scenario, variant, num_envs, seed, autoreset, threads, max_memory,
-        patch, patch_cell, max_others, others_range, reward, builtin, steps, log_dir,
-        infeasible
-    ))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (scenario, variant, batch, config))]
     fn new(
         py: Python<'_>,
         scenario: &Bound<'_, PyAny>,
         variant: Option<String>,
-        num_envs: &Bound<'_, PyAny>,
-        seed: Option<&Bound<'_, PyAny>>,
-        autoreset: bool,
-        threads: &Bound<'_, PyAny>,
-        max_memory: Option<&Bound<'_, PyAny>>,
-        patch: &Bound<'_, PyAny>,
-        patch_cell: Option<f64>,
-        max_others: Option<&Bound<'_, PyAny>>,
-        others_range: Option<f64>,
-        reward: &str,
-        builtin: Vec<(usize, String)>,
-        steps: Option<&Bound<'_, PyAny>>,
-        log_dir: Option<PathBuf>,
-        infeasible: &str,
+        batch: BatchArgs<'_>,
+        config: ConfigArgs<'_>,
     ) -> PyResult<Self> {
         // Counts as the engine takes them; it checks their ranges.
-        let num_envs = usize_arg(num_envs, "num_envs")?;
-        let seed = conv::opt_unsigned(seed, "seed", u64::MAX)?;
-        let threads = usize_arg(threads, "threads")?;
-        let max_memory = conv::opt_unsigned(max_memory, "max_memory", u64::MAX)?;
-        let patch = usize_arg(patch, "patch")?;
-        let max_others = conv::opt_usize(max_others, "max_others")?;
-        let steps = conv::opt_unsigned(steps, "steps", u64::MAX)?;
+        let num_envs = usize_arg(&batch.num_envs, "num_envs")?;
+        let seed = conv::opt_unsigned(batch.seed.as_ref(), "seed", u64::MAX)?;
+        let threads = usize_arg(&batch.threads, "threads")?;
+        let max_memory = conv::opt_unsigned(batch.max_memory.as_ref(), "max_memory", u64::MAX)?;
         let bound = as_scenario(py, scenario)?;
         let sc: &PyScenario = bound.get();
         let Scenario::Search(o) = &sc.inner else {
@@ -196,51 +261,8 @@ impl PyVecEnv {
             ));
         };
         let variant = sc.variant_or_first(py, variant)?;
-        let mut config = EnvConfig::new(o);
-        config.patch = patch;
-        if let Some(c) = patch_cell {
-            config.patch_cell = c;
-        }
-        if let Some(k) = max_others {
-            config.max_others = k;
-        }
-        if let Some(r) = others_range {
-            config.others_range = r;
-        }
-        config.reward = match reward {
-            "auto" => config.reward,
-            "uncertainty" => Reward::Uncertainty,
-            "target_gain" => Reward::TargetGain,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "reward must be \"auto\", \"uncertainty\" or \"target_gain\" (got {other:?})"
-                )))
-            }
-        };
+        let config = config.config(o)?;
         let n = config.strategies.len();
-        for (i, s) in &builtin {
-            let agent = format!("vehicle_{i}");
-            if *i >= n {
-                return Err(PyValueError::new_err(format!(
-                    "builtin: there is no {agent} (the scenario has vehicle_0 to vehicle_{})",
-                    n.saturating_sub(1)
-                )));
-            }
-            config.strategies[*i] = Some(strategy(s, &agent)?);
-        }
-        if let Some(s) = steps {
-            config.steps = s;
-        }
-        config.log_dir = log_dir;
-        config.infeasible = match infeasible {
-            "nearest" => Infeasible::Nearest,
-            "error" => Infeasible::Error,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "infeasible must be \"nearest\" or \"error\" (got {other:?})"
-                )))
-            }
-        };
         let learners = (0..n).filter(|&i| config.strategies[i].is_none()).collect();
         let seed = seed.unwrap_or_else(|| sc.inner.seed());
         let steps = config.steps;
@@ -251,7 +273,7 @@ impl PyVecEnv {
                 let batch = Batch {
                     num_envs,
                     seed,
-                    autoreset,
+                    autoreset: batch.autoreset,
                     threads,
                     max_memory: max_memory.or_else(coop_cli::available_memory),
                 };

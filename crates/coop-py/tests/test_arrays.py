@@ -147,9 +147,11 @@ def test_pandas_frames(search, swarm):
         "false_alarms",
         "targets_engaged",
         "duplicate_engagements",
-        "vehicles_lost",
         "fuel_left_min",
+        "vehicles_lost",
     ]
+    # The series follow the metric table's order, as the final metrics do.
+    assert [c for c in df.columns[2:]] == [k for k in search["cooperative"].final if k in df.columns]
     assert len(df) == 3 * 41
     assert df[df.variant == "cooperative"].uncertainty_pct.tolist() == search["cooperative"].series["uncertainty_pct"].tolist()
     fin = search.final_to_pandas()

@@ -268,26 +268,18 @@ class Simulation:
 @final
 class _VectorEnv:
     """The engine's batch of learning environments; ``coop.env`` wraps it
-    (``VectorEnv``, ``parallel_env``)."""
+    (``VectorEnv``, ``parallel_env``). ``batch`` holds ``num_envs``,
+    ``seed``, ``autoreset``, ``threads`` and ``max_memory``; ``config``
+    holds ``patch``, ``patch_cell``, ``max_others``, ``others_range``,
+    ``reward``, ``builtin``, ``steps``, ``log_dir`` and ``infeasible``
+    (``VectorEnv``'s arguments of the same names)."""
 
     def __new__(
         cls,
         scenario: _ScenarioLike,
         variant: Optional[str],
-        num_envs: int,
-        seed: Optional[int],
-        autoreset: bool,
-        threads: int,
-        max_memory: Optional[int],
-        patch: int,
-        patch_cell: Optional[float],
-        max_others: Optional[int],
-        others_range: Optional[float],
-        reward: str,
-        builtin: List[Tuple[int, str]],
-        steps: Optional[int],
-        log_dir: Optional[str],
-        infeasible: str,
+        batch: Dict[str, Any],
+        config: Dict[str, Any],
     ) -> _VectorEnv: ...
     @property
     def variant(self) -> str: ...

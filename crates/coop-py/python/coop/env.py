@@ -172,24 +172,25 @@ class _Core:
                 raise TypeError(f"max_memory must be an integer number of bytes (got {max_memory!r})")
             if max_memory < 0:
                 raise ValueError(f"max_memory must be a non-negative integer (got {max_memory})")
-        self.raw = _coop._VectorEnv(
-            scenario,
-            variant,
-            int(num_envs),
-            None if seed is None else int(seed),
-            bool(autoreset),
-            0 if threads is None else int(threads),
-            None if max_memory is None else int(max_memory),
-            int(o["patch"]),
-            None if o["patch_cell"] is None else float(o["patch_cell"]),
-            None if o["max_others"] is None else int(o["max_others"]),
-            None if o["others_range"] is None else float(o["others_range"]),
-            o["reward"],
-            builtin,
-            None if o["steps"] is None else int(o["steps"]),
-            None if o["log_dir"] is None else os.fspath(o["log_dir"]),
-            str(o["infeasible"]),
-        )
+        batch = {
+            "num_envs": int(num_envs),
+            "seed": None if seed is None else int(seed),
+            "autoreset": bool(autoreset),
+            "threads": 0 if threads is None else int(threads),
+            "max_memory": None if max_memory is None else int(max_memory),
+        }
+        config = {
+            "patch": int(o["patch"]),
+            "patch_cell": None if o["patch_cell"] is None else float(o["patch_cell"]),
+            "max_others": None if o["max_others"] is None else int(o["max_others"]),
+            "others_range": None if o["others_range"] is None else float(o["others_range"]),
+            "reward": o["reward"],
+            "builtin": builtin,
+            "steps": None if o["steps"] is None else int(o["steps"]),
+            "log_dir": None if o["log_dir"] is None else os.fspath(o["log_dir"]),
+            "infeasible": str(o["infeasible"]),
+        }
+        self.raw = _coop._VectorEnv(scenario, variant, batch, config)
         self.n, self.m, self.t, self.p, self.k = self.raw.dims
         self.num_envs = int(num_envs)
         self.learners: List[int] = list(self.raw.learners)

@@ -418,70 +418,7 @@ impl Default for RecordOptions {
     }
 }
 
-/// How a variant's vehicles choose their moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum Strategy {
-    /// The recursive q-step look-ahead planner with cost J.
-    Planner,
-    /// Random search within the turn limit and the boundary.
-    Random,
-    /// The standard zamboni coverage pattern, one sector per vehicle.
-    Zamboni,
-    /// The lawnmower (boustrophedon): adjacent lanes in order, one sector
-    /// per vehicle.
-    Lawnmower,
-    /// The one-step S1 maximiser: the feasible move that senses the most
-    /// uncertainty now (a lower bound on planning).
-    Greedy,
-    /// A policy supplied at run time (from Python); the CLI cannot run it.
-    External,
-}
-
-impl Strategy {
-    /// Every strategy, in the order the docs list them.
-    pub const ALL: &'static [Strategy] = &[
-        Strategy::Planner,
-        Strategy::Random,
-        Strategy::Zamboni,
-        Strategy::Lawnmower,
-        Strategy::Greedy,
-        Strategy::External,
-    ];
-
-    /// Its name in a scenario (`strategy = "zamboni"`), as serde spells it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Strategy::Planner => "planner",
-            Strategy::Random => "random",
-            Strategy::Zamboni => "zamboni",
-            Strategy::Lawnmower => "lawnmower",
-            Strategy::Greedy => "greedy",
-            Strategy::External => "external",
-        }
-    }
-
-    /// The strategy named `name`.
-    pub fn from_name(name: &str) -> Option<Strategy> {
-        Self::ALL.iter().copied().find(|s| s.name() == name)
-    }
-
-    /// Whether the engine runs it alone (every strategy but `external`,
-    /// which needs a policy supplied at run time): what a learning
-    /// environment's vehicles can be left to.
-    pub fn built_in(self) -> bool {
-        self != Strategy::External
-    }
-
-    /// Whether its vehicles read region sums of their maps (so their maps
-    /// keep prefix sums).
-    pub fn reads_map(self) -> bool {
-        matches!(
-            self,
-            Strategy::Planner | Strategy::Greedy | Strategy::External
-        )
-    }
-}
+pub use super::strategies::Strategy;
 
 #[cfg(test)]
 mod strategy_tests {

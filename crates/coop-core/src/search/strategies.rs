@@ -1,26 +1,36 @@
 //! The strategy registry: the one place a variant's `strategy` becomes a
-//! vehicle's [`Policy`]. A new strategy is its own file (a `Policy`), a
-//! [`Strategy`] variant with its name, and one arm here.
+//! vehicle's [`Policy`]. A new strategy is its own file (a `Policy`) and
+//! one entry in the `strategies!` list here, which declares its
+//! [`Strategy`] variant, its name, whether it reads its map and whether it
+//! runs alone, and what builds it.
 
 use super::baseline::RandomSearch;
 use super::coverage::{Coverage, LaneOrder};
 use super::greedy::Greedy;
-use super::options::{SearchOptions, Strategy};
+use super::options::SearchOptions;
 use super::planner::Planner;
 use super::policy::{Context, Move, Policy};
 use super::terms::Objective;
 use super::vehicle::{choose, Kinematics};
 
-/// Builds vehicle `i`'s policy for `strategy` in `o`, with `objective` the
-/// variant's weighted terms.
-pub fn build(
-    strategy: Strategy,
-    o: &SearchOptions,
-    objective: &Objective,
-    kin: &Kinematics,
-    i: usize,
-) -> Box<dyn Policy> {
-    let coverage = |order| {
+/// What a strategy's policy is built from: the scenario, the variant's
+/// weighted terms, and vehicle `i`'s kinematics.
+pub struct Build<'a> {
+    /// The scenario's options.
+    pub o: &'a SearchOptions,
+    /// The variant's weighted terms.
+    pub objective: &'a Objective,
+    /// The vehicle's kinematics.
+    pub kin: &'a Kinematics,
+    /// The vehicle's id.
+    pub i: usize,
+}
+
+impl Build<'_> {
+    /// The coverage pattern in `order` over the vehicle's sector (the
+    /// region cut into equal vertical strips, one per vehicle).
+    fn coverage(&self, order: LaneOrder) -> Box<dyn Policy> {
+        let (o, i) = (self.o, self.i);
         let n = o.vehicles.count as f64;
         let sector = o.region.width / n;
         Box::new(Coverage::new(
@@ -29,20 +39,95 @@ pub fn build(
             sector * (i + 1) as f64,
             o.region.height,
             o.vehicles.swath,
-            kin.turn_radius,
-            kin.step,
+            self.kin.turn_radius,
+            self.kin.step,
         ))
+    }
+}
+
+/// Declares [`Strategy`] (its variants, names, `ALL`, `reads_map`,
+/// `built_in`) and [`build`] from one list: a strategy is its file and one
+/// line here.
+macro_rules! strategies {
+    ($( $(#[$doc:meta])* $variant:ident: $name:literal, reads_map: $reads:literal,
+        built_in: $built_in:literal => $make:expr; )*) => {
+        /// How a variant's vehicles choose their moves.
+        #[derive(
+            Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize,
+            schemars::JsonSchema,
+        )]
+        #[serde(rename_all = "lowercase")]
+        pub enum Strategy {
+            $( $(#[$doc])* $variant, )*
+        }
+
+        impl Strategy {
+            /// Every strategy, in the order the docs list them.
+            pub const ALL: &'static [Strategy] = &[ $( Strategy::$variant, )* ];
+
+            /// Its name in a scenario (`strategy = "zamboni"`), as serde
+            /// spells it.
+            pub fn name(self) -> &'static str {
+                match self { $( Strategy::$variant => $name, )* }
+            }
+
+            /// Whether its vehicles read region sums of their maps (so
+            /// their maps keep prefix sums).
+            pub fn reads_map(self) -> bool {
+                match self { $( Strategy::$variant => $reads, )* }
+            }
+
+            /// Whether the engine runs it alone (every strategy but
+            /// `external`, which needs a policy supplied at run time): what
+            /// a learning environment's vehicles can be left to.
+            pub fn built_in(self) -> bool {
+                match self { $( Strategy::$variant => $built_in, )* }
+            }
+        }
+
+        /// Builds vehicle `i`'s policy for `strategy` in `o`, with
+        /// `objective` the variant's weighted terms.
+        pub fn build(
+            strategy: Strategy,
+            o: &SearchOptions,
+            objective: &Objective,
+            kin: &Kinematics,
+            i: usize,
+        ) -> Box<dyn Policy> {
+            let b = Build { o, objective, kin, i };
+            match strategy { $( Strategy::$variant => ($make)(&b), )* }
+        }
     };
-    match strategy {
-        Strategy::Planner => Box::new(Planner::new(
-            objective.clone(),
-            o.planner.lookahead as usize,
-        )),
-        Strategy::Random => Box::new(RandomSearch),
-        Strategy::Zamboni => coverage(LaneOrder::Zamboni),
-        Strategy::Lawnmower => coverage(LaneOrder::Lawnmower),
-        Strategy::Greedy => Box::new(Greedy::new(o)),
-        Strategy::External => Box::new(ExternalOnly),
+}
+
+strategies! {
+    /// The recursive q-step look-ahead planner with cost J.
+    Planner: "planner", reads_map: true, built_in: true => |b: &Build| -> Box<dyn Policy> {
+        Box::new(Planner::new(b.objective.clone(), b.o.planner.lookahead as usize))
+    };
+    /// Random search within the turn limit and the boundary.
+    Random: "random", reads_map: false, built_in: true =>
+        |_: &Build| -> Box<dyn Policy> { Box::new(RandomSearch) };
+    /// The standard zamboni coverage pattern, one sector per vehicle.
+    Zamboni: "zamboni", reads_map: false, built_in: true =>
+        |b: &Build| b.coverage(LaneOrder::Zamboni);
+    /// The lawnmower (boustrophedon): adjacent lanes in order, one sector
+    /// per vehicle.
+    Lawnmower: "lawnmower", reads_map: false, built_in: true =>
+        |b: &Build| b.coverage(LaneOrder::Lawnmower);
+    /// The one-step S1 maximiser: the feasible move that senses the most
+    /// uncertainty now (a lower bound on planning).
+    Greedy: "greedy", reads_map: true, built_in: true =>
+        |b: &Build| -> Box<dyn Policy> { Box::new(Greedy::new(b.o)) };
+    /// A policy supplied at run time (from Python); the CLI cannot run it.
+    External: "external", reads_map: true, built_in: false =>
+        |_: &Build| -> Box<dyn Policy> { Box::new(ExternalOnly) };
+}
+
+impl Strategy {
+    /// The strategy named `name`.
+    pub fn from_name(name: &str) -> Option<Strategy> {
+        Self::ALL.iter().copied().find(|s| s.name() == name)
     }
 }
 

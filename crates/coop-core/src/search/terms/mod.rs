@@ -3,18 +3,11 @@
 //! and the chapter's normalisation, and J is the weighted sum of the
 //! normalised values over whichever terms a variant names ([`Objective`]).
 //!
-//! Adding a term is one file here implementing [`Term`], declared with
-//! `mod`, plus one line in [`REGISTRY`] (see docs/extending.md). A term
+//! Adding a term is one file here implementing [`Term`] plus one line in
+//! the `registry!` list, which declares its module and its [`REGISTRY`]
+//! entry (see docs/extending.md). A term
 //! takes its own parameters; its registry line is the one place that reads
 //! them from the scenario.
-
-mod c1;
-mod e1;
-mod ec1;
-mod s1;
-mod s2;
-mod se1;
-mod turn;
 
 use std::fmt;
 use std::sync::Arc;
@@ -59,22 +52,30 @@ impl Triangle {
 /// Makes a term with its parameters from the scenario.
 pub type Builder = fn(&SearchOptions) -> Arc<dyn Term>;
 
-/// The registry: every term a scenario may weight, by name, in the order J
-/// sums them, with what makes it. Everything that lists terms reads it (the
-/// scenario check, the schema and docs/scenarios.md, [`Objective`]).
-pub const REGISTRY: &[(&str, Builder)] = &[
-    ("S1", |o| Arc::new(S1::new(o.vehicles.swath))),
-    ("S2", |o| Arc::new(S2::new(Triangle::of(o)))),
-    ("C1", |o| Arc::new(C1::new(o.rivaling.gamma0))),
-    ("SE1", |o| {
-        Arc::new(SE1::new(o.vehicles.swath, Triangle::of(o)))
-    }),
-    ("E1", |_| Arc::new(E1)),
-    ("EC1", |o| {
-        Arc::new(EC1::new(o.vehicles.swath, Triangle::of(o)))
-    }),
-    ("turn", |_| Arc::new(Turn)),
-];
+/// Declares each term's module and [`REGISTRY`] from one list: a term is
+/// its file and one line here.
+macro_rules! registry {
+    ($( $module:ident: $name:literal => $make:expr, )*) => {
+        $( mod $module; )*
+
+        /// The registry: every term a scenario may weight, by name, in the
+        /// order J sums them, with what makes it from the scenario (a term
+        /// takes its own parameters). Everything that lists terms reads it
+        /// (the scenario check, the schema and docs/scenarios.md,
+        /// [`Objective`]).
+        pub const REGISTRY: &[(&str, Builder)] = &[ $( ($name, $make), )* ];
+    };
+}
+
+registry! {
+    s1: "S1" => |o| Arc::new(S1::new(o.vehicles.swath)),
+    s2: "S2" => |o| Arc::new(S2::new(Triangle::of(o))),
+    c1: "C1" => |o| Arc::new(C1::new(o.rivaling.gamma0)),
+    se1: "SE1" => |o| Arc::new(SE1::new(o.vehicles.swath, Triangle::of(o))),
+    e1: "E1" => |_| Arc::new(E1),
+    ec1: "EC1" => |o| Arc::new(EC1::new(o.vehicles.swath, Triangle::of(o))),
+    turn: "turn" => |_| Arc::new(Turn),
+}
 
 /// Every term a scenario may weight, in the order J sums them.
 pub fn names() -> impl Iterator<Item = &'static str> {

@@ -71,11 +71,18 @@ def test_every_builtin_strategy_of_the_core_can_be_given_to_a_vehicle():
     pytest.importorskip("gymnasium")
     import coop.env as cenv
 
-    # The core's list, every strategy but external.
-    assert set(cenv.BUILTIN_STRATEGIES) == {"planner", "random", "zamboni", "lawnmower", "greedy"}
+    # The core's list: every strategy the scenario schema names (generated
+    # from the core's registry) but external, in the registry's order.
+    import json
+    import pathlib
+
+    schema = json.loads((pathlib.Path(__file__).parents[3] / "scenarios" / "schema.json").read_text())
+    registered = [s["const"] for s in schema["definitions"]["Strategy"]["oneOf"]]
+    assert "external" in registered and "greedy" in registered
+    assert list(cenv.BUILTIN_STRATEGIES) == [s for s in registered if s != "external"]
     for name in cenv.BUILTIN_STRATEGIES:
         env = cenv.VectorEnv("scenarios/high_uncertainty_5.toml", 1, steps=3, builtin={0: name})
         env.reset(seed=0)
         env.close()
-    with pytest.raises(ValueError, match="expected one of planner, random, zamboni, lawnmower, greedy"):
+    with pytest.raises(ValueError, match="expected one of " + ", ".join(cenv.BUILTIN_STRATEGIES)):
         cenv.VectorEnv("scenarios/high_uncertainty_5.toml", 1, builtin={0: "external"})

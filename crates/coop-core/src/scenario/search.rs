@@ -81,9 +81,16 @@ fn check_weights(c: &mut Checker, path: &str, w: &Weights, o: &SearchOptions) {
         }
     }
     if ok && subgoals == 0 {
+        let goals: Vec<&str> = crate::search::terms::names()
+            .filter(|n| !crate::search::terms::PENALTIES.contains(n))
+            .collect();
+        let (last, rest) = goals.split_last().expect("the registry has sub-goals");
         c.fail(
             path,
-            "needs at least one sub-goal weight (S1, S2, C1, SE1, E1 or EC1)",
+            format!(
+                "needs at least one sub-goal weight ({} or {last})",
+                rest.join(", ")
+            ),
         );
     } else if ok && (sum - 1.0).abs() > 1e-9 {
         c.fail(path, format!("weights must sum to 1 (got {sum})"));

@@ -401,3 +401,93 @@ fn the_metric_values_are_coop_runs_metrics() {
     }
     assert!(sim.targets_detected() > 0, "the run detected something");
 }
+
+#[test]
+fn a_lean_observation_flies_the_same_episode_and_leaves_out_the_terms() {
+    use coop_core::run::env::Observe;
+    let sc = load("high_uncertainty_5.toml", &[("comms.loss", "0.2")]);
+    let full = config(&sc, 25);
+    let mut lean = full.clone();
+    lean.observe = Observe::from_names(["map", "pose", "others", "action_mask"]).unwrap();
+    let mut a = SearchEnv::new(&sc, "cooperative", full, 5).unwrap();
+    let mut b = SearchEnv::new(&sc, "cooperative", lean, 5).unwrap();
+    assert_eq!(b.layout().observe, lean_parts());
+    // The actions depend on the step only, so both fly the same moves.
+    let mut k = 0;
+    let turn = |_: &Buffers| {
+        k += 1;
+        vec![k % 3; 5]
+    };
+    let xs = play(&mut a, turn);
+    let mut k = 0;
+    let ys = play(&mut b, |_| {
+        k += 1;
+        vec![k % 3; 5]
+    });
+    assert_eq!(xs.len(), ys.len());
+    for (x, y) in xs.iter().zip(&ys) {
+        assert_eq!(
+            (&x.patch, &x.pose, &x.others, &x.others_mask),
+            (&y.patch, &y.pose, &y.others, &y.others_mask)
+        );
+        assert_eq!(
+            (&x.action_mask, &x.reward, &x.terminated),
+            (&y.action_mask, &y.reward, &y.terminated)
+        );
+        assert_eq!(format!("{:?}", x.metrics), format!("{:?}", y.metrics));
+        assert!(!x.terms.is_empty() && y.terms.is_empty() && y.raw_terms.is_empty());
+        assert!(!x.planner_action.is_empty() && y.planner_action.is_empty());
+    }
+    let err = Observe::from_names(["map", "terrain"]).unwrap_err();
+    assert!(
+        err.contains("unknown part \"terrain\"") && err.contains("planner_action"),
+        "{err}"
+    );
+
+    fn lean_parts() -> Observe {
+        Observe {
+            map: true,
+            pose: true,
+            others: true,
+            terms: false,
+            action_mask: true,
+            planner_action: false,
+        }
+    }
+}
+
+#[test]
+fn seeds_per_copy_and_same_step_resets_follow_the_episode_seeds() {
+    let sc = load("high_uncertainty_2.toml", &[]);
+    let batch = Batch {
+        num_envs: 3,
+        seed: 0,
+        autoreset: false,
+        threads: 1,
+        max_memory: None,
+    };
+    let mut v = VecEnv::new(&sc, "cooperative", config(&sc, 2), &batch).unwrap();
+    let mut b = Buffers::new(v.layout(), 3);
+    v.reset_each(&[7, 3, 21], b.out()).unwrap();
+    assert_eq!(b.seed, [7, 3, 21]);
+    let n = v.layout().n;
+    // Nothing ended yet: nothing is reset.
+    v.step(&vec![0; 3 * n], b.out()).unwrap();
+    let mut fresh = Buffers::new(v.layout(), 3);
+    assert_eq!(v.reset_done(fresh.out()).unwrap(), [false; 3]);
+    v.step(&vec![0; 3 * n], b.out()).unwrap();
+    assert_eq!(b.step, [2, 2, 2]);
+    // Ended at the step just taken: every copy starts its next episode
+    // now, at seed + num_envs, as a single environment of that seed does.
+    assert_eq!(v.reset_done(fresh.out()).unwrap(), [true; 3]);
+    assert_eq!(
+        (fresh.seed.clone(), fresh.step.clone()),
+        (vec![10, 6, 24], vec![0, 0, 0])
+    );
+    let mut one = SearchEnv::new(&sc, "cooperative", config(&sc, 2), 6).unwrap();
+    let mut o = Buffers::new(one.layout(), 1);
+    one.write(0.0, &mut o.out());
+    let p = v.layout().patch;
+    assert_eq!(o.patch[..], fresh.patch[n * p * p..2 * n * p * p]);
+    assert!(v.reset_each(&[1, 2], b.out()).is_err());
+}

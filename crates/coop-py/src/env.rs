@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
 
 use coop_core::record::file::AtomicFile;
-use coop_core::run::env::{Batch, EnvConfig, EnvError, Infeasible, Layout, Out, Reward, VecEnv};
+use coop_core::run::env::{
+    Batch, EnvConfig, EnvError, Infeasible, Layout, Observe, Out, Reward, VecEnv,
+};
 use coop_core::search::options::{SearchOptions, Strategy};
 use coop_core::Scenario;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray2};
@@ -107,6 +109,7 @@ struct ConfigArgs<'py> {
     steps: Option<Bound<'py, PyAny>>,
     log_dir: Option<PathBuf>,
     infeasible: String,
+    observe: Option<Vec<String>>,
 }
 
 impl ConfigArgs<'_> {
@@ -161,6 +164,10 @@ impl ConfigArgs<'_> {
                 )))
             }
         };
+        if let Some(parts) = &self.observe {
+            config.observe = Observe::from_names(parts.iter().map(String::as_str))
+                .map_err(PyValueError::new_err)?;
+        }
         Ok(config)
     }
 }
@@ -343,6 +350,39 @@ impl PyVecEnv {
             .fill(py, &self.inner, |env, out| env.reset(seed, out))
             .map_err(|e| env_error(py, e))?;
         arrays.into_dicts(py)
+    }
+
+    /// Resets copy i to `seeds[i]` (one per copy); returns `(observations,
+    /// results)` as `reset` does.
+    fn reset_each<'py>(
+        &self,
+        py: Python<'py>,
+        seeds: Vec<Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let seeds = seeds
+            .iter()
+            .map(|s| conv::opt_unsigned(Some(s), "seed", u64::MAX).map(|s| s.unwrap_or(0)))
+            .collect::<PyResult<Vec<u64>>>()?;
+        let arrays = Arrays::new(py, self.num_envs, &self.layout);
+        arrays
+            .fill(py, &self.inner, |env, out| env.reset_each(&seeds, out))
+            .map_err(|e| env_error(py, e))?;
+        arrays.into_dicts(py)
+    }
+
+    /// Same-step autoreset: resets the copies whose episode just ended;
+    /// returns `(observations, results, reset)`, the first two with those
+    /// copies' new first rows (the other rows zero), `reset` which copies.
+    fn reset_done<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Vec<bool>)> {
+        let arrays = Arrays::new(py, self.num_envs, &self.layout);
+        let done = arrays
+            .fill(py, &self.inner, |env, out| env.reset_done(out))
+            .map_err(|e| env_error(py, e))?;
+        let (obs, rest) = arrays.into_dicts(py)?;
+        Ok((obs, rest, done))
     }
 
     /// Steps every copy with `actions`, an (num_envs, N) int64 array.

@@ -222,6 +222,11 @@ fn _coop(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "BUILTIN_STRATEGIES",
         pyo3::types::PyTuple::new(m.py(), env::builtin_strategies())?,
     )?;
+    // The observation's parts, as `observe=` names them.
+    m.add(
+        "OBSERVE_PARTS",
+        pyo3::types::PyTuple::new(m.py(), coop_core::run::env::Observe::NAMES)?,
+    )?;
     errors::register(m)?;
     m.add_class::<PyScenario>()?;
     m.add_class::<PyRunResult>()?;

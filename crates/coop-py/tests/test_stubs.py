@@ -53,8 +53,8 @@ def test_the_stub_all_is_the_module_and_the_package_exports_it():
     )
     assert set(stub_all) == {n for n in dir(ext) if not n.startswith("__")} | {"__version__"}
     # Helpers the package wraps rather than exports: coop.sweep and the
-    # `coop` command (coop._cli.main); and the strategy names, which
-    # coop.env exports.
-    wrapped = {"sweep_rows", "cli", "BUILTIN_STRATEGIES"}
+    # `coop` command (coop._cli.main); and the strategy and observation
+    # part names, which coop.env exports.
+    wrapped = {"sweep_rows", "cli", "BUILTIN_STRATEGIES", "OBSERVE_PARTS"}
     public = {n for n in stub_all if not n.startswith("_") or n == "__version__"} - wrapped
     assert public <= set(coop.__all__), sorted(public - set(coop.__all__))

@@ -21,6 +21,7 @@ __all__ = [
     "Variant",
     "__version__",
     "_VectorEnv",
+    "OBSERVE_PARTS",
     "_scenario_from_parts",
     "cli",
     "load",
@@ -32,6 +33,7 @@ __all__ = [
 __version__: str
 #: The strategies a learning environment's vehicle can be left to (all but ``external``).
 BUILTIN_STRATEGIES: Tuple[str, ...]
+OBSERVE_PARTS: Tuple[str, ...]
 
 _FloatArray = npt.NDArray[np.float64]
 _IntArray = npt.NDArray[np.int64]
@@ -300,6 +302,8 @@ class _VectorEnv:
     @property
     def region(self) -> Tuple[float, float, float]: ...
     def reset(self, seed: Optional[int] = None) -> Tuple[Dict[str, npt.NDArray[Any]], Dict[str, npt.NDArray[Any]]]: ...
+    def reset_each(self, seeds: Sequence[int]) -> Tuple[Dict[str, npt.NDArray[Any]], Dict[str, npt.NDArray[Any]]]: ...
+    def reset_done(self) -> Tuple[Dict[str, npt.NDArray[Any]], Dict[str, npt.NDArray[Any]], List[bool]]: ...
     def step(self, actions: _IntArray) -> Tuple[Dict[str, npt.NDArray[Any]], Dict[str, npt.NDArray[Any]]]: ...
     def team_map(self, i: int) -> _FloatArray: ...
     def poses(self, i: int) -> _FloatArray: ...

@@ -16,7 +16,8 @@ pub struct VecEnv {
     envs: Vec<SearchEnv>,
     needs_reset: Vec<bool>,
     episodes: Vec<u64>,
-    seed: u64,
+    /// Copy i's episode j has seed `bases[i] + j * num_envs`.
+    bases: Vec<u64>,
     /// Neither reset nor stepped yet: a reset without a seed starts the
     /// first episodes, not the second.
     fresh: bool,
@@ -179,7 +180,7 @@ impl VecEnv {
             needs_reset: vec![false; num_envs],
             episodes: vec![0; num_envs],
             envs,
-            seed,
+            bases: (0..num_envs as u64).map(|i| seed + i).collect(),
             fresh: true,
             autoreset,
             pool,
@@ -220,7 +221,7 @@ impl VecEnv {
         let n = self.envs.len() as u64;
         episode
             .checked_mul(n)
-            .and_then(|x| x.checked_add(self.seed + i as u64))
+            .and_then(|x| x.checked_add(self.bases[i]))
             .filter(|&s| s <= crate::limits::MAX_SEED)
             .ok_or_else(|| {
                 EnvError::Setup(format!(
@@ -238,7 +239,7 @@ impl VecEnv {
         if let Some(s) = seed {
             let n = self.envs.len() as u64;
             check_seed(s.saturating_add(n - 1))?;
-            self.seed = s;
+            self.bases = (0..n).map(|i| s + i).collect();
             self.episodes.fill(0);
         } else if !self.fresh {
             for e in &mut self.episodes {
@@ -260,6 +261,75 @@ impl VecEnv {
         })
         .into_iter()
         .collect()
+    }
+
+    /// Resets copy i to seed `seeds[i]` (one seed per copy; its later
+    /// episodes have seeds `seeds[i] + j * num_envs`) and writes the
+    /// observations into `out`.
+    pub fn reset_each(&mut self, seeds: &[u64], out: Out<'_>) -> Result<(), EnvError> {
+        let e = self.envs.len();
+        if seeds.len() != e {
+            return Err(EnvError::Setup(format!(
+                "`seed`: {} seeds for {e} environments (give one per environment, or one int)",
+                seeds.len()
+            )));
+        }
+        for (i, &s) in seeds.iter().enumerate() {
+            check_seed(s).map_err(|_| {
+                EnvError::Setup(format!(
+                    "`seed`: env {i}'s seed {s} is above {}",
+                    crate::limits::MAX_SEED
+                ))
+            })?;
+        }
+        let old = std::mem::replace(&mut self.bases, seeds.to_vec());
+        let episodes = std::mem::replace(&mut self.episodes, vec![0; e]);
+        let fresh = std::mem::replace(&mut self.fresh, true);
+        // As `reset` from the first episode: `fresh` keeps it from counting one.
+        let r = self.reset(None, out);
+        if r.is_err() {
+            self.bases = old;
+            self.episodes = episodes;
+            self.fresh = fresh;
+        }
+        r
+    }
+
+    /// Same-step autoreset: resets every copy whose episode ended (at the
+    /// step just taken) to its next episode and writes those copies'
+    /// first observations into their rows of `out` (the other rows are
+    /// left as they are). Returns which copies it reset.
+    pub fn reset_done(&mut self, out: Out<'_>) -> Result<Vec<bool>, EnvError> {
+        let done: Vec<bool> = self.envs.iter().map(SearchEnv::done).collect();
+        let mut seeds = vec![None; self.envs.len()];
+        for (i, s) in seeds.iter_mut().enumerate() {
+            if done[i] {
+                *s = Some(self.episode_seed(i, self.episodes[i] + 1)?);
+            }
+        }
+        for (i, d) in done.iter().enumerate() {
+            if *d {
+                self.episodes[i] += 1;
+                self.needs_reset[i] = false;
+            }
+        }
+        let layout = self.layout().clone();
+        let outs = out.split(&layout, self.envs.len());
+        let work: Vec<_> = self
+            .envs
+            .iter_mut()
+            .zip(outs)
+            .zip(seeds)
+            .filter(|(_, s)| s.is_some())
+            .collect();
+        map_on(self.pool.as_ref(), work, |((env, mut out), seed)| {
+            env.reset(seed.expect("filtered"))?;
+            env.write(0.0, &mut out);
+            Ok(())
+        })
+        .into_iter()
+        .collect::<Result<Vec<()>, EnvError>>()?;
+        Ok(done)
     }
 
     /// Writes every copy's current observation into `out` (no step).

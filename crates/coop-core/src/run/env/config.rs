@@ -33,6 +33,84 @@ pub enum Infeasible {
     Error,
 }
 
+/// The parts of an observation a step computes and writes (`observe=`):
+/// the candidates' cost terms and the planner's choice are most of a
+/// step's cost and are computed only when asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Observe {
+    /// The rotated map patch (`map`).
+    pub map: bool,
+    /// The pose (`pose`).
+    pub pose: bool,
+    /// The known others (`others`, `others_mask`).
+    pub others: bool,
+    /// The candidates' cost terms (`raw_terms`, `terms`).
+    pub terms: bool,
+    /// The feasible candidates (`action_mask`).
+    pub action_mask: bool,
+    /// The planner's choice (`planner_action`, from the terms).
+    pub planner_action: bool,
+}
+
+impl Observe {
+    /// Every part, by the name `observe=` gives it, in the observation's
+    /// order.
+    pub const NAMES: &'static [&'static str] = &[
+        "map",
+        "pose",
+        "others",
+        "terms",
+        "action_mask",
+        "planner_action",
+    ];
+
+    /// Every part: the default.
+    pub const ALL: Observe = Observe {
+        map: true,
+        pose: true,
+        others: true,
+        terms: true,
+        action_mask: true,
+        planner_action: true,
+    };
+
+    /// The parts named in `names` (each of [`Observe::NAMES`]), or the
+    /// first unknown name.
+    pub fn from_names<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<Self, String> {
+        let mut o = Observe {
+            map: false,
+            pose: false,
+            others: false,
+            terms: false,
+            action_mask: false,
+            planner_action: false,
+        };
+        for name in names {
+            match name {
+                "map" => o.map = true,
+                "pose" => o.pose = true,
+                "others" => o.others = true,
+                "terms" => o.terms = true,
+                "action_mask" => o.action_mask = true,
+                "planner_action" => o.planner_action = true,
+                other => {
+                    return Err(format!(
+                        "`observe`: unknown part {other:?}; the parts are {}",
+                        Self::NAMES.join(", ")
+                    ))
+                }
+            }
+        }
+        Ok(o)
+    }
+
+    /// Whether the candidates' terms must be computed (for themselves or
+    /// for the planner's choice).
+    pub fn needs_terms(self) -> bool {
+        self.terms || self.planner_action
+    }
+}
+
 /// How an environment is built: its observations, reward and episodes.
 #[derive(Clone, Debug)]
 pub struct EnvConfig {
@@ -55,6 +133,8 @@ pub struct EnvConfig {
     pub steps: u64,
     /// Where each episode's MCAP log goes, if anywhere.
     pub log_dir: Option<PathBuf>,
+    /// The parts each step observes.
+    pub observe: Observe,
 }
 
 /// Patch side by default: the and the benchmark's 11 x 11.
@@ -84,6 +164,7 @@ impl EnvConfig {
             strategies: vec![None; n],
             steps: o.steps,
             log_dir: None,
+            observe: Observe::ALL,
         }
     }
 

@@ -233,7 +233,7 @@ impl SearchEnv {
         let n = sim.vehicles.len();
         // Observing step 0 now changes nothing: every step begins so.
         let mut obs = Observation::default();
-        sim.observe_into(&mut obs);
+        sim.observe_parts_into(&mut obs, config.observe.needs_terms());
         let layout = Layout {
             n,
             m: obs.m,
@@ -242,6 +242,7 @@ impl SearchEnv {
             k: config.max_others,
             term_names: obs.term_names.clone(),
             metric_names: sim.final_metrics().keys().cloned().collect(),
+            observe: config.observe,
         };
         // How far the next step reads: it decides from a pose a step on,
         // so the S2 triangles from its candidates a step further still, and
@@ -421,7 +422,8 @@ impl SearchEnv {
     fn fill_actions(&mut self, actions: &[i64]) {
         let m = self.layout.m;
         if !self.observed {
-            self.sim.observe_into(&mut self.obs);
+            let terms = self.config.observe.needs_terms();
+            self.sim.observe_parts_into(&mut self.obs, terms);
             self.observed = true;
         }
         let nearest = self.config.infeasible == Infeasible::Nearest;
@@ -488,67 +490,40 @@ impl SearchEnv {
         out.step[0] = self.sim.step_index();
         out.seed[0] = self.seed;
         out.truncated[0] = self.truncated();
+        let parts = self.config.observe;
         if !self.observed {
-            self.sim.observe_into(&mut self.obs);
+            self.sim
+                .observe_parts_into(&mut self.obs, parts.needs_terms());
             self.observed = true;
         }
-        let l = &self.layout;
-        let (n, m, t, p, k) = (l.n, l.m, l.t, l.patch, l.k);
-        let o = &self.obs;
-        let g = self.sim.geometry();
-        let s = self.config.patch_cell;
-        let near = &mut self.scratch.near;
+        let (n, m, t) = (self.layout.n, self.layout.m, self.layout.t);
         for i in 0..n {
             out.reward[i] = reward;
             out.terminated[i] = !self.sim.moves(i);
-            let [x, y, hd] = o.pose[i];
-            out.pose[i * 3] = x as f32;
-            out.pose[i * 3 + 1] = y as f32;
-            out.pose[i * 3 + 2] = hd as f32;
+            let [x, y, hd] = self.obs.pose[i];
+            if parts.pose {
+                out.pose[i * 3] = x as f32;
+                out.pose[i * 3 + 1] = y as f32;
+                out.pose[i * 3 + 2] = hd as f32;
+            }
             // The patch: row r lies (half - r) cells ahead, column c
             // (half - c) cells to the left.
             let (sin, cos) = hd.sin_cos();
-            let cells = &mut self.scratch.cells;
-            cells.resize(p * p, [0, 0]);
-            if g.cell == 1.0 {
-                patch_cells::<true>(g, [x, y, sin, cos], p, s, &mut self.scratch.offsets, cells);
-            } else {
-                patch_cells::<false>(g, [x, y, sin, cos], p, s, &mut self.scratch.offsets, cells);
+            if parts.map {
+                self.patch(i, [x, y, sin, cos], out);
             }
-            self.sim.known_map(i).certainties_into(
-                cells,
-                &mut self.scratch.cell,
-                &mut out.patch[i * p * p..(i + 1) * p * p],
-            );
-            // The others it knows of, nearest first.
-            let plans = self.sim.known_plans(i);
-            near.clear();
-            for (j, known) in plans.iter().enumerate() {
-                if let (true, Some(kp)) = (j != i, known) {
-                    let d = ((kp.point.x - x).powi(2) + (kp.point.y - y).powi(2)).sqrt();
-                    if d <= self.config.others_range {
-                        near.push((d, j));
-                    }
-                }
+            if parts.others {
+                self.others(i, [x, y, hd, sin, cos], out);
             }
-            near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let rows = &mut out.others[i * k * OTHER_FEATURES..(i + 1) * k * OTHER_FEATURES];
-            let mask = &mut out.others_mask[i * k..(i + 1) * k];
-            rows.fill(0.0);
-            mask.fill(0);
-            for (slot, &(d, j)) in near.iter().take(k).enumerate() {
-                let kp = plans[j].expect("a known plan");
-                let (dx, dy) = (kp.point.x - x, kp.point.y - y);
-                let row = &mut rows[slot * OTHER_FEATURES..(slot + 1) * OTHER_FEATURES];
-                row[0] = (dx * cos + dy * sin) as f32;
-                row[1] = (-dx * sin + dy * cos) as f32;
-                row[2] = wrap_angle(kp.heading - hd) as f32;
-                row[3] = d as f32;
-                mask[slot] = 1;
-            }
+            let o = &self.obs;
             for j in 0..m {
                 let feasible = o.feasible[i * m + j];
-                out.action_mask[i * m + j] = i8::from(feasible);
+                if parts.action_mask {
+                    out.action_mask[i * m + j] = i8::from(feasible);
+                }
+                if !parts.terms {
+                    continue;
+                }
                 for q in 0..t {
                     let at = (i * m + j) * t + q;
                     let (raw, norm) = if feasible {
@@ -560,10 +535,64 @@ impl SearchEnv {
                     out.terms[at] = norm as f32;
                 }
             }
-            out.planner_action[i] = o.planner_action(i);
+            if parts.planner_action {
+                out.planner_action[i] = o.planner_action(i);
+            }
             if let Some(e) = next {
                 e.prefetch(i);
             }
+        }
+    }
+
+    /// Vehicle `i`'s map patch about `[x, y]`, rotated into its heading
+    /// (`sin`, `cos`), into `out`.
+    fn patch(&mut self, i: usize, [x, y, sin, cos]: [f64; 4], out: &mut Out<'_>) {
+        let p = self.layout.patch;
+        let g = self.sim.geometry();
+        let s = self.config.patch_cell;
+        let cells = &mut self.scratch.cells;
+        cells.resize(p * p, [0, 0]);
+        if g.cell == 1.0 {
+            patch_cells::<true>(g, [x, y, sin, cos], p, s, &mut self.scratch.offsets, cells);
+        } else {
+            patch_cells::<false>(g, [x, y, sin, cos], p, s, &mut self.scratch.offsets, cells);
+        }
+        self.sim.known_map(i).certainties_into(
+            cells,
+            &mut self.scratch.cell,
+            &mut out.patch[i * p * p..(i + 1) * p * p],
+        );
+    }
+
+    /// The others vehicle `i` (at `[x, y]`, heading `hd`) knows of, nearest
+    /// first, in its frame, into `out`.
+    fn others(&mut self, i: usize, [x, y, hd, sin, cos]: [f64; 5], out: &mut Out<'_>) {
+        let k = self.layout.k;
+        let near = &mut self.scratch.near;
+        let plans = self.sim.known_plans(i);
+        near.clear();
+        for (j, known) in plans.iter().enumerate() {
+            if let (true, Some(kp)) = (j != i, known) {
+                let d = ((kp.point.x - x).powi(2) + (kp.point.y - y).powi(2)).sqrt();
+                if d <= self.config.others_range {
+                    near.push((d, j));
+                }
+            }
+        }
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let rows = &mut out.others[i * k * OTHER_FEATURES..(i + 1) * k * OTHER_FEATURES];
+        let mask = &mut out.others_mask[i * k..(i + 1) * k];
+        rows.fill(0.0);
+        mask.fill(0);
+        for (slot, &(d, j)) in near.iter().take(k).enumerate() {
+            let kp = plans[j].expect("a known plan");
+            let (dx, dy) = (kp.point.x - x, kp.point.y - y);
+            let row = &mut rows[slot * OTHER_FEATURES..(slot + 1) * OTHER_FEATURES];
+            row[0] = (dx * cos + dy * sin) as f32;
+            row[1] = (-dx * sin + dy * cos) as f32;
+            row[2] = wrap_angle(kp.heading - hd) as f32;
+            row[3] = d as f32;
+            mask[slot] = 1;
         }
     }
 

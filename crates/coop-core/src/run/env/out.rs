@@ -1,6 +1,8 @@
 //! The environment's output record: its sizes (`Layout`), the views a step
 //! writes into (`Out`) and owned buffers of them (`Buffers`).
 
+use super::config::Observe;
+
 /// The sizes of one environment's observation, and the names along its axes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layout {
@@ -18,6 +20,19 @@ pub struct Layout {
     pub term_names: Vec<&'static str>,
     /// The metrics `coop run` reports, in its order (`metrics`' columns).
     pub metric_names: Vec<String>,
+    /// The parts observed: a part not observed has no rows.
+    pub observe: Observe,
+}
+
+impl Layout {
+    /// Rows of a part observed when `on` (N), or none.
+    pub fn rows(&self, on: bool) -> usize {
+        if on {
+            self.n
+        } else {
+            0
+        }
+    }
 }
 
 /// Features per row of `others`.
@@ -33,20 +48,22 @@ pub const OTHER_FEATURES: usize = 4;
 macro_rules! env_outputs {
     ($m:ident) => {
         $m! {
-            patch: f32, |l: &$crate::run::env::Layout| [l.n, l.patch, l.patch],
+            patch: f32, |l: &$crate::run::env::Layout| [l.rows(l.observe.map), l.patch, l.patch],
                 obs "map", "(N, P, P) certainty patches.";
-            pose: f32, |l: &$crate::run::env::Layout| [l.n, 3],
+            pose: f32, |l: &$crate::run::env::Layout| [l.rows(l.observe.pose), 3],
                 obs "pose", "(N, 3) poses.";
             others: f32,
-                |l: &$crate::run::env::Layout| [l.n, l.k, $crate::run::env::OTHER_FEATURES],
+                |l: &$crate::run::env::Layout| {
+                    [l.rows(l.observe.others), l.k, $crate::run::env::OTHER_FEATURES]
+                },
                 obs "others", "(N, K, 4) known others.";
-            others_mask: i8, |l: &$crate::run::env::Layout| [l.n, l.k],
+            others_mask: i8, |l: &$crate::run::env::Layout| [l.rows(l.observe.others), l.k],
                 obs "others_mask", "(N, K) which rows of `others` are filled.";
-            raw_terms: f32, |l: &$crate::run::env::Layout| [l.n, l.m, l.t],
+            raw_terms: f32, |l: &$crate::run::env::Layout| [l.rows(l.observe.terms), l.m, l.t],
                 obs "raw_terms", "(N, m, T) raw terms.";
-            terms: f32, |l: &$crate::run::env::Layout| [l.n, l.m, l.t],
+            terms: f32, |l: &$crate::run::env::Layout| [l.rows(l.observe.terms), l.m, l.t],
                 obs "terms", "(N, m, T) normalised terms.";
-            action_mask: i8, |l: &$crate::run::env::Layout| [l.n, l.m],
+            action_mask: i8, |l: &$crate::run::env::Layout| [l.rows(l.observe.action_mask), l.m],
                 obs "action_mask", "(N, m) feasible candidates.";
             reward: f64, |l: &$crate::run::env::Layout| [l.n],
                 rest "reward", "(N,) the reward of the last step (the team's, on every row).";
@@ -60,7 +77,7 @@ macro_rules! env_outputs {
                 rest "step", "(1,) the step reached.";
             seed: u64, |_l: &$crate::run::env::Layout| [],
                 rest "seed", "(1,) the episode's seed.";
-            planner_action: i64, |l: &$crate::run::env::Layout| [l.n],
+            planner_action: i64, |l: &$crate::run::env::Layout| [l.rows(l.observe.planner_action)],
                 rest "planner_action", "(N,) the planner's choices.";
         }
     };

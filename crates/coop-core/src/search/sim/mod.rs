@@ -427,6 +427,14 @@ impl<M: LearningMap> SearchSim<M> {
 
     /// As [`SearchSim::observe`], into `o` (its buffers are reused).
     pub fn observe_into(&mut self, o: &mut Observation) {
+        self.observe_parts_into(o, true);
+    }
+
+    /// [`SearchSim::observe_into`], with the candidates' cost terms (and
+    /// the rivaling force they need) computed only when `terms`: without
+    /// them `raw_terms`, `terms` and `weights` are left empty, `force` is
+    /// zero, and the step computes what it needs itself (the same bits).
+    pub fn observe_parts_into(&mut self, o: &mut Observation, terms: bool) {
         self.begin();
         let n = self.vehicles.len();
         let names = self.params.spec(0).objective.names();
@@ -442,9 +450,11 @@ impl<M: LearningMap> SearchSim<M> {
         o.turn.clear();
         o.feasible.clear();
         o.raw_terms.clear();
-        o.raw_terms.resize(n * m * t, f64::NAN);
         o.terms.clear();
-        o.terms.resize(n * m * t, f64::NAN);
+        if terms {
+            o.raw_terms.resize(n * m * t, f64::NAN);
+            o.terms.resize(n * m * t, f64::NAN);
+        }
         o.weights.clear();
         o.force.clear();
         let p = &self.params;
@@ -454,6 +464,20 @@ impl<M: LearningMap> SearchSim<M> {
             let spec = p.spec(v.id);
             let kin = &spec.kin;
             kin.candidates(origin, &mut v.cands);
+            if !terms {
+                // The step computes its own force; these candidates are
+                // the ones it would compute.
+                v.observed = false;
+                o.pose.push([origin.pos.x, origin.pos.y, origin.heading]);
+                for c in &v.cands {
+                    o.candidates
+                        .push([c.pose.pos.x, c.pose.pos.y, c.pose.heading]);
+                    o.turn.push(c.turn);
+                    o.feasible.push(c.feasible);
+                }
+                o.force.push([0.0, 0.0]);
+                continue;
+            }
             self.knowledge
                 .others(v.id, origin.pos, &mut v.near, &mut v.others);
             let force = p.rivaling.total(origin.pos, origin.heading, &v.others);

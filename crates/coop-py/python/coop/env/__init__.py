@@ -50,7 +50,7 @@ from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
-from . import _coop
+from .. import _coop
 
 try:
     import gymnasium
@@ -61,11 +61,36 @@ except ImportError as e:  # pragma: no cover - depends on the install
         "(or, from the repository root, pip install './crates/coop-py[rl]')"
     ) from e
 
-__all__ = ["VectorEnv", "SearchParallelEnv", "parallel_env", "BUILTIN_STRATEGIES", "OPTIONS"]
+__all__ = [
+    "VectorEnv",
+    "AgentVectorEnv",
+    "SearchParallelEnv",
+    "parallel_env",
+    "BUILTIN_STRATEGIES",
+    "OBSERVE_PARTS",
+    "OPTIONS",
+]
 
 #: The strategies a vehicle can be left to (``builtin={"vehicle_2": "zamboni"}``):
 #: the engine's own list, every strategy but ``external``.
 BUILTIN_STRATEGIES: Tuple[str, ...] = tuple(_coop.BUILTIN_STRATEGIES)
+
+#: The parts of an observation ``observe=`` can name (the engine's list):
+#: ``map``, ``pose``, ``others`` (with ``others_mask``), ``terms`` (``raw_terms``
+#: and ``terms``), ``action_mask``, and ``planner_action`` (in ``infos``).
+#: The candidates' cost terms are most of a step's cost: without ``terms``
+#: and ``planner_action`` they are not computed.
+OBSERVE_PARTS: Tuple[str, ...] = tuple(_coop.OBSERVE_PARTS)
+
+#: The observation keys each part gives.
+_PART_KEYS: Dict[str, Tuple[str, ...]] = {
+    "map": ("map",),
+    "pose": ("pose",),
+    "others": ("others", "others_mask"),
+    "terms": ("raw_terms", "terms"),
+    "action_mask": ("action_mask",),
+    "planner_action": (),
+}
 
 #: Every option the environments take, with its default.
 OPTIONS: Dict[str, Any] = {
@@ -78,6 +103,8 @@ OPTIONS: Dict[str, Any] = {
     "steps": None,
     "log_dir": None,
     "infeasible": "nearest",
+    "observe": None,
+    "obs": "dict",
 }
 
 ObsDict = Dict[str, np.ndarray]
@@ -137,6 +164,20 @@ class _Core:
         options: Mapping[str, Any],
     ) -> None:
         o = _check_options(options)
+        # A path becomes a Scenario here, so that an environment pickles
+        # with its scenario's text, not a path another process may not see.
+        if not isinstance(scenario, _coop.Scenario):
+            scenario = _coop.load(scenario)
+        #: What rebuilds this batch (pickling).
+        self.args = (scenario, variant, num_envs, seed, autoreset, threads, max_memory, dict(options))
+        if o["obs"] not in ("dict", "flat"):
+            raise ValueError(f"obs must be 'dict' or 'flat' (got {o['obs']!r})")
+        parts = o["observe"]
+        if parts is None:
+            parts = OBSERVE_PARTS
+        elif isinstance(parts, str) or not all(isinstance(x, str) for x in parts):
+            raise TypeError(f"observe must be a sequence of part names such as ('map', 'pose', 'others') (got {parts!r})")
+        parts = list(parts)
         builtin: List[Tuple[int, str]] = []
         if o["builtin"] is not None and not isinstance(o["builtin"], Mapping):
             raise TypeError(f"builtin must be a dict from agent to strategy name (got {type(o['builtin']).__name__})")
@@ -189,6 +230,7 @@ class _Core:
             "steps": None if o["steps"] is None else int(o["steps"]),
             "log_dir": None if o["log_dir"] is None else os.fspath(o["log_dir"]),
             "infeasible": str(o["infeasible"]),
+            "observe": parts,
         }
         self.raw = _coop._VectorEnv(scenario, variant, batch, config)
         self.n, self.m, self.t, self.p, self.k = self.raw.dims
@@ -197,13 +239,46 @@ class _Core:
         self.term_names: List[str] = list(self.raw.term_names)
         self.metric_names: List[str] = list(self.raw.metric_names)
         self.width, self.height, self.cell = self.raw.region
-        self.agent_space = self._agent_space()
+        #: The parts observed, in the observation's order, and their keys.
+        self.parts: Tuple[str, ...] = tuple(x for x in OBSERVE_PARTS if x in parts)
+        self.keys: Tuple[str, ...] = tuple(k for x in self.parts for k in _PART_KEYS[x])
+        self.flat = o["obs"] == "flat"
+        self.dict_space = self._agent_space()
+        #: With ``obs="flat"``: where each key lies in the flat vector
+        #: (every observed key but ``action_mask``, in order).
+        self.flat_layout: List[Tuple[str, int, int, Tuple[int, ...]]] = []
+        at = 0
+        for key in self.keys:
+            if key == "action_mask":
+                continue
+            shape = self.dict_space[key].shape
+            size = int(np.prod(shape))
+            self.flat_layout.append((key, at, at + size, shape))
+            at += size
+        self.flat_size = at
+        self.agent_space: spaces.Space = self._flat_space() if self.flat else self.dict_space
+
+    def _flat_space(self) -> spaces.Box:
+        low = np.concatenate([np.broadcast_to(self.dict_space[k].low, shape).ravel().astype(np.float32) for k, _, _, shape in self.flat_layout] or [np.zeros(0, np.float32)])
+        high = np.concatenate([np.broadcast_to(self.dict_space[k].high, shape).ravel().astype(np.float32) for k, _, _, shape in self.flat_layout] or [np.zeros(0, np.float32)])
+        return spaces.Box(low, high, dtype=np.float32)
+
+    def observation(self, obs: ObsDict) -> Union[ObsDict, np.ndarray]:
+        """The observed keys of the engine's arrays ``(num_envs, N, ...)``,
+        as a dict or (``obs="flat"``) one ``(num_envs, N, D)`` float32 array."""
+        if not self.flat:
+            return {k: obs[k] for k in self.keys}
+        e, n = self.num_envs, self.n
+        out = np.empty((e, n, self.flat_size), dtype=np.float32)
+        for key, a, b, _ in self.flat_layout:
+            out[:, :, a:b] = obs[key].reshape(e, n, b - a)
+        return out
 
     def _agent_space(self) -> spaces.Dict:
         p, k, m, t = self.p, self.k, self.m, self.t
         f32 = np.float32
         pi = f32(math.pi)
-        return spaces.Dict(
+        every = spaces.Dict(
             {
                 "map": spaces.Box(0.0, 1.0, (p, p), f32),
                 "pose": spaces.Box(
@@ -216,6 +291,7 @@ class _Core:
                 "action_mask": spaces.Box(0, 1, (m,), np.int8),
             }
         )
+        return spaces.Dict({k: every[k] for k in self.keys})
 
     def actions_array(self, actions: Any) -> np.ndarray:
         """``actions`` as the (num_envs, N) int64 array the engine takes."""
@@ -244,25 +320,72 @@ class _Core:
         return np.ascontiguousarray(a, dtype=np.int64)
 
 
+_AUTORESET = {True: "next_step", False: "disabled", "next_step": "next_step", "same_step": "same_step", "disabled": "disabled"}
+
+
+def _autoreset_mode(autoreset: Any) -> str:
+    try:
+        return _AUTORESET[autoreset]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"autoreset must be 'next_step', 'same_step', 'disabled' (or True / False) (got {autoreset!r})"
+        ) from None
+
+
+def _gym_autoreset(mode: str) -> Any:
+    """Gymnasium's ``AutoresetMode`` for ``mode``."""
+    m = getattr(gymnasium.vector, "AutoresetMode", None)
+    if m is None:  # pragma: no cover - gymnasium < 1.1
+        return {"next_step": "NextStep", "same_step": "SameStep", "disabled": "Disabled"}[mode]
+    return {"next_step": m.NEXT_STEP, "same_step": m.SAME_STEP, "disabled": m.DISABLED}[mode]
+
+
+def _seed_arg(seed: Any, copies: int) -> Union[None, int, List[int]]:
+    """``seed`` (None, an int, or one int per copy) checked."""
+    if seed is None or _is_int(seed):
+        _check_seed(seed)
+        return None if seed is None else int(seed)
+    if isinstance(seed, (list, tuple, np.ndarray)):
+        seeds = list(seed)
+        if len(seeds) != copies:
+            raise ValueError(f"seed: {len(seeds)} seeds for {copies} environments (give one per environment, or one int)")
+        for x in seeds:
+            _check_seed(x)
+        return [int(x) for x in seeds]
+    raise ValueError(f"seed must be a non-negative integer or a list of them (got {seed!r})")
+
+
+def _rebuild(cls: Any, args: Tuple[Any, ...], extra: Mapping[str, Any]) -> Any:
+    scenario, variant, num_envs, seed, autoreset, threads, max_memory, options = args
+    return cls._from_args(scenario, variant, num_envs, seed, autoreset, threads, max_memory, options, extra)
+
+
 class VectorEnv:
     """``num_envs`` copies of one search variant, stepped at once in Rust.
 
     Rows follow the vehicles (N of them, built-in ones included: their
     actions are ignored). ``step(actions)`` takes an ``(num_envs, N)``
     integer array and returns ``(observations, rewards, terminations,
-    truncations, infos)``: a dict of ``(num_envs, N, ...)`` arrays, then
-    ``(num_envs, N)`` arrays (the reward is the team's, on every row), then
-    a dict of arrays: every metric ``coop run`` reports ``(num_envs,)``,
-    ``step``, ``seed``, ``planner_action`` ``(num_envs, N)``.
+    truncations, infos)``: the observation (a dict of ``(num_envs, N, ...)``
+    arrays, or with ``obs="flat"`` one ``(num_envs, N, D)`` float32 array),
+    then ``(num_envs, N)`` arrays (the reward is the team's, on every row),
+    then a dict of arrays: every metric ``coop run`` reports ``(num_envs,)``,
+    ``step``, ``seed``, ``planner_action`` ``(num_envs, N)`` (when
+    observed) and, with ``obs="flat"``, ``action_mask`` ``(num_envs, N, m)``.
 
     Copy i's first episode has seed ``seed + i`` and its j-th
-    ``seed + i + j * num_envs``. A copy whose episode ended (truncated at
-    ``steps``, or every vehicle stopped) is reset at the next ``step``,
-    whose actions for it are ignored and whose reward for it is 0
-    (Gymnasium's next-step autoreset; ``autoreset=False`` turns it off).
-    Results do not depend on ``threads`` (default: one per core); a batch
-    of fewer than 16 copies of a small team steps on the calling thread,
-    where a pool would cost more than it saves.
+    ``seed + i + j * num_envs`` (``reset(seed=[s_0, ...])`` gives copy i
+    ``s_i + j * num_envs``). ``autoreset`` is Gymnasium's mode:
+    ``"next_step"`` (the default; ``True``): a copy whose episode ended
+    (truncated at ``steps``, or every vehicle stopped) is reset at the next
+    ``step``, whose actions for it are ignored and whose reward for it is
+    0; ``"same_step"``: it is reset within the step that ended it, the
+    observation returned being the new episode's first, the last one in
+    ``infos["final_obs"]`` and its infos in ``infos["final_info"]``
+    (``infos["_final_obs"]`` marks the copies reset); ``"disabled"``
+    (``False``): never. Results do not depend on ``threads`` (default:
+    one per core); a batch of fewer than 16 copies of a small team steps
+    on the calling thread, where a pool would cost more than it saves.
 
     Options (keywords): ``patch`` (P, default 11), ``patch_cell`` (metres,
     default the map's cell), ``max_others`` (K, default N - 1),
@@ -273,10 +396,18 @@ class VectorEnv:
     MCAP log there), ``infeasible`` (what a masked candidate given as an
     action does: ``"nearest"``, the default, flies the feasible candidate
     nearest in turn to it, so that samplers ignoring the mask still move;
-    ``"error"`` refuses the step, naming the agent).
+    ``"error"`` refuses the step, naming the agent), ``observe`` (the parts
+    of :data:`OBSERVE_PARTS` to observe, default all; the cost terms and
+    ``planner_action`` are computed only when named), ``obs`` (``"dict"``,
+    the default, or ``"flat"``: see :attr:`flat_layout`).
+
+    An environment pickles and deep-copies as what it was built from (the
+    scenario's text, the variant, the options and the seed): the copy is
+    a new batch at its first episode, to be reset; the episode in progress
+    is not carried over.
     """
 
-    metadata = {"autoreset_mode": "NextStep"}
+    metadata: Dict[str, Any] = {"autoreset_mode": _gym_autoreset("next_step")}
 
     def __init__(
         self,
@@ -286,12 +417,16 @@ class VectorEnv:
         *,
         seed: Optional[int] = None,
         threads: Optional[int] = None,
-        autoreset: bool = True,
+        autoreset: Any = "next_step",
         max_memory: Optional[int] = None,
         **options: Any,
     ) -> None:
-        self._core = _Core(scenario, variant, num_envs, seed, autoreset, threads, max_memory, options)
+        mode = _autoreset_mode(autoreset)
+        self._core = _Core(scenario, variant, num_envs, seed, mode == "next_step", threads, max_memory, options)
         c = self._core
+        c.args = c.args[:4] + (mode,) + c.args[5:]
+        self.autoreset_mode: str = mode
+        self.metadata = {"autoreset_mode": _gym_autoreset(mode)}
         self.num_envs: int = c.num_envs
         self.num_vehicles: int = c.n
         self.agents: List[str] = [f"vehicle_{i}" for i in range(c.n)]
@@ -301,49 +436,117 @@ class VectorEnv:
         self.variant: str = c.raw.variant
         self.steps: int = c.raw.steps
         self.reward: str = c.raw.reward_kind
+        #: The parts observed (:data:`OBSERVE_PARTS`) and the keys they give.
+        self.observe: Tuple[str, ...] = c.parts
+        #: With ``obs="flat"``: ``(key, start, stop, shape)`` of each key in
+        #: one vehicle's flat vector, in order (``action_mask`` is not in it:
+        #: it is ``infos["action_mask"]`` and :meth:`action_masks`).
+        self.flat_layout: List[Tuple[str, int, int, Tuple[int, ...]]] = c.flat_layout if c.flat else []
         #: One vehicle's observation and action.
-        self.single_observation_space: spaces.Dict = c.agent_space
+        self.single_observation_space: spaces.Space = c.agent_space
         self.single_action_space = spaces.Discrete(c.m)
         #: The batch's: (num_envs, N, ...) arrays and (num_envs, N) actions.
-        self.observation_space = spaces.Dict(
-            {
-                key: spaces.Box(
-                    np.broadcast_to(s.low, (c.num_envs, c.n) + s.shape),
-                    np.broadcast_to(s.high, (c.num_envs, c.n) + s.shape),
-                    dtype=s.dtype,
-                )
-                for key, s in c.agent_space.spaces.items()
-            }
-        )
+        if c.flat:
+            s = c.agent_space
+            self.observation_space: spaces.Space = spaces.Box(
+                np.broadcast_to(s.low, (c.num_envs, c.n) + s.shape),
+                np.broadcast_to(s.high, (c.num_envs, c.n) + s.shape),
+                dtype=s.dtype,
+            )
+        else:
+            self.observation_space = spaces.Dict(
+                {
+                    key: spaces.Box(
+                        np.broadcast_to(s.low, (c.num_envs, c.n) + s.shape),
+                        np.broadcast_to(s.high, (c.num_envs, c.n) + s.shape),
+                        dtype=s.dtype,
+                    )
+                    for key, s in c.agent_space.spaces.items()
+                }
+            )
         self.action_space = spaces.MultiDiscrete(np.full((c.num_envs, c.n), c.m))
+        self._mask: Optional[np.ndarray] = None
         self._closed = False
 
-    def _infos(self, rest: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
+    @classmethod
+    def _from_args(cls, scenario, variant, num_envs, seed, autoreset, threads, max_memory, options, extra):
+        return cls(scenario, num_envs, variant, seed=seed, threads=threads, autoreset=autoreset, max_memory=max_memory, **options)
+
+    def __reduce__(self) -> Tuple[Any, ...]:
+        return (_rebuild, (type(self), self._core.args, {}))
+
+    def __deepcopy__(self, memo: Dict[int, Any]) -> "VectorEnv":
+        f, args = self.__reduce__()
+        return f(*args)
+
+    def _infos(self, obs: ObsDict, rest: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
         infos = {name: rest["metrics"][:, j] for j, name in enumerate(self.metric_names)}
         infos["step"] = rest["step"]
         infos["seed"] = rest["seed"]
-        infos["planner_action"] = rest["planner_action"]
+        if "planner_action" in self.observe:
+            infos["planner_action"] = rest["planner_action"]
+        if self._core.flat and "action_mask" in self.observe:
+            infos["action_mask"] = obs["action_mask"]
         return infos
 
+    def _out(self, obs: ObsDict, rest: Dict[str, np.ndarray]) -> Tuple[Any, Dict[str, np.ndarray]]:
+        if "action_mask" in self.observe:
+            self._mask = obs["action_mask"]
+        return self._core.observation(obs), self._infos(obs, rest)
+
     def reset(
-        self, *, seed: Optional[int] = None, options: Optional[Mapping[str, Any]] = None
-    ) -> Tuple[ObsDict, Dict[str, np.ndarray]]:
-        """Resets every copy (copy i to ``seed + i`` when given, else to its
-        next episode); returns ``(observations, infos)``."""
+        self, *, seed: Any = None, options: Optional[Mapping[str, Any]] = None
+    ) -> Tuple[Any, Dict[str, np.ndarray]]:
+        """Resets every copy (copy i to ``seed + i`` when ``seed`` is an
+        int, to ``seed[i]`` when it is a list of one seed per copy, else to
+        its next episode); returns ``(observations, infos)``."""
         if options:
             raise TypeError(f"reset takes no options (got {sorted(options)})")
-        _check_seed(seed)
-        obs, rest = self._core.raw.reset(None if seed is None else int(seed))
-        return obs, self._infos(rest)
+        seeds = _seed_arg(seed, self.num_envs)
+        if isinstance(seeds, list):
+            obs, rest = self._core.raw.reset_each(seeds)
+        else:
+            obs, rest = self._core.raw.reset(seeds)
+        return self._out(obs, rest)
 
-    def step(
-        self, actions: Any
-    ) -> Tuple[ObsDict, np.ndarray, np.ndarray, np.ndarray, Dict[str, np.ndarray]]:
+    def step(self, actions: Any) -> Tuple[Any, np.ndarray, np.ndarray, np.ndarray, Dict[str, np.ndarray]]:
         """Steps every copy; see the class."""
         a = self._core.actions_array(actions)
         obs, rest = self._core.raw.step(a)
         truncated = np.repeat(rest["truncated"][:, None], self.num_vehicles, axis=1)
-        return obs, rest["reward"], rest["terminated"], truncated, self._infos(rest)
+        reward, terminated = rest["reward"], rest["terminated"]
+        if self.autoreset_mode != "same_step":
+            o, infos = self._out(obs, rest)
+            return o, reward, terminated, truncated, infos
+        ended = rest["truncated"] | terminated.all(axis=1)
+        if not ended.any():
+            o, infos = self._out(obs, rest)
+            return o, reward, terminated, truncated, infos
+        # Copies: the rows reset are overwritten below.
+        final_obs = self._core.observation({k: v.copy() for k, v in obs.items()})
+        final_info = {k: v.copy() for k, v in self._infos(obs, rest).items()}
+        new_obs, new_rest, reset = self._core.raw.reset_done()
+        reset = np.asarray(reset, dtype=bool)
+        for key, arr in new_obs.items():
+            if arr.shape[:1] == reset.shape:
+                obs[key][reset] = arr[reset]
+        for key in ("metrics", "step", "seed", "planner_action"):
+            arr = new_rest[key]
+            if arr.shape[:1] == reset.shape:
+                rest[key][reset] = arr[reset]
+        o, infos = self._out(obs, rest)
+        infos["final_obs"] = final_obs
+        infos["final_info"] = final_info
+        infos["_final_obs"] = reset
+        infos["_final_info"] = reset
+        return o, reward, terminated, truncated, infos
+
+    def action_masks(self) -> np.ndarray:
+        """The last observation's feasible candidates, ``(num_envs, N, m)``
+        bool (sb3-contrib's masked algorithms ask for it so)."""
+        if self._mask is None:
+            raise ValueError("no action mask: reset() first, and observe 'action_mask'")
+        return self._mask.astype(bool)
 
     def team_map(self, i: int = 0) -> np.ndarray:
         """Copy ``i``'s team map (rows, cols), row 0 at y = 0."""
@@ -361,6 +564,125 @@ class VectorEnv:
 
     def __repr__(self) -> str:
         return f"VectorEnv({self.num_envs} copies of {self.variant!r}, {self.num_vehicles} vehicles)"
+
+
+class AgentVectorEnv(gymnasium.vector.VectorEnv):  # type: ignore[misc]
+    """A ``gymnasium.vector.VectorEnv`` in which each learning vehicle of
+    each of ``copies`` copies is one sub-environment (``num_envs = copies
+    x learners``, copy-major): the shape of shared-parameter learning, so
+    that Gymnasium's vector wrappers (``RecordEpisodeStatistics``) and
+    single-agent libraries take it as it is.
+
+    ``single_observation_space`` is one vehicle's (a ``Dict``, or with
+    ``obs="flat"`` a ``Box``), ``single_action_space`` ``Discrete(m)``;
+    rewards, terminations and truncations are ``(num_envs,)``. A vehicle's
+    sub-environment ends when its copy's episode does (truncated at
+    ``steps``, or every vehicle stopped): a vehicle stopped before then
+    (lost, out of fuel, engaged) goes on observing its copy, its actions
+    ignored, with the team's reward. ``infos`` hold the copy's metrics,
+    ``step`` and ``seed`` on each of its vehicles' rows, ``planner_action``
+    and (with ``obs="flat"``) ``action_mask``. ``reset(seed=...)`` takes an
+    int or one seed per copy. Arguments and options: :class:`VectorEnv`'s
+    (``autoreset``: ``"next_step"`` or ``"same_step"``).
+    """
+
+    def __init__(
+        self,
+        scenario: Any,
+        copies: int,
+        variant: Optional[str] = None,
+        *,
+        seed: Optional[int] = None,
+        threads: Optional[int] = None,
+        autoreset: Any = "next_step",
+        max_memory: Optional[int] = None,
+        **options: Any,
+    ) -> None:
+        self.team = VectorEnv(
+            scenario, copies, variant, seed=seed, threads=threads, autoreset=autoreset, max_memory=max_memory, **options
+        )
+        t = self.team
+        if t.autoreset_mode == "disabled":
+            raise ValueError("AgentVectorEnv needs autoreset 'next_step' or 'same_step'")
+        self.copies: int = t.num_envs
+        self.learners: List[int] = list(t.learners)
+        if not self.learners:
+            raise ValueError("builtin: every vehicle is left to a built-in strategy; no agent is left to learn")
+        self.num_envs = self.copies * len(self.learners)
+        self.metadata = dict(t.metadata)
+        self.single_observation_space = t.single_observation_space
+        self.single_action_space = t.single_action_space
+        self.observation_space = gymnasium.vector.utils.batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, self.num_envs)
+        self.render_mode = None
+        self._rows = np.array(self.learners)
+
+    def __reduce__(self) -> Tuple[Any, ...]:
+        return (_rebuild, (type(self), self.team._core.args, {}))
+
+    def __deepcopy__(self, memo: Dict[int, Any]) -> "AgentVectorEnv":
+        f, args = self.__reduce__()
+        return f(*args)
+
+    @classmethod
+    def _from_args(cls, scenario, variant, num_envs, seed, autoreset, threads, max_memory, options, extra):
+        return cls(scenario, num_envs, variant, seed=seed, threads=threads, autoreset=autoreset, max_memory=max_memory, **options)
+
+    def _agents(self, x: Any) -> Any:
+        """(copies, N, ...) rows of the learners as (num_envs, ...)."""
+        if isinstance(x, dict):
+            return {k: self._agents(v) for k, v in x.items()}
+        x = np.asarray(x)
+        return x[:, self._rows].reshape((self.num_envs,) + x.shape[2:])
+
+    def _per_copy(self, x: np.ndarray) -> np.ndarray:
+        """(copies, ...) values on each of the copy's learners' rows."""
+        return np.repeat(np.asarray(x), len(self.learners), axis=0)
+
+    def _infos(self, infos: Dict[str, Any]) -> Dict[str, Any]:
+        out: Dict[str, Any] = {}
+        for key, v in infos.items():
+            if key.startswith("_final"):
+                out[key] = self._per_copy(v)
+            elif key == "final_obs":
+                out[key] = self._agents(v)
+            elif key == "final_info":
+                out[key] = self._infos(v)
+            elif key in ("planner_action", "action_mask"):
+                out[key] = self._agents(v)
+            else:
+                out[key] = self._per_copy(v)
+        return out
+
+    def reset(self, *, seed: Any = None, options: Optional[Mapping[str, Any]] = None) -> Tuple[Any, Dict[str, Any]]:
+        """Resets every copy (see :meth:`VectorEnv.reset`: an int, or one
+        seed per copy)."""
+        obs, infos = self.team.reset(seed=seed, options=options)
+        return self._agents(obs), self._infos(infos)
+
+    def step(self, actions: Any) -> Tuple[Any, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
+        """Steps with one candidate index per sub-environment."""
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs,):
+            raise ValueError(f"actions must have shape ({self.num_envs},), one candidate index per learning vehicle; got {a.shape}")
+        full = np.full((self.copies, self.team.num_vehicles), -1, dtype=np.int64)
+        full[:, self._rows] = a.reshape(self.copies, len(self.learners))
+        obs, reward, terminated, truncated, infos = self.team.step(full)
+        ended = terminated.all(axis=1)
+        return (
+            self._agents(obs),
+            self._per_copy(reward[:, 0]).astype(np.float64),
+            self._per_copy(ended),
+            self._per_copy(truncated[:, 0]),
+            self._infos(infos),
+        )
+
+    def action_masks(self) -> np.ndarray:
+        """Each sub-environment's feasible candidates, ``(num_envs, m)`` bool."""
+        return self._agents(self.team.action_masks())
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.team.close()
 
 
 def render_frame(team_map: np.ndarray, poses: np.ndarray, cell: float, learners: List[int], scale: Optional[int] = None) -> np.ndarray:
@@ -410,6 +732,7 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
         seed = options.pop("seed", None)
         self._core = _Core(scenario, variant, 1, seed, False, threads, None, options)
         c = self._core
+        self._render_arg = render_mode
         self.render_mode = render_mode
         self.possible_agents: List[str] = [f"vehicle_{i}" for i in c.learners]
         if not self.possible_agents:
@@ -423,6 +746,25 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
         self.max_cycles = self.steps
         self._obs: Optional[ObsDict] = None
         self._closed = False
+        #: The parts observed (:data:`OBSERVE_PARTS`).
+        self.observe: Tuple[str, ...] = c.parts
+        #: With ``obs="flat"``: where each key lies in an agent's vector (see
+        #: :attr:`VectorEnv.flat_layout`; the mask is ``infos[a]["action_mask"]``).
+        self.flat_layout = c.flat_layout if c.flat else []
+        g_rows, g_cols = round(c.height / c.cell), round(c.width / c.cell)
+        #: What :meth:`state` returns: the team's map (rows, cols), for
+        #: centralised critics.
+        self.state_space = spaces.Box(0.0, 1.0, (g_rows, g_cols), np.float64)
+
+    def __reduce__(self) -> Tuple[Any, ...]:
+        scenario, variant, _, seed, _, threads, _, options = self._core.args
+        kw = dict(options)
+        kw.update(seed=seed, threads=threads, render_mode=self._render_arg)
+        return (_rebuild_parallel, (scenario, variant, kw))
+
+    def __deepcopy__(self, memo: Dict[int, Any]) -> "SearchParallelEnv":
+        f, args = self.__reduce__()
+        return f(*args)
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Dict:
@@ -442,23 +784,33 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
         return self._index[agent]
 
     def _split(self, obs: ObsDict, rest: Dict[str, np.ndarray], agents: List[str]):
-        # Views of copy 0's rows, one dict per agent.
-        rows = {key: arr[0] for key, arr in obs.items()}
+        # Views of copy 0's rows, one per agent.
+        c = self._core
+        seen = c.observation(obs)
         observations = {}
-        for a in agents:
-            i = self._index[a]
-            observations[a] = {key: arr[i] for key, arr in rows.items()}
+        if c.flat:
+            for a in agents:
+                observations[a] = seen[0, self._index[a]]
+        else:
+            rows = {key: arr[0] for key, arr in seen.items()}
+            for a in agents:
+                i = self._index[a]
+                observations[a] = {key: arr[i] for key, arr in rows.items()}
         # As `coop run --json` gives them: null (None) where they do not apply.
         metrics: Dict[str, Optional[float]] = {
             name: (None if x != x else x) for name, x in zip(self._core.metric_names, rest["metrics"][0].tolist())
         }
         metrics["step"] = int(rest["step"][0])
         metrics["seed"] = int(rest["seed"][0])
-        planner = rest["planner_action"][0].tolist()
+        planner = rest["planner_action"][0].tolist() if "planner_action" in c.parts else None
+        masks = obs["action_mask"][0] if (c.flat and "action_mask" in c.parts) else None
         infos = {}
         for a in agents:
             info = dict(metrics)
-            info["planner_action"] = planner[self._index[a]]
+            if planner is not None:
+                info["planner_action"] = planner[self._index[a]]
+            if masks is not None:
+                info["action_mask"] = masks[self._index[a]]
             infos[a] = info
         return observations, infos
 
@@ -529,13 +881,17 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
             self._core.raw.flush()
 
 
+def _rebuild_parallel(scenario: Any, variant: Optional[str], options: Mapping[str, Any]) -> "SearchParallelEnv":
+    return parallel_env(scenario, variant, **options)
+
+
 def parallel_env(scenario: Any, variant: Optional[str] = None, **options: Any) -> SearchParallelEnv:
     """A PettingZoo ``ParallelEnv`` over variant ``variant`` (default: the
     first) of ``scenario`` (a ``coop.Scenario`` or a path).
 
     Options: those of :class:`VectorEnv` (``patch``, ``patch_cell``,
     ``max_others``, ``others_range``, ``reward``, ``builtin``, ``steps``,
-    ``log_dir``, ``infeasible``), plus ``render_mode`` (None or ``"rgb_array"``), ``seed``
+    ``log_dir``, ``infeasible``, ``observe``, ``obs``), plus ``render_mode`` (None or ``"rgb_array"``), ``seed``
     (the first episode's, default the scenario's) and ``threads`` (1).
     """
     if not _HAVE_PETTINGZOO:

@@ -6,7 +6,7 @@
 //! run through whole episodes of the scenario's 2000 steps.
 //! Run: `cargo bench -p coop-benches --bench env`
 
-use coop_core::run::env::{Buffers, VecEnv};
+use coop_core::run::env::{Buffers, Observe, VecEnv};
 use coop_core::Scenario;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -22,7 +22,7 @@ fn scenario() -> Scenario {
 /// A batch of `envs` copies with `patch`-cell patches on `threads` threads,
 /// and its buffers.
 fn batch(envs: usize, patch: usize, threads: usize) -> (VecEnv, Buffers) {
-    env_common::batch(&scenario(), envs, patch, threads).expect("a batch")
+    env_common::batch(&scenario(), envs, patch, threads, Observe::ALL).expect("a batch")
 }
 
 fn bench_batch(c: &mut Criterion) {
@@ -30,6 +30,27 @@ fn bench_batch(c: &mut Criterion) {
     group.sample_size(20);
     for (envs, threads) in [(1usize, 1usize), (16, 1), (256, 1), (256, 2)] {
         let (mut v, mut buf) = batch(envs, 11, threads);
+        let m = v.layout().m;
+        group.throughput(Throughput::Elements((envs * v.layout().n) as u64));
+        let (mut state, mut actions) = (1u64, Vec::new());
+        group.bench_function(
+            BenchmarkId::new(format!("{threads}_threads"), format!("{envs}_envs")),
+            |b| {
+                b.iter(|| {
+                    random_actions(&buf, m, &mut state, &mut actions);
+                    v.step(&actions, buf.out()).expect("a step");
+                })
+            },
+        );
+    }
+    group.finish();
+    // The lean observation (map, pose, others): no cost terms, no planner.
+    let mut group = c.benchmark_group("env_step_lean");
+    group.sample_size(20);
+    let lean = Observe::from_names(env_common::LEAN.iter().copied()).expect("parts");
+    for (envs, threads) in [(256usize, 1usize), (256, 2)] {
+        let (mut v, mut buf) =
+            env_common::batch(&scenario(), envs, 11, threads, lean).expect("a batch");
         let m = v.layout().m;
         group.throughput(Throughput::Elements((envs * v.layout().n) as u64));
         let (mut state, mut actions) = (1u64, Vec::new());

@@ -2,22 +2,29 @@
 //! search scenario's `cooperative` copies, and the random feasible actions
 //! they are stepped with.
 
-use coop_core::run::env::{Batch, Buffers, EnvConfig, EnvError, VecEnv};
+use coop_core::run::env::{Batch, Buffers, EnvConfig, EnvError, Observe, VecEnv};
 use coop_core::Scenario;
 
+/// The lean observation the throughput target is set for: the map patch,
+/// the pose and the known others (and the mask, to pick actions by).
+pub const LEAN: &[&str] = &["map", "pose", "others", "action_mask"];
+
 /// A reset batch of `envs` copies of `sc` (a search scenario) with
-/// `patch`-cell patches on `threads` threads, and its buffers.
+/// `patch`-cell patches on `threads` threads, observing `observe`, and its
+/// buffers.
 pub fn batch(
     sc: &Scenario,
     envs: usize,
     patch: usize,
     threads: usize,
+    observe: Observe,
 ) -> Result<(VecEnv, Buffers), EnvError> {
     let Scenario::Search(o) = sc else {
         return Err(EnvError::Setup("not a search scenario".into()));
     };
     let mut config = EnvConfig::new(o);
     config.patch = patch;
+    config.observe = observe;
     let b = Batch {
         num_envs: envs,
         seed: 0,

@@ -4,11 +4,12 @@
 //! `reps` timed runs of `steps` batch steps each (the machine's noise only
 //! ever slows a run). A measurement for docs/performance.md, not a test.
 //!
-//! `cargo run --release -p coop-benches --example env_rate -- SCENARIO ENVS THREADS [STEPS REPS PATCH]`
+//! `cargo run --release -p coop-benches --example env_rate -- SCENARIO ENVS THREADS [STEPS REPS PATCH OBSERVE]`
+//! (OBSERVE: `all`, the default, or `lean`: map, pose and others)
 
 use std::process::ExitCode;
 
-use coop_core::run::env::{Buffers, VecEnv};
+use coop_core::run::env::{Buffers, Observe, VecEnv};
 use coop_core::Scenario;
 
 mod env_common;
@@ -17,7 +18,7 @@ use env_common::{batch, random_actions};
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 3 {
-        eprintln!("usage: env_rate SCENARIO ENVS THREADS [STEPS REPS PATCH]");
+        eprintln!("usage: env_rate SCENARIO ENVS THREADS [STEPS REPS PATCH OBSERVE]");
         return ExitCode::from(2);
     }
     let num = |i: usize, default: usize| -> Option<usize> {
@@ -39,7 +40,15 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let (mut v, mut buf) = match batch(&sc, envs, patch, threads) {
+    let observe = match args.get(6).map(String::as_str) {
+        None | Some("all") => Observe::ALL,
+        Some("lean") => Observe::from_names(env_common::LEAN.iter().copied()).expect("parts"),
+        Some(other) => {
+            eprintln!("error: OBSERVE is `all` or `lean` (got {other:?})");
+            return ExitCode::from(2);
+        }
+    };
+    let (mut v, mut buf) = match batch(&sc, envs, patch, threads, observe) {
         Ok(b) => b,
         Err(e) => {
             eprintln!("error: {e}");

@@ -249,9 +249,15 @@ impl SearchEnv {
         // the patch's corners about it (a cell's width more).
         let step = o.vehicles.speed * o.vehicles.dt;
         let half_patch = (config.patch as f64 - 1.0) / 2.0 * config.patch_cell;
+        // Without the terms only the patch is read.
+        let terms = config.observe.needs_terms();
         let reach = [
-            o.planner.ahead_length + 2.0 * step,
-            (o.planner.ahead_half_angle_deg + o.vehicles.turn_limit_deg).to_radians(),
+            if terms { o.planner.ahead_length + 2.0 * step } else { 0.0 },
+            if terms {
+                (o.planner.ahead_half_angle_deg + o.vehicles.turn_limit_deg).to_radians()
+            } else {
+                0.0
+            },
             half_patch * std::f64::consts::SQRT_2 + o.region.cell_size + step,
         ];
         let mut env = Self {

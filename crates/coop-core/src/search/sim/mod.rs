@@ -91,6 +91,9 @@ pub struct Vehicle {
     /// [`SearchSim::observe_into`] left them (and `eval` holds their
     /// terms): a driven step then reuses them rather than recompute them.
     observed: bool,
+    /// `others` and `observed_force` are this step's too (a lean
+    /// observation, without the terms, leaves them to the step).
+    force_observed: bool,
     observed_force: Vec2,
     /// The terms of the last observation, with its S1 rectangles.
     eval: Evaluation,
@@ -139,6 +142,7 @@ impl Vehicle {
             held: None,
             external: strategy == Strategy::External,
             observed: false,
+            force_observed: false,
             observed_force: Vec2::zeros(),
             eval: Evaluation::default(),
         }
@@ -465,9 +469,11 @@ impl<M: LearningMap> SearchSim<M> {
             let kin = &spec.kin;
             kin.candidates(origin, &mut v.cands);
             if !terms {
-                // The step computes its own force; these candidates are
-                // the ones it would compute.
-                v.observed = false;
+                // The step reuses these candidates and computes its own
+                // force (the same bits either way).
+                v.observed = true;
+                v.force_observed = false;
+                v.eval.scratch.swept = false;
                 o.pose.push([origin.pos.x, origin.pos.y, origin.heading]);
                 for c in &v.cands {
                     o.candidates
@@ -482,6 +488,7 @@ impl<M: LearningMap> SearchSim<M> {
                 .others(v.id, origin.pos, &mut v.near, &mut v.others);
             let force = p.rivaling.total(origin.pos, origin.heading, &v.others);
             v.observed = true;
+            v.force_observed = true;
             v.observed_force = force;
             let eval = &mut v.eval;
             eval.scratch.swept = false;
@@ -543,6 +550,7 @@ impl<M: LearningMap> SearchSim<M> {
             // An observation is of one step only (a vehicle that stopped
             // did not use its own).
             v.observed = false;
+            v.force_observed = false;
             if let Some(t) = &mut self.objects {
                 if self.flying[v.id] {
                     t.look(v.id, &v.sensed, k + 1);
@@ -727,6 +735,7 @@ fn decide_and_sense<M: LearningMap>(
     // An observation of this step computed the candidates, the others and
     // the force from the same origin, with the same bits.
     let observed = std::mem::take(&mut v.observed);
+    let force_observed = std::mem::take(&mut v.force_observed);
     if !observed {
         kin.candidates(origin, &mut v.cands);
     }
@@ -750,7 +759,7 @@ fn decide_and_sense<M: LearningMap>(
         None
     };
     let decides = own && held.is_none();
-    let force = if v.reads_force && observed {
+    let force = if v.reads_force && force_observed {
         v.observed_force
     } else if v.reads_force {
         slot.others(v.id, origin.pos, &mut v.near, &mut v.others);

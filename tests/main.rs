@@ -6,6 +6,7 @@
 mod common;
 
 mod bad_scenarios;
+mod bound;
 mod chapter;
 mod cli;
 mod coverage;

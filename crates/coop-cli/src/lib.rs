@@ -40,6 +40,9 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Tell what a coop MCAP log holds.
     Inspect(inspect::InspectArgs),
+    /// Print the coverage bound of a search scenario: the least uncertainty
+    /// (and the most target gain) any strategy could reach in its steps.
+    Bound(run::BoundArgs),
     /// Print a Foxglove layout for a scenario's logs, given the scenario or
     /// one of its logs (import it with Layouts > Import from file): its
     /// variants side by side, their maps and their metric plots.
@@ -243,6 +246,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Run(a) => run::run(a),
         Command::Validate(a) => run::validate(a),
+        Command::Bound(a) => run::bound(a),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Inspect(a) => inspect::inspect(a),
         Command::Layout(a) => {

@@ -273,6 +273,64 @@ pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
     ))
 }
 
+/// `coop bound`.
+#[derive(Args)]
+pub struct BoundArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Number of steps (default: the scenario's `steps`).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Print JSON: `{"uncertainty_pct": ...}`, with `target_gain_pct`
+    /// where the scenario has a target prior, and the visits and steps.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `coop bound`: the coverage bound of a search scenario
+/// (`coop_core::search::bound`).
+pub fn bound(args: BoundArgs) -> Result<(), Failure> {
+    let s = load(&args.scenario)?;
+    let Scenario::Search(o) = &s else {
+        return Err(Failure::input(format!(
+            "{}: `coop bound` takes a search scenario (this one is a swarm)",
+            args.scenario.scenario.display()
+        )));
+    };
+    let steps = args.steps.unwrap_or(o.steps);
+    if steps == 0 || steps > coop_core::limits::MAX_STEPS {
+        return Err(Failure::input(format!(
+            "--steps must be in 1..={} (got {steps})",
+            coop_core::limits::MAX_STEPS
+        )));
+    }
+    let cancel = interrupt_flag();
+    let b = coop_core::search::bound::coverage_bound(o, steps, Some(&cancel))
+        .map_err(|_| Failure::interrupted())?;
+    if args.json {
+        let mut j = serde_json::Map::new();
+        j.insert("scenario".into(), s.name().into());
+        j.insert("steps".into(), steps.into());
+        j.insert("visits".into(), b.visits.into());
+        j.insert("uncertainty_pct".into(), b.uncertainty_pct.into());
+        if let Some(g) = b.target_gain_pct {
+            j.insert("target_gain_pct".into(), g.into());
+        }
+        return output::emit(&format!("{}\n", serde_json::Value::Object(j)));
+    }
+    let mut text = format!(
+        "{} (search), {steps} steps: the coverage bound, {} cell visits allocated perfectly \
+         (no kinematics, no overlap)\nuncertainty_pct  >= {:.3}\n",
+        s.name(),
+        b.visits,
+        b.uncertainty_pct
+    );
+    if let Some(g) = b.target_gain_pct {
+        text.push_str(&format!("target_gain_pct  <= {g:.3}\n"));
+    }
+    output::emit(&text)
+}
+
 /// Whether `a` and `b` name the same existing file (through links or
 /// different spellings of the path).
 fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {

@@ -5,6 +5,7 @@
 //! against, each a [`Policy`].
 
 pub mod baseline;
+pub mod bound;
 pub mod comms;
 pub mod cost;
 pub mod coverage;

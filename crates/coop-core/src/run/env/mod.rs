@@ -252,7 +252,11 @@ impl SearchEnv {
         // Without the terms only the patch is read.
         let terms = config.observe.needs_terms();
         let reach = [
-            if terms { o.planner.ahead_length + 2.0 * step } else { 0.0 },
+            if terms {
+                o.planner.ahead_length + 2.0 * step
+            } else {
+                0.0
+            },
             if terms {
                 (o.planner.ahead_half_angle_deg + o.vehicles.turn_limit_deg).to_radians()
             } else {

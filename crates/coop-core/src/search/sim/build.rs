@@ -38,6 +38,16 @@ impl<M: LearningMap> Prior<M> {
         })
     }
 
+    /// The prior map (every vehicle's, and the team's, at step 0).
+    pub fn map(&self) -> &M {
+        &self.map
+    }
+
+    /// The target field, per cell (empty without a target prior).
+    pub fn target_p(&self) -> &[f64] {
+        &self.target_p
+    }
+
     /// The same, keeping the planning map built too (for sims that read
     /// region sums: cloned, it saves their set-up the prefix sums).
     pub fn with_planning(mut self) -> Self {

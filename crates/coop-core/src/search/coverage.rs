@@ -300,14 +300,8 @@ pub struct Coverage {
     /// Pure-pursuit look-ahead along the path: one step, so the vehicle
     /// settles on a lane within a step or two of a turn.
     lookahead: f64,
-    /// The reference path ahead, and the distance along the whole path at
-    /// which its first piece starts.
-    route: VecDeque<Seg>,
-    route_start: f64,
-    /// Distance along the path of the point the vehicle was last nearest.
-    progress: f64,
-    /// The path's length so far (where the next piece will start).
-    route_end: f64,
+    /// The reference path ahead.
+    route: Route,
     /// Position in the lane order, the direction it is walked in, and
     /// whether the next pass flies up (+y).
     at: usize,
@@ -318,7 +312,124 @@ pub struct Coverage {
     up: bool,
     started: bool,
     stalled: bool,
+}
+
+/// A reference path built piece by piece and followed by pure pursuit.
+#[derive(Clone, Debug, Default)]
+struct Route {
+    /// The path ahead, and the distance along the whole path at which its
+    /// first piece starts.
+    segs: VecDeque<Seg>,
+    start: f64,
+    /// Distance along the path of the point the vehicle was last nearest.
+    progress: f64,
+    /// The path's length so far (where the next piece will start).
+    end: f64,
+    /// Pieces to append ([`Route::push`]).
     buf: Vec<Seg>,
+}
+
+impl Route {
+    /// Appends the pieces in `buf`.
+    fn push(&mut self) {
+        for s in self.buf.drain(..) {
+            self.end += s.len();
+            self.segs.push_back(s);
+        }
+    }
+
+    /// The point `s` along the path (which must hold it).
+    fn point_at(&self, s: f64) -> Vec2 {
+        let mut at = self.start;
+        for seg in &self.segs {
+            let len = seg.len();
+            if s <= at + len {
+                return seg.point(s - at);
+            }
+            at += len;
+        }
+        self.segs
+            .back()
+            .map_or(Vec2::zeros(), |seg| seg.point(seg.len()))
+    }
+
+    /// The move from `pose` toward a carrot `lookahead` down the path from
+    /// the nearest point within `reach` of the last one: at most the turn
+    /// limit, obeying the boundary rule (the feasible turn nearest the
+    /// wanted one, else the kinematics' fallback).
+    fn steer(
+        &mut self,
+        kin: &Kinematics,
+        pose: Pose,
+        cands: &[Candidate],
+        lookahead: f64,
+        reach: f64,
+    ) -> Pose {
+        // The nearest point of the path within reach of the last one.
+        let (lo, hi) = (self.progress, self.progress + reach);
+        let mut best = (f64::INFINITY, self.progress);
+        let mut at = self.start;
+        for seg in &self.segs {
+            let len = seg.len();
+            if at + len >= lo && at <= hi {
+                let t = seg
+                    .project(pose.pos)
+                    .clamp(lo - at, hi - at)
+                    .clamp(0.0, len);
+                let d = (seg.point(t) - pose.pos).norm_squared();
+                if d < best.0 {
+                    best = (d, at + t);
+                }
+            }
+            at += len;
+            if at > hi {
+                break;
+            }
+        }
+        self.progress = best.1.max(self.progress);
+        while let Some(first) = self.segs.front() {
+            let len = first.len();
+            if self.start + len < self.progress - kin.step {
+                self.start += len;
+                self.segs.pop_front();
+            } else {
+                break;
+            }
+        }
+        let carrot = self.point_at(self.progress + lookahead);
+        let limit = if kin.turn_radius.is_finite() {
+            kin.turn_limit
+        } else {
+            0.0
+        };
+        let want = wrap_angle(heading_of(carrot - pose.pos) - pose.heading).clamp(-limit, limit);
+        let go = |turn: f64| {
+            let heading = wrap_angle(pose.heading + turn);
+            Pose {
+                pos: pose.pos + unit(heading) * kin.step,
+                heading,
+            }
+        };
+        let next = go(want);
+        if kin.feasible(next) {
+            return next;
+        }
+        // The feasible turn nearest the wanted one, on a fine grid.
+        const FINE: i32 = 16;
+        let mut best: Option<(f64, Pose)> = None;
+        for j in -FINE..=FINE {
+            let t = limit * f64::from(j) / f64::from(FINE);
+            let p = go(t);
+            let err = (t - want).abs();
+            if kin.feasible(p) && best.as_ref().map_or(true, |(e, _)| err < *e) {
+                best = Some((err, p));
+            }
+        }
+        match best {
+            Some((_, p)) => p,
+            None => kin.fallback(pose, cands).pose,
+        }
+    }
 }
 
 impl Coverage {
@@ -394,17 +505,13 @@ impl Coverage {
             y_hi,
             radius,
             lookahead: step,
-            route: VecDeque::new(),
-            route_start: 0.0,
-            progress: 0.0,
-            route_end: 0.0,
+            route: Route::default(),
             at: 0,
             forward: true,
             cyclic,
             up: true,
             started: false,
             stalled: false,
-            buf: Vec::new(),
         }
     }
 
@@ -416,13 +523,6 @@ impl Coverage {
     /// The heights between which the lanes are flown.
     pub fn lane_ends(&self) -> (f64, f64) {
         (self.y_lo, self.y_hi)
-    }
-
-    fn push(&mut self) {
-        for s in self.buf.drain(..) {
-            self.route_end += s.len();
-            self.route.push_back(s);
-        }
     }
 
     /// Moves `at` to the next lane of the order: round again from the
@@ -457,7 +557,7 @@ impl Coverage {
         } else {
             (self.y_hi, self.y_lo)
         };
-        self.buf.push(Seg::Line {
+        self.route.buf.push(Seg::Line {
             a: Vec2::new(x, a),
             b: Vec2::new(x, b),
         });
@@ -469,25 +569,10 @@ impl Coverage {
             Vec2::new(next, b),
             self.radius,
             sy,
-            &mut self.buf,
+            &mut self.route.buf,
         );
         self.up = !self.up;
-        self.push();
-    }
-
-    /// The point `s` along the path (which must hold it).
-    fn point_at(&self, s: f64) -> Vec2 {
-        let mut at = self.route_start;
-        for seg in &self.route {
-            let len = seg.len();
-            if s <= at + len {
-                return seg.point(s - at);
-            }
-            at += len;
-        }
-        self.route
-            .back()
-            .map_or(Vec2::zeros(), |seg| seg.point(seg.len()))
+        self.route.push();
     }
 
     /// Chooses the next move and advances along the pattern.
@@ -500,87 +585,24 @@ impl Coverage {
                 pos: Vec2::new(self.lanes[0], if self.up { self.y_lo } else { self.y_hi }),
                 heading: if self.up { FRAC_PI_2 } else { -FRAC_PI_2 },
             };
-            dubins_csc(pose, start, self.radius, &mut self.buf);
-            self.push();
+            dubins_csc(pose, start, self.radius, &mut self.route.buf);
+            self.route.push();
         }
         let reach = self.lookahead + 4.0 * kin.step;
         // A bounded number of passes a step: with a step longer than many
         // lanes (or a pattern of zero length) the carrot waits at the end
         // of what is built instead of the loop running on.
         for _ in 0..MAX_PASSES_A_STEP {
-            if self.stalled || self.route_end >= self.progress + reach {
+            if self.stalled || self.route.end >= self.route.progress + reach {
                 break;
             }
-            let before = self.route_end;
+            let before = self.route.end;
             self.extend();
             // A pass and turn of no length (one lane, no room, no turning)
             // will never lengthen the path: stop building it.
-            self.stalled = self.route_end - before <= 1e-9;
+            self.stalled = self.route.end - before <= 1e-9;
         }
-        // The nearest point of the path within reach of the last one.
-        let (lo, hi) = (self.progress, self.progress + reach);
-        let mut best = (f64::INFINITY, self.progress);
-        let mut at = self.route_start;
-        for seg in &self.route {
-            let len = seg.len();
-            if at + len >= lo && at <= hi {
-                let t = seg
-                    .project(pose.pos)
-                    .clamp(lo - at, hi - at)
-                    .clamp(0.0, len);
-                let d = (seg.point(t) - pose.pos).norm_squared();
-                if d < best.0 {
-                    best = (d, at + t);
-                }
-            }
-            at += len;
-            if at > hi {
-                break;
-            }
-        }
-        self.progress = best.1.max(self.progress);
-        while let Some(first) = self.route.front() {
-            let len = first.len();
-            if self.route_start + len < self.progress - kin.step {
-                self.route_start += len;
-                self.route.pop_front();
-            } else {
-                break;
-            }
-        }
-        let carrot = self.point_at(self.progress + self.lookahead);
-        let limit = if kin.turn_radius.is_finite() {
-            kin.turn_limit
-        } else {
-            0.0
-        };
-        let want = wrap_angle(heading_of(carrot - pose.pos) - pose.heading).clamp(-limit, limit);
-        let go = |turn: f64| {
-            let heading = wrap_angle(pose.heading + turn);
-            Pose {
-                pos: pose.pos + unit(heading) * kin.step,
-                heading,
-            }
-        };
-        let next = go(want);
-        if kin.feasible(next) {
-            return next;
-        }
-        // The feasible turn nearest the wanted one, on a fine grid.
-        const FINE: i32 = 16;
-        let mut best: Option<(f64, Pose)> = None;
-        for j in -FINE..=FINE {
-            let t = limit * f64::from(j) / f64::from(FINE);
-            let p = go(t);
-            let err = (t - want).abs();
-            if kin.feasible(p) && best.as_ref().map_or(true, |(e, _)| err < *e) {
-                best = Some((err, p));
-            }
-        }
-        match best {
-            Some((_, p)) => p,
-            None => kin.fallback(pose, cands).pose,
-        }
+        self.route.steer(kin, pose, cands, self.lookahead, reach)
     }
 }
 
@@ -710,7 +732,7 @@ mod flight {
                     pose = c.next_move(&kin, pose, &cands);
                     assert!(pose.pos.x.is_finite() && pose.pos.y.is_finite());
                 }
-                assert!(c.route.len() < 1000, "the path ahead stays bounded");
+                assert!(c.route.segs.len() < 1000, "the path ahead stays bounded");
             }
         }
     }

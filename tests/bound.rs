@@ -82,3 +82,35 @@ fn a_faster_or_wider_team_has_a_lower_bound() {
         assert!(b.visits > base.visits && b.uncertainty_pct < base.uncertainty_pct);
     }
 }
+
+#[test]
+fn coop_bound_prints_the_bound_and_refuses_what_it_cannot_bound() {
+    let s = common::scenario("low_uncertainty.toml");
+    let o = common::coop_run(&["bound", s.to_str().unwrap(), "--steps", "50", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (_, opts) = search("low_uncertainty.toml", &[]);
+    let b = coverage_bound(&opts, 50, None).unwrap();
+    assert_eq!(v["uncertainty_pct"].as_f64(), Some(b.uncertainty_pct));
+    assert_eq!(v["target_gain_pct"].as_f64(), b.target_gain_pct);
+    assert_eq!(
+        (v["steps"].as_u64(), v["visits"].as_u64()),
+        (Some(50), Some(b.visits))
+    );
+    // No target prior: no target gain key.
+    let s2 = common::scenario("high_uncertainty_2.toml");
+    let o = common::coop_run(&["bound", s2.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v.get("target_gain_pct").is_none() && v["steps"] == 2000);
+    common::assert_refused(
+        &[
+            "bound",
+            common::scenario("swarm_async.toml").to_str().unwrap(),
+        ],
+        "takes a search scenario",
+    );
+    common::assert_refused(
+        &["bound", s2.to_str().unwrap(), "--steps", "0"],
+        "--steps must be in 1..=",
+    );
+}

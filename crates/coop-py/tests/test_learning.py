@@ -246,3 +246,49 @@ def test_a_small_numpy_learner_beats_random_on_held_out_seeds():
         mask = env.action_masks()
         random += r[:, 0]
     assert learned > random.mean() + 1.0, (learned, random.mean())
+
+
+def test_the_sb3_adapter_hands_sb3_what_it_expects(monkeypatch):
+    """coop.env.sb3 without stable-baselines3 installed: its base class
+    replaced by a stand-in with SB3's constructor, the adapter's own logic
+    (terminal observations, episode returns, time-limit flags, masks) is
+    what is checked."""
+    import importlib
+    import sys
+    import types
+
+    class VecEnv:  # SB3's base: num_envs and the two spaces
+        def __init__(self, num_envs, observation_space, action_space):
+            self.num_envs, self.observation_space, self.action_space = num_envs, observation_space, action_space
+
+    if importlib.util.find_spec("stable_baselines3") is None:
+        for name, attrs in (
+            ("stable_baselines3", {}),
+            ("stable_baselines3.common", {}),
+            ("stable_baselines3.common.vec_env", {"VecEnv": VecEnv}),
+        ):
+            monkeypatch.setitem(sys.modules, name, types.SimpleNamespace(**attrs))
+    monkeypatch.delitem(sys.modules, "coop.env.sb3", raising=False)
+    sb3 = importlib.import_module("coop.env.sb3")
+    env = sb3.SB3VecEnv(SC, 2, steps=4, seed=3)
+    assert env.num_envs == 10 and env.observation_space.shape == (env.env.single_observation_space.shape[0],)
+    obs = env.reset()
+    assert obs.shape == (10, env.observation_space.shape[0])
+    returns = np.zeros(10)
+    for k in range(4):
+        env.step_async(np.ones(10, np.int64))
+        obs, rewards, dones, infos = env.step_wait()
+        returns += rewards
+        assert rewards.dtype == np.float32 and len(infos) == 10
+    # The episode ended at step 4 for every vehicle of both copies: SB3's
+    # keys are there, the observation returned is the next episode's.
+    assert dones.all()
+    for j, info in enumerate(infos):
+        assert info["TimeLimit.truncated"] is True
+        assert info["episode"]["l"] == 4
+        assert info["episode"]["r"] == pytest.approx(returns[j], rel=1e-6)
+        assert info["terminal_observation"].shape == obs[j].shape
+        assert not np.array_equal(info["terminal_observation"], obs[j])
+    assert env.action_masks().shape == (10, env.action_space.n) and env.action_masks().dtype == bool
+    assert len(env.env_method("action_masks")) == 10
+    env.close()

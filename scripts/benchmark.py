@@ -4,7 +4,7 @@ the best possible (the coverage bound, `coop bound`).
 For each setting (the chapter's studies and a few harder ones) every
 strategy flies the same seeds; the table gives each one's mean and
 standard deviation, its paired wins against the best published pattern
-(the better of zamboni and lawnmower on that setting), its gap to the
+(the best of zamboni, lawnmower and the zamboni re-dividing after losses on that setting), its gap to the
 bound, and its cost per vehicle-step (one thread). One figure per
 setting. docs/benchmark.md holds the output of a run.
 
@@ -41,17 +41,20 @@ SETTINGS = {
     "large_team": ("large_team.toml", {}, 200, "uncertainty_pct", True, 5),
 }
 
-PATTERNS = ("zamboni", "lawnmower")
+PATTERNS = ("zamboni", "lawnmower", "zamboni_redivide")
 
 
 def strategies(text: str) -> dict:
     """The benchmark's variants, each a TOML table: every strategy with the
-    scenario's planner weights, and the planner without C1 (w3 = 0, w1 and
-    w2 rescaled to sum to 1)."""
+    scenario's planner weights, the planner without C1 (w3 = 0, w1 and w2
+    rescaled to sum to 1), and the zamboni re-dividing after losses."""
     m = re.search(r"^weights\s*=\s*\[([^\]]*)\]", text, re.M)
     w1, w2, _ = (float(x) for x in m.group(1).split(",")) if m else (0.3125, 0.375, 0.3125)
     plain = {v: f'[variants.{v}]\nstrategy = "{v}"\n' for v in ("random", "greedy", "lawnmower", "zamboni", "planner")}
     plain["planner_no_c1"] = f'[variants.planner_no_c1]\nstrategy = "planner"\nweights = [{w1 / (w1 + w2)!r}, {w2 / (w1 + w2)!r}, 0.0]\n'
+    # The fair pattern: its survivors re-divide the region after a loss
+    # (the same as the zamboni where no vehicle is lost).
+    plain["zamboni_redivide"] = '[variants.zamboni_redivide]\nstrategy = "zamboni"\nredivide = true\n'
     return plain
 
 

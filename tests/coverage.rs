@@ -134,3 +134,50 @@ fn every_zamboni_lane_change_spans_a_turn_diameter() {
         }
     }
 }
+
+/// `redivide = true`: when a vehicle is lost the patterns' survivors divide
+/// the region anew, so its sector is flown too; without it the sector is
+/// left. An empty region where one visit makes a cell certain, vehicle 1 of
+/// 2 lost at step 5, and the steps one vehicle needs for the whole region.
+#[test]
+fn a_redividing_pattern_takes_over_a_lost_vehicles_sector() {
+    for strategy in ["zamboni", "lawnmower"] {
+        let mut o = empty_region(2, strategy);
+        o.losses = Some(coop_core::search::options::LossOptions {
+            at: vec![coop_core::search::options::LossAt {
+                vehicle: 1,
+                step: 5,
+            }],
+            hazard: 0.0,
+        });
+        let steps = one_pass_plus_a_quarter(1);
+        let fixed = never_sensed(&o, steps);
+        o.variants.get_mut("pattern").unwrap().redivide = true;
+        let fair = never_sensed(&o, steps);
+        // Fixed sectors leave the lost vehicle's half (less its first
+        // five steps); re-divided, the survivor flies the whole region.
+        assert!(
+            fixed > 0.45,
+            "{strategy}: {:.1} % never sensed with fixed sectors",
+            100.0 * fixed
+        );
+        assert!(
+            fair < 0.10,
+            "{strategy}: {:.1} % never sensed re-divided",
+            100.0 * fair
+        );
+    }
+}
+
+#[test]
+fn redivide_is_a_patterns_option() {
+    crate::common::assert_refused(
+        &[
+            "validate",
+            crate::common::scenario("robustness.toml").to_str().unwrap(),
+            "--set",
+            "variants.cooperative.redivide=true",
+        ],
+        "not `zamboni` or `lawnmower`",
+    );
+}

@@ -800,5 +800,15 @@ fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {
         if let Some(w) = &var.weights {
             check_weights(c, &format!("variants.{name}.weights"), w, o);
         }
+        use crate::search::options::Strategy;
+        if var.redivide && !matches!(var.strategy, Strategy::Zamboni | Strategy::Lawnmower) {
+            c.fail(
+                format!("variants.{name}.redivide"),
+                format!(
+                    "re-divides a pattern's sectors: this variant's strategy is `{}`, not `zamboni` or `lawnmower`",
+                    var.strategy.name()
+                ),
+            );
+        }
     }
 }

@@ -312,6 +312,14 @@ pub struct Coverage {
     up: bool,
     started: bool,
     stalled: bool,
+    /// What built it, to build it again over another sector ([`Coverage::regroup`]).
+    order: LaneOrder,
+    height: f64,
+    swath: f64,
+    turn_radius: f64,
+    step: f64,
+    /// The region's width, which sectors divide.
+    region_width: f64,
 }
 
 /// A reference path built piece by piece and followed by pure pursuit.
@@ -512,7 +520,37 @@ impl Coverage {
             up: true,
             started: false,
             stalled: false,
+            order,
+            height,
+            swath,
+            turn_radius,
+            step,
+            region_width: x1,
         }
+    }
+
+    /// Says the region is `width` wide (the sectors' total, for
+    /// [`Coverage::regroup`]; the sector's right edge by default).
+    pub fn in_region(mut self, width: f64) -> Self {
+        self.region_width = width;
+        self
+    }
+
+    /// Flies the pattern over sector `rank` of `of` equal vertical sectors
+    /// of the region from now on, from where the vehicle is (a Dubins path
+    /// onto its first lane, as at the start).
+    pub fn regroup(&mut self, rank: usize, of: usize) {
+        let sector = self.region_width / of.max(1) as f64;
+        *self = Coverage::new(
+            self.order,
+            sector * rank as f64,
+            sector * (rank + 1) as f64,
+            self.height,
+            self.swath,
+            self.turn_radius,
+            self.step,
+        )
+        .in_region(self.region_width);
     }
 
     /// The lane centre x positions in flying order (for tests and docs).
@@ -609,6 +647,10 @@ impl Coverage {
 impl super::policy::Policy for Coverage {
     fn decide(&mut self, ctx: &mut super::policy::Context<'_>) -> super::policy::Move {
         super::policy::Move::Pose(self.next_move(ctx.kin, ctx.pose, ctx.candidates))
+    }
+
+    fn regroup(&mut self, rank: usize, of: usize) {
+        Coverage::regroup(self, rank, of);
     }
 }
 

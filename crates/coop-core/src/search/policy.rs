@@ -79,6 +79,13 @@ pub trait Policy: Send + fmt::Debug {
     /// Chooses the move from `ctx.pose`.
     fn decide(&mut self, ctx: &mut Context<'_>) -> Move;
 
+    /// The vehicles still flying changed (a loss became known): this one is
+    /// `rank` of `of`, by id. Only the patterns act on it, and only where
+    /// the variant asks them to (`redivide`).
+    fn regroup(&mut self, rank: usize, of: usize) {
+        let _ = (rank, of);
+    }
+
     /// Moves the sweep rectangle of the last chosen move into `out`, if the
     /// decision computed it (it is the footprint the sensor will sense).
     fn take_sweep(&mut self, out: &mut Spans) -> bool {

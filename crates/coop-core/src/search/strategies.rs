@@ -33,15 +33,18 @@ impl Build<'_> {
         let (o, i) = (self.o, self.i);
         let n = o.vehicles.count as f64;
         let sector = o.region.width / n;
-        Box::new(Coverage::new(
-            order,
-            sector * i as f64,
-            sector * (i + 1) as f64,
-            o.region.height,
-            o.vehicles.swath,
-            self.kin.turn_radius,
-            self.kin.step,
-        ))
+        Box::new(
+            Coverage::new(
+                order,
+                sector * i as f64,
+                sector * (i + 1) as f64,
+                o.region.height,
+                o.vehicles.swath,
+                self.kin.turn_radius,
+                self.kin.step,
+            )
+            .in_region(o.region.width),
+        )
     }
 }
 

@@ -277,6 +277,15 @@ impl<M: LearningMap> SearchSim<M> {
                 periods: v.comms_period.clone().unwrap_or_else(|| vec![c.period; n]),
                 driven,
                 external: var.strategy == Strategy::External,
+                redivide: var.redivide.then(|| {
+                    let ideal = c.loss == 0.0
+                        && c.range.is_none()
+                        && c.delay_jitter == 0
+                        && c.blackouts.is_empty()
+                        && c.relay == 0
+                        && c.resync == 0;
+                    (ideal && c.delay == 0, c.delay)
+                }),
             },
             first_visitor: FirstVisitors::new(geometry.len(), n),
             geometry,
@@ -291,6 +300,7 @@ impl<M: LearningMap> SearchSim<M> {
             objects,
             flying: vec![true; n],
             loss_at: loss_steps(o),
+            notices: Vec::new(),
             hazard: o.losses.as_ref().map_or(0.0, |l| l.hazard),
             hazard_streams: (0..n)
                 .map(|i| Stream::derive(seed, "losses", i as u64))

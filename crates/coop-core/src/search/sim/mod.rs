@@ -178,6 +178,12 @@ struct Params {
     driven: bool,
     /// The variant only runs driven.
     external: bool,
+    /// The patterns re-divide the region when a loss becomes known
+    /// (`redivide`), `comms.delay` after the lost vehicle's next message is
+    /// due on a channel that is not ideal.
+    /// With `redivide`: whether a loss is known at once (an ideal channel
+    /// without delay), and `comms.delay`.
+    redivide: Option<(bool, u64)>,
 }
 
 /// What a specialised vehicle has of its own.
@@ -219,6 +225,8 @@ pub struct SearchSim<M = AnyMap> {
     flying: Vec<bool>,
     /// Per vehicle: the step at whose end it is lost (`losses.at`).
     loss_at: Vec<Option<u64>>,
+    /// Steps at which losses become known to the team (`redivide`).
+    notices: Vec<u64>,
     /// `losses.hazard`, and one stream per vehicle for it.
     hazard: f64,
     hazard_streams: Vec<Stream>,
@@ -631,6 +639,27 @@ impl<M: LearningMap> SearchSim<M> {
                 if let Some(t) = &mut self.objects {
                     t.lose(i);
                 }
+                if let Some((at_once, delay)) = self.params.redivide {
+                    // Known at once where every message reaches everyone
+                    // at the step it is sent; else when its next message
+                    // is due and has not come, `delay` later.
+                    let notice = if at_once {
+                        completed
+                    } else {
+                        let period = self.params.periods[i];
+                        (completed / period + 1) * period + delay
+                    };
+                    self.notices.push(notice);
+                }
+            }
+        }
+        // The losses now known: the survivors divide the region anew.
+        let now = completed;
+        if self.notices.iter().any(|&t| t <= now) {
+            self.notices.retain(|&t| t > now);
+            let flying: Vec<usize> = (0..self.flying.len()).filter(|&i| self.flying[i]).collect();
+            for (rank, &i) in flying.iter().enumerate() {
+                self.vehicles[i].policy.regroup(rank, flying.len());
             }
         }
     }

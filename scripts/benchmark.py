@@ -38,7 +38,7 @@ SETTINGS = {
     "fig_1_11": ("low_uncertainty.toml", {}, None, "target_gain_pct", False, 300),
     "robustness": ("robustness.toml", {}, None, "uncertainty_pct", True, None),
     "lossy": ("high_uncertainty_5.toml", {"comms.loss": 0.3, "comms.delay": 3}, None, "uncertainty_pct", True, None),
-    "large_team": ("large_team.toml", {}, 200, "uncertainty_pct", True, 5),
+    "large_team": ("large_team.toml", {}, None, "uncertainty_pct", True, 3),
 }
 
 PATTERNS = ("zamboni", "lawnmower", "zamboni_redivide")

@@ -25,32 +25,14 @@ fn batch(envs: usize, patch: usize, threads: usize) -> (VecEnv, Buffers) {
     env_common::batch(&scenario(), envs, patch, threads, Observe::ALL).expect("a batch")
 }
 
-fn bench_batch(c: &mut Criterion) {
-    let mut group = c.benchmark_group("env_step");
+/// The batch's step over `sizes` (copies, threads), observing `observe`,
+/// as criterion group `name`.
+fn bench_steps(c: &mut Criterion, name: &str, sizes: &[(usize, usize)], observe: Observe) {
+    let mut group = c.benchmark_group(name);
     group.sample_size(20);
-    for (envs, threads) in [(1usize, 1usize), (16, 1), (256, 1), (256, 2)] {
-        let (mut v, mut buf) = batch(envs, 11, threads);
-        let m = v.layout().m;
-        group.throughput(Throughput::Elements((envs * v.layout().n) as u64));
-        let (mut state, mut actions) = (1u64, Vec::new());
-        group.bench_function(
-            BenchmarkId::new(format!("{threads}_threads"), format!("{envs}_envs")),
-            |b| {
-                b.iter(|| {
-                    random_actions(&buf, m, &mut state, &mut actions);
-                    v.step(&actions, buf.out()).expect("a step");
-                })
-            },
-        );
-    }
-    group.finish();
-    // The lean observation (map, pose, others): no cost terms, no planner.
-    let mut group = c.benchmark_group("env_step_lean");
-    group.sample_size(20);
-    let lean = Observe::from_names(env_common::LEAN.iter().copied()).expect("parts");
-    for (envs, threads) in [(256usize, 1usize), (256, 2)] {
+    for &(envs, threads) in sizes {
         let (mut v, mut buf) =
-            env_common::batch(&scenario(), envs, 11, threads, lean).expect("a batch");
+            env_common::batch(&scenario(), envs, 11, threads, observe).expect("a batch");
         let m = v.layout().m;
         group.throughput(Throughput::Elements((envs * v.layout().n) as u64));
         let (mut state, mut actions) = (1u64, Vec::new());
@@ -65,6 +47,14 @@ fn bench_batch(c: &mut Criterion) {
         );
     }
     group.finish();
+}
+
+fn bench_batch(c: &mut Criterion) {
+    let sizes = [(1usize, 1usize), (16, 1), (256, 1), (256, 2)];
+    bench_steps(c, "env_step", &sizes, Observe::ALL);
+    // The lean observation (map, pose, others): no cost terms, no planner.
+    let lean = Observe::from_names(env_common::LEAN.iter().copied()).expect("parts");
+    bench_steps(c, "env_step_lean", &[(256, 1), (256, 2)], lean);
     let mut group = c.benchmark_group("env_patch");
     group.sample_size(20);
     for patch in [1usize, 11, 31, 63] {

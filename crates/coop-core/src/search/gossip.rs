@@ -194,6 +194,28 @@ impl Gossip {
         }
     }
 
+    /// Every vehicle still flying (`flying[i]`) broadcasts at `now`, in id
+    /// order: the cells `unsent(i)` hands over and its plan point
+    /// (`senders[i]`, with its position); `sent(id, cells)` is told each
+    /// batch made.
+    pub fn broadcast_flying(
+        &mut self,
+        now: u64,
+        senders: &[(Vec2, KnownPath)],
+        flying: &[bool],
+        mut unsent: impl FnMut(usize) -> Vec<u32>,
+        mut sent: impl FnMut(u32, &[u32]),
+    ) {
+        let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
+        for (i, &(_, path)) in senders.iter().enumerate() {
+            if !flying[i] {
+                continue;
+            }
+            let id = self.broadcast(now, i, unsent(i), path, &positions);
+            sent(id, &self.batches[id as usize].cells);
+        }
+    }
+
     /// Vehicle `i` closes the cells it sensed since its last message into a
     /// batch and broadcasts it from `pos`, with what it forwards and, when
     /// due, resynchronises, to every other vehicle at `positions`. Returns

@@ -106,15 +106,14 @@ impl<M: LearningMap> Dense<M> {
     /// As [`super::TeamKnowledge::broadcast`]: each flying vehicle sends
     /// its outbox.
     pub fn broadcast(&mut self, now: u64, senders: &[(Vec2, KnownPath)], flying: &[bool]) {
-        let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
-        for (i, own) in self.own.iter_mut().enumerate() {
-            if !flying[i] {
-                continue;
-            }
-            let cells = std::mem::take(&mut own.outbox);
-            self.gossip
-                .broadcast(now, i, cells, senders[i].1, &positions);
-        }
+        let own = &mut self.own;
+        self.gossip.broadcast_flying(
+            now,
+            senders,
+            flying,
+            |i| std::mem::take(&mut own[i].outbox),
+            |_, _| {},
+        );
     }
 
     /// Vehicle `i`'s map.

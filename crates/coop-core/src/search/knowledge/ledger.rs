@@ -147,18 +147,14 @@ impl<M: LearningMap> Ledger<M> {
     /// As [`super::TeamKnowledge::broadcast`]: each flying vehicle's unsent
     /// cells become one batch, indexed by tile.
     pub fn broadcast(&mut self, now: u64, senders: &[(Vec2, KnownPath)], flying: &[bool]) {
-        let positions: Vec<Vec2> = senders.iter().map(|s| s.0).collect();
-        for (i, own) in self.own.iter_mut().enumerate() {
-            if !flying[i] {
-                continue;
-            }
-            let cells = std::mem::take(&mut own.unsent);
-            let id = self
-                .gossip
-                .broadcast(now, i, cells, senders[i].1, &positions);
-            self.index
-                .add(id, &self.gossip.batches()[id as usize].cells);
-        }
+        let (own, index) = (&mut self.own, &mut self.index);
+        self.gossip.broadcast_flying(
+            now,
+            senders,
+            flying,
+            |i| std::mem::take(&mut own[i].unsent),
+            |id, cells| index.add(id, cells),
+        );
     }
 
     /// Vehicle `i`'s map as it plans on it.

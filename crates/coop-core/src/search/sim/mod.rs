@@ -476,50 +476,40 @@ impl<M: LearningMap> SearchSim<M> {
             let spec = p.spec(v.id);
             let kin = &spec.kin;
             kin.candidates(origin, &mut v.cands);
-            if !terms {
-                // The step reuses these candidates and computes its own
-                // force (the same bits either way).
-                v.observed = true;
-                v.force_observed = false;
-                v.eval.scratch.swept = false;
-                o.pose.push([origin.pos.x, origin.pos.y, origin.heading]);
-                for c in &v.cands {
-                    o.candidates
-                        .push([c.pose.pos.x, c.pose.pos.y, c.pose.heading]);
-                    o.turn.push(c.turn);
-                    o.feasible.push(c.feasible);
-                }
-                o.force.push([0.0, 0.0]);
-                continue;
-            }
-            self.knowledge
-                .others(v.id, origin.pos, &mut v.near, &mut v.others);
-            let force = p.rivaling.total(origin.pos, origin.heading, &v.others);
             v.observed = true;
-            v.force_observed = true;
-            v.observed_force = force;
-            let eval = &mut v.eval;
-            eval.scratch.swept = false;
-            let map = self.knowledge.map(v.id);
-            let targets = self.objects.as_ref().map(|t| t.vehicle(v.id));
-            feasible.clear();
-            feasible.extend(v.cands.iter().filter(|c| c.feasible).copied());
-            if !feasible.is_empty() {
-                let x = TermInput {
-                    targets,
-                    kin,
-                    map: &map,
-                    origin,
-                    force,
-                };
-                spec.objective.evaluate(&x, &feasible, true, eval);
-                for (j, c) in feasible.iter().enumerate() {
-                    for k in 0..t {
-                        let at = (i * m + c.index) * t + k;
-                        o.raw_terms[at] = eval.raw[k * feasible.len() + j];
-                        o.terms[at] = eval.norm[k * feasible.len() + j];
+            v.eval.scratch.swept = false;
+            // Without the terms the step computes its own force (the same
+            // bits either way); it reuses these candidates.
+            v.force_observed = terms;
+            let mut force = Vec2::zeros();
+            if terms {
+                self.knowledge
+                    .others(v.id, origin.pos, &mut v.near, &mut v.others);
+                force = p.rivaling.total(origin.pos, origin.heading, &v.others);
+                v.observed_force = force;
+                let eval = &mut v.eval;
+                let map = self.knowledge.map(v.id);
+                let targets = self.objects.as_ref().map(|t| t.vehicle(v.id));
+                feasible.clear();
+                feasible.extend(v.cands.iter().filter(|c| c.feasible).copied());
+                if !feasible.is_empty() {
+                    let x = TermInput {
+                        targets,
+                        kin,
+                        map: &map,
+                        origin,
+                        force,
+                    };
+                    spec.objective.evaluate(&x, &feasible, true, eval);
+                    for (j, c) in feasible.iter().enumerate() {
+                        for k in 0..t {
+                            let at = (i * m + c.index) * t + k;
+                            o.raw_terms[at] = eval.raw[k * feasible.len() + j];
+                            o.terms[at] = eval.norm[k * feasible.len() + j];
+                        }
                     }
                 }
+                o.weights.extend_from_slice(spec.objective.weights());
             }
             o.pose.push([origin.pos.x, origin.pos.y, origin.heading]);
             for c in &v.cands {
@@ -528,7 +518,6 @@ impl<M: LearningMap> SearchSim<M> {
                 o.turn.push(c.turn);
                 o.feasible.push(c.feasible);
             }
-            o.weights.extend_from_slice(spec.objective.weights());
             o.force.push([force.x, force.y]);
         }
     }

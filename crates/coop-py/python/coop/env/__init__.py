@@ -158,7 +158,7 @@ class _Core:
         variant: Optional[str],
         num_envs: int,
         seed: Optional[int],
-        autoreset: bool,
+        autoreset: str,
         threads: Optional[int],
         max_memory: Optional[int],
         options: Mapping[str, Any],
@@ -216,7 +216,7 @@ class _Core:
         batch = {
             "num_envs": int(num_envs),
             "seed": None if seed is None else int(seed),
-            "autoreset": bool(autoreset),
+            "autoreset": autoreset == "next_step",
             "threads": 0 if threads is None else int(threads),
             "max_memory": None if max_memory is None else int(max_memory),
         }
@@ -355,12 +355,26 @@ def _seed_arg(seed: Any, copies: int) -> Union[None, int, List[int]]:
     raise ValueError(f"seed must be a non-negative integer or a list of them (got {seed!r})")
 
 
-def _rebuild(cls: Any, args: Tuple[Any, ...], extra: Mapping[str, Any]) -> Any:
+def _rebuild(cls: Any, args: Tuple[Any, ...]) -> Any:
     scenario, variant, num_envs, seed, autoreset, threads, max_memory, options = args
-    return cls._from_args(scenario, variant, num_envs, seed, autoreset, threads, max_memory, options, extra)
+    return cls(scenario, num_envs, variant, seed=seed, threads=threads, autoreset=autoreset, max_memory=max_memory, **options)
 
 
-class VectorEnv:
+class _Rebuilt:
+    """Pickles and deep-copies a batch as what built it (`_batch_args`):
+    the copy is a new batch at its first episode."""
+
+    def _batch_args(self) -> Tuple[Any, ...]:
+        raise NotImplementedError
+
+    def __reduce__(self) -> Tuple[Any, ...]:
+        return (_rebuild, (type(self), self._batch_args()))
+
+    def __deepcopy__(self, memo: Dict[int, Any]) -> Any:
+        return _rebuild(type(self), self._batch_args())
+
+
+class VectorEnv(_Rebuilt):
     """``num_envs`` copies of one search variant, stepped at once in Rust.
 
     Rows follow the vehicles (N of them, built-in ones included: their
@@ -422,9 +436,8 @@ class VectorEnv:
         **options: Any,
     ) -> None:
         mode = _autoreset_mode(autoreset)
-        self._core = _Core(scenario, variant, num_envs, seed, mode == "next_step", threads, max_memory, options)
+        self._core = _Core(scenario, variant, num_envs, seed, mode, threads, max_memory, options)
         c = self._core
-        c.args = c.args[:4] + (mode,) + c.args[5:]
         self.autoreset_mode: str = mode
         self.metadata = {"autoreset_mode": _gym_autoreset(mode)}
         self.num_envs: int = c.num_envs
@@ -468,16 +481,8 @@ class VectorEnv:
         self._mask: Optional[np.ndarray] = None
         self._closed = False
 
-    @classmethod
-    def _from_args(cls, scenario, variant, num_envs, seed, autoreset, threads, max_memory, options, extra):
-        return cls(scenario, num_envs, variant, seed=seed, threads=threads, autoreset=autoreset, max_memory=max_memory, **options)
-
-    def __reduce__(self) -> Tuple[Any, ...]:
-        return (_rebuild, (type(self), self._core.args, {}))
-
-    def __deepcopy__(self, memo: Dict[int, Any]) -> "VectorEnv":
-        f, args = self.__reduce__()
-        return f(*args)
+    def _batch_args(self) -> Tuple[Any, ...]:
+        return self._core.args
 
     def _infos(self, obs: ObsDict, rest: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
         infos = {name: rest["metrics"][:, j] for j, name in enumerate(self.metric_names)}
@@ -566,7 +571,7 @@ class VectorEnv:
         return f"VectorEnv({self.num_envs} copies of {self.variant!r}, {self.num_vehicles} vehicles)"
 
 
-class AgentVectorEnv(gymnasium.vector.VectorEnv):  # type: ignore[misc]
+class AgentVectorEnv(_Rebuilt, gymnasium.vector.VectorEnv):  # type: ignore[misc]
     """A ``gymnasium.vector.VectorEnv`` in which each learning vehicle of
     each of ``copies`` copies is one sub-environment (``num_envs = copies
     x learners``, copy-major): the shape of shared-parameter learning, so
@@ -617,16 +622,8 @@ class AgentVectorEnv(gymnasium.vector.VectorEnv):  # type: ignore[misc]
         self.render_mode = None
         self._rows = np.array(self.learners)
 
-    def __reduce__(self) -> Tuple[Any, ...]:
-        return (_rebuild, (type(self), self.team._core.args, {}))
-
-    def __deepcopy__(self, memo: Dict[int, Any]) -> "AgentVectorEnv":
-        f, args = self.__reduce__()
-        return f(*args)
-
-    @classmethod
-    def _from_args(cls, scenario, variant, num_envs, seed, autoreset, threads, max_memory, options, extra):
-        return cls(scenario, num_envs, variant, seed=seed, threads=threads, autoreset=autoreset, max_memory=max_memory, **options)
+    def _batch_args(self) -> Tuple[Any, ...]:
+        return self.team._core.args
 
     def _agents(self, x: Any) -> Any:
         """(copies, N, ...) rows of the learners as (num_envs, ...)."""
@@ -730,7 +727,7 @@ class SearchParallelEnv(_ParallelEnv):  # type: ignore[misc, valid-type]
             raise ValueError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
         threads = options.pop("threads", 1)
         seed = options.pop("seed", None)
-        self._core = _Core(scenario, variant, 1, seed, False, threads, None, options)
+        self._core = _Core(scenario, variant, 1, seed, "disabled", threads, None, options)
         c = self._core
         self._render_arg = render_mode
         self.render_mode = render_mode

@@ -19,6 +19,7 @@ mod layouts;
 mod losses;
 mod maps;
 mod policies;
+mod rollout;
 mod schema;
 mod specialised;
 mod swarm;

@@ -57,6 +57,7 @@ fn run_on<M: LearningMap>(
     policy: Option<&dyn Decider>,
 ) -> Result<VariantResult, RunError> {
     let mut sim: SearchSim<M> = Setup::new(o, variant, seed)
+        .steps(steps)
         .driven(policy.is_some())
         .cancel(ctl.cancel_flag())
         .try_build()

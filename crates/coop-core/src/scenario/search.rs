@@ -801,6 +801,33 @@ fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {
             check_weights(c, &format!("variants.{name}.weights"), w, o);
         }
         use crate::search::options::Strategy;
+        if let Some(r) = &var.rollout {
+            let key = format!("variants.{name}.rollout");
+            if var.strategy != Strategy::Rollout {
+                c.fail(
+                    key.clone(),
+                    format!(
+                        "sets a rollout's options: this variant's strategy is `{}`, not `rollout`",
+                        var.strategy.name()
+                    ),
+                );
+            }
+            if matches!(r.base, Strategy::Rollout | Strategy::External) {
+                c.fail(
+                    format!("{key}.base"),
+                    format!(
+                        "a rollout's base is a strategy the engine runs alone, not `{}`: one of {}",
+                        r.base.name(),
+                        Strategy::ALL
+                            .iter()
+                            .filter(|s| s.built_in())
+                            .map(|s| format!("`{}`", s.name()))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+            }
+        }
         if var.redivide && !matches!(var.strategy, Strategy::Zamboni | Strategy::Lawnmower) {
             c.fail(
                 format!("variants.{name}.redivide"),

@@ -151,6 +151,12 @@ pub struct Comms<P = Arc<Vec<u32>>> {
 }
 
 impl<P: Clone> Comms<P> {
+    /// Forgets every message in flight (a rollout's view of one vehicle,
+    /// which cannot know what they carry).
+    pub fn clear_in_flight(&mut self) {
+        self.in_flight.clear();
+    }
+
     /// A link model drawing from `rng`.
     pub fn new(
         period: u64,

@@ -141,6 +141,11 @@ impl Gossip {
         }
     }
 
+    /// Forgets every message in flight.
+    pub fn clear_in_flight(&mut self) {
+        self.comms.clear_in_flight();
+    }
+
     /// Every batch so far, by id.
     pub fn batches(&self) -> &[Batch] {
         &self.batches

@@ -453,4 +453,21 @@ pub struct VariantOptions {
     /// false, the chapter's fixed sectors).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub redivide: bool,
+    /// For `strategy = "rollout"`: the base strategy, the horizon, the
+    /// knowledge each simulation starts from and fortification (default:
+    /// `{ base = "zamboni", horizon = "end", knowledge = "team", fortified
+    /// = true }`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rollout: Option<super::sim::RolloutOptions>,
+}
+
+impl VariantOptions {
+    /// The strategy its vehicles' policies run: the rollout's base for
+    /// `rollout`, else the strategy itself.
+    pub fn base(&self) -> Strategy {
+        match self.strategy {
+            Strategy::Rollout => self.rollout.clone().unwrap_or_default().base,
+            s => s,
+        }
+    }
 }

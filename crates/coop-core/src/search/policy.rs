@@ -64,7 +64,11 @@ pub enum Move {
 }
 
 /// A strategy, as one vehicle runs it (it owns the vehicle's strategy state).
-pub trait Policy: Send + fmt::Debug {
+///
+/// A policy is `Clone` (through [`PolicyClone`], implemented for every
+/// `Clone` policy): `strategy = "rollout"` simulates the team forward on a
+/// copy of the whole variant, its policies included.
+pub trait Policy: PolicyClone + Send + fmt::Debug {
     /// Steps q it plans ahead (0: it chooses the move flown now).
     fn lookahead(&self) -> usize {
         0
@@ -91,6 +95,25 @@ pub trait Policy: Send + fmt::Debug {
     fn take_sweep(&mut self, out: &mut Spans) -> bool {
         let _ = out;
         false
+    }
+}
+
+/// A boxed copy of a policy: implemented for every `Clone` policy, so a
+/// policy only derives `Clone`.
+pub trait PolicyClone {
+    /// A copy of this policy, with its state.
+    fn clone_box(&self) -> Box<dyn Policy>;
+}
+
+impl<P: Policy + Clone + 'static> PolicyClone for P {
+    fn clone_box(&self) -> Box<dyn Policy> {
+        Box::new(self.clone())
+    }
+}
+
+impl Clone for Box<dyn Policy> {
+    fn clone(&self) -> Self {
+        self.clone_box()
     }
 }
 

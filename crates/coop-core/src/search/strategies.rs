@@ -80,9 +80,10 @@ macro_rules! strategies {
                 match self { $( Strategy::$variant => $reads, )* }
             }
 
-            /// Whether the engine runs it alone (every strategy but
-            /// `external`, which needs a policy supplied at run time): what
-            /// a learning environment's vehicles can be left to.
+            /// Whether one vehicle can be left to it alone (every strategy
+            /// but `external`, which needs a policy supplied at run time,
+            /// and `rollout`, a decision of the whole team): what a
+            /// learning environment's vehicles can be left to.
             pub fn built_in(self) -> bool {
                 match self { $( Strategy::$variant => $built_in, )* }
             }
@@ -125,6 +126,12 @@ strategies! {
     /// A policy supplied at run time (from Python); the CLI cannot run it.
     External: "external", reads_map: true, built_in: false =>
         |_: &Build| -> Box<dyn Policy> { Box::new(ExternalOnly) };
+    /// Multiagent rollout over a base strategy (`rollout = { base, ...
+    /// }`): a team's decision, made by the step (search::sim::rollout);
+    /// each vehicle's own policy is its base's, and a vehicle alone
+    /// (`build` of `rollout`) flies the default base, the zamboni.
+    Rollout: "rollout", reads_map: true, built_in: false =>
+        |b: &Build| b.coverage(LaneOrder::Zamboni);
 }
 
 impl Strategy {

@@ -55,6 +55,16 @@ impl<M: LearningMap> Dense<M> {
         }
     }
 
+    /// Every vehicle knows `map` and nothing else: no sensing waits to be
+    /// sent, nothing is in flight.
+    pub fn assume_everywhere(&mut self, map: &M) {
+        for own in &mut self.own {
+            own.map = map.clone();
+            own.outbox.clear();
+        }
+        self.gossip.clear_in_flight();
+    }
+
     /// As [`super::TeamKnowledge::deliver`]: a heard batch is applied to
     /// the receiver's map.
     pub fn deliver(&mut self, now: u64) {

@@ -164,6 +164,16 @@ impl<M: LearningMap> TeamKnowledge<M> {
         each!(self, k => k.map_of(i))
     }
 
+    /// With a map per vehicle (the dense representation, which a rollout
+    /// with `knowledge = "own"` runs on): every vehicle knows `map` and
+    /// nothing else. The other representations hold no map per vehicle to
+    /// replace, and are left as they are.
+    pub fn assume_everywhere(&mut self, map: &M) {
+        if let TeamKnowledge::Dense(d) = self {
+            d.assume_everywhere(map);
+        }
+    }
+
     /// The last plan point vehicle `i` knows of each vehicle, by id.
     pub fn known_slice(&self, i: usize) -> &[Option<KnownPath>] {
         each!(self, k => k.known_slice(i))

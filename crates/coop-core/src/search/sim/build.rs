@@ -93,6 +93,7 @@ pub struct Setup<'a, M> {
     driven: bool,
     cancel: Option<&'a std::sync::atomic::AtomicBool>,
     prior: Option<Prior<M>>,
+    steps: Option<u64>,
 }
 
 impl<'a, M: LearningMap> Setup<'a, M> {
@@ -107,7 +108,15 @@ impl<'a, M: LearningMap> Setup<'a, M> {
             driven: false,
             cancel: None,
             prior: None,
+            steps: None,
         }
+    }
+
+    /// The run's length (default: `o.steps`): where a rollout's `horizon =
+    /// "end"` stops.
+    pub fn steps(mut self, steps: u64) -> Self {
+        self.steps = Some(steps);
+        self
     }
 
     /// How vehicles store what they know.
@@ -168,6 +177,7 @@ impl<M: LearningMap> SearchSim<M> {
             knowledge,
             driven,
             cancel,
+            steps,
             ..
         } = setup;
         let stop = || stop_if(cancel);
@@ -218,9 +228,23 @@ impl<M: LearningMap> SearchSim<M> {
         };
         stop()?;
         let team = prior_map.clone();
+        // A rollout on each vehicle's own knowledge replaces every map of
+        // its copies by one vehicle's: it needs a map per vehicle (every
+        // representation is exact, so this changes no result).
+        let own_view = var.strategy == Strategy::Rollout
+            && var
+                .rollout
+                .as_ref()
+                .is_some_and(|r| r.knowledge == super::rollout::RolloutKnowledge::Own);
+        let knowledge = if own_view {
+            Knowledge::Dense
+        } else {
+            knowledge
+        };
         let representation = Representation::choose(o, knowledge, prior_map.visits_commute());
         let c = &o.comms;
-        let reads_map = driven || var.strategy.reads_map();
+        let strategy = var.base();
+        let reads_map = driven || strategy.reads_map();
         let maps = Maps {
             prior: prior_map,
             planned,
@@ -234,14 +258,14 @@ impl<M: LearningMap> SearchSim<M> {
                 let pose = start_pose(o, seed, i, starts[i]);
                 let spec = &specs[if own.is_empty() { 0 } else { i }];
                 let (kin, oi) = (&spec.kin, own.get(i).unwrap_or(o));
-                let policy = strategies::build(var.strategy, oi, &spec.objective, kin, i);
+                let policy = strategies::build(strategy, oi, &spec.objective, kin, i);
                 let q = if driven {
                     o.planner.lookahead as usize
                 } else {
                     policy.lookahead()
                 };
                 let rng = Stream::derive(seed, &format!("random/{variant}"), i as u64);
-                Vehicle::new(i, pose, kin, q, policy, rng, driven, var.strategy)
+                Vehicle::new(i, pose, kin, q, policy, rng, driven, strategy)
             })
             .collect();
         stop()?;
@@ -256,8 +280,7 @@ impl<M: LearningMap> SearchSim<M> {
             };
             let names = specs[0].objective.names();
             // Only a policy that follows J can follow E1's goal.
-            let follows_j =
-                matches!(var.strategy, Strategy::Planner | Strategy::External) || driven;
+            let follows_j = matches!(strategy, Strategy::Planner | Strategy::External) || driven;
             let goals = SubGoals {
                 e1: follows_j && names.contains(&"E1"),
                 ec1: follows_j && names.contains(&"EC1"),
@@ -276,7 +299,7 @@ impl<M: LearningMap> SearchSim<M> {
                 rivaling: RivalingForce::from_options(&o.rivaling),
                 periods: v.comms_period.clone().unwrap_or_else(|| vec![c.period; n]),
                 driven,
-                external: var.strategy == Strategy::External,
+                external: strategy == Strategy::External,
                 redivide: var.redivide.then(|| {
                     let ideal = c.loss == 0.0
                         && c.range.is_none()
@@ -310,6 +333,12 @@ impl<M: LearningMap> SearchSim<M> {
             visits: 0,
             overlap_visits: 0,
             gain: 0.0,
+            rollout: (var.strategy == Strategy::Rollout).then(|| super::rollout::Rollout {
+                options: var.rollout.clone().unwrap_or_default(),
+                end: steps.unwrap_or(o.steps),
+                best: vec![None; n],
+                last: None,
+            }),
         })
     }
 }

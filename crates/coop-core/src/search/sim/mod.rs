@@ -43,18 +43,20 @@ use super::visitors::{FirstVisitors, Visit};
 mod build;
 mod metrics;
 mod representation;
+mod rollout;
 
 pub use build::{Prior, Setup};
 pub use metrics::{idle_metrics, Idle, Metric, MetricDef, MetricKind, Scope, METRICS};
 pub use representation::{
     knowledge_for, map_reach, shared_knowledge_applies, Knowledge, Representation, DENSE_UP_TO,
 };
+pub use rollout::{Horizon, RolloutKnowledge, RolloutOptions};
 
 /// Vehicle counts from which decisions run in parallel.
 pub(crate) const PARALLEL_FROM: usize = 32;
 
 /// One vehicle's state.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Vehicle {
     /// Vehicle id (0-based).
     pub id: usize,
@@ -161,6 +163,19 @@ impl Vehicle {
     fn origin(&self) -> Pose {
         self.plan.back().copied().unwrap_or(self.pose)
     }
+
+    /// Puts the vehicle at `pos`, heading `heading`, with its planned poses
+    /// (as many as it has) made afresh from there and no decision held: a
+    /// rollout's view of a vehicle from the plan point it sent.
+    fn place(&mut self, kin: &Kinematics, pos: Vec2, heading: f64) {
+        let q = self.plan.len();
+        self.pose = Pose { pos, heading };
+        self.plan = initial_plan(kin, self.pose, q).into();
+        self.plan_sweeps = std::iter::repeat_with(|| None).take(q).collect();
+        self.held = None;
+        self.last_move = (pos, pos);
+        self.last_turn = 0.0;
+    }
 }
 
 /// Shared, read-only parameters of a variant.
@@ -206,7 +221,7 @@ impl Params {
 
 /// A search variant in progress, generic over the map kind (by default the
 /// one `map.kind` names).
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct SearchSim<M = AnyMap> {
     params: Params,
     geometry: GridGeometry,
@@ -237,6 +252,9 @@ pub struct SearchSim<M = AnyMap> {
     visits: u64,
     overlap_visits: u64,
     gain: f64,
+    /// `strategy = "rollout"`: how each step's moves are chosen by
+    /// simulating the team on its base (none in the copies it simulates).
+    rollout: Option<rollout::Rollout>,
 }
 
 impl SearchSim<AnyMap> {
@@ -523,6 +541,14 @@ impl<M: LearningMap> SearchSim<M> {
     }
 
     fn advance(&mut self, actions: Option<&[i64]>) {
+        if self.rollout.is_some() {
+            let chosen = self.rollout_actions(actions);
+            return self.advance_moves(Some(&chosen));
+        }
+        self.advance_moves(actions)
+    }
+
+    fn advance_moves(&mut self, actions: Option<&[i64]>) {
         self.begin();
         let k = self.step;
         let params = &self.params;

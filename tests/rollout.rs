@@ -1,0 +1,164 @@
+//! `strategy = "rollout"`: multiagent rollout over a base strategy. With
+//! the team's knowledge, fortification and the horizon at the run's end,
+//! its final metric is never worse than its base's (the cost-improvement
+//! property of rollout, exact because the simulation is the engine's own
+//! step on a copy of the variant); it is the same on 1 and 2 threads; and a
+//! rollout over a rollout, or over `external`, is refused.
+
+use std::io::Cursor;
+
+use rayon::prelude::*;
+
+use coop_core::record::mcap::write_log;
+use coop_core::search::SearchSim;
+use coop_core::{RunOptions, Scenario};
+
+/// `scenarios/NAME.toml` with its variants replaced by one, `v`, given by
+/// `variant` (the body of `[variants.v]`).
+fn shipped_with(name: &str, variant: &str) -> Scenario {
+    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = path.replace("/crates/coop-cli", "");
+    let text = std::fs::read_to_string(&path).expect("shipped scenario");
+    let head = &text[..text.find("[variants.").expect("variants")];
+    Scenario::load(&format!("{head}[variants.v]\n{variant}\n"), &[]).expect("valid")
+}
+
+/// The final uncertainty (%) of variant `v` after `steps` steps.
+fn final_uncertainty(s: &Scenario, seed: u64, steps: u64) -> f64 {
+    let Scenario::Search(o) = s else {
+        unreachable!()
+    };
+    let mut sim = SearchSim::setup(o, "v", seed).steps(steps).build();
+    for _ in 0..steps {
+        sim.step();
+    }
+    sim.uncertainty_pct()
+}
+
+fn improves_on(base: &str) {
+    for name in ["high_uncertainty_2", "high_uncertainty_5"] {
+        let plain = shipped_with(name, &format!("strategy = \"{base}\""));
+        let rollout = shipped_with(
+            name,
+            &format!(
+                "strategy = \"rollout\"\nrollout = {{ base = \"{base}\", horizon = \"end\", \
+                 knowledge = \"team\", fortified = true }}"
+            ),
+        );
+        let pairs: Vec<(u64, f64, f64)> = (0..10u64)
+            .into_par_iter()
+            .map(|seed| {
+                (
+                    seed,
+                    final_uncertainty(&plain, seed, 300),
+                    final_uncertainty(&rollout, seed, 300),
+                )
+            })
+            .collect();
+        for (seed, b, r) in &pairs {
+            assert!(
+                r <= b,
+                "{name} seed {seed}: rollout over {base} ends at {r} %, its base at {b} %"
+            );
+        }
+        // And it does improve somewhere: a rollout that only ever flies its
+        // base would pass the line above.
+        assert!(
+            pairs.iter().any(|(_, b, r)| r < b),
+            "{name}: rollout over {base} never beat its base: {pairs:?}"
+        );
+    }
+}
+
+#[test]
+fn a_team_rollout_to_the_end_is_never_worse_than_its_zamboni() {
+    improves_on("zamboni");
+}
+
+fn log_and_summary(s: &Scenario, threads: usize) -> (Vec<u8>, String) {
+    let r = coop_core::run(
+        s,
+        &RunOptions {
+            seed: Some(3),
+            steps: Some(60),
+            threads,
+            log: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut buf = Cursor::new(Vec::new());
+    write_log(&mut buf, &r).unwrap();
+    (buf.into_inner(), r.summary().to_string())
+}
+
+#[test]
+fn a_rollout_is_the_same_on_one_and_two_threads() {
+    for knowledge in ["team", "own"] {
+        let s = shipped_with(
+            "high_uncertainty_5",
+            &format!(
+                "strategy = \"rollout\"\nrollout = {{ base = \"zamboni\", horizon = 40, \
+                 knowledge = \"{knowledge}\" }}"
+            ),
+        );
+        let one = log_and_summary(&s, 1);
+        let two = log_and_summary(&s, 2);
+        assert!(one.0 == two.0, "{knowledge}: the logs differ");
+        assert_eq!(one.1, two.1, "{knowledge}");
+    }
+}
+
+#[test]
+fn a_rollout_over_a_rollout_or_external_is_refused_naming_the_key() {
+    let path = format!(
+        "{}/scenarios/high_uncertainty_2.toml",
+        env!("CARGO_MANIFEST_DIR").replace("/crates/coop-cli", "")
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let head = &text[..text.find("[variants.").unwrap()];
+    for base in ["rollout", "external"] {
+        let bad = format!(
+            "{head}[variants.r]\nstrategy = \"rollout\"\nrollout = {{ base = \"{base}\" }}\n"
+        );
+        let e = Scenario::load(&bad, &[]).expect_err(base).to_string();
+        assert!(e.contains("variants.r.rollout.base"), "{e}");
+        assert!(e.contains(&format!("not `{base}`")), "{e}");
+    }
+    for (value, says) in [
+        ("0", "at least 1"),
+        ("\"forever\"", "unknown horizon"),
+        ("2.5", "a number of steps"),
+    ] {
+        let bad = format!(
+            "{head}[variants.r]\nstrategy = \"rollout\"\nrollout = {{ horizon = {value} }}\n"
+        );
+        let e = Scenario::load(&bad, &[]).expect_err(value).to_string();
+        assert!(e.contains("horizon") && e.contains(says), "{value}: {e}");
+    }
+    let stray = format!("{head}[variants.z]\nstrategy = \"zamboni\"\nrollout = {{ }}\n");
+    let e = Scenario::load(&stray, &[]).expect_err("stray").to_string();
+    assert!(
+        e.contains("variants.z.rollout") && e.contains("not `rollout`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_short_horizon_or_own_knowledge_rollout_runs_and_differs_from_its_base() {
+    let base = shipped_with("high_uncertainty_2", "strategy = \"zamboni\"");
+    let b = final_uncertainty(&base, 1, 120);
+    for options in [
+        "base = \"zamboni\", horizon = 30",
+        "base = \"zamboni\", knowledge = \"own\"",
+        "base = \"random\", horizon = 20",
+    ] {
+        let s = shipped_with(
+            "high_uncertainty_2",
+            &format!("strategy = \"rollout\"\nrollout = {{ {options} }}"),
+        );
+        let r = final_uncertainty(&s, 1, 120);
+        assert!(r.is_finite() && r > 0.0 && r < 100.0, "{options}: {r}");
+        assert_ne!(r, b, "{options}: the rollout flew exactly its base");
+    }
+}

@@ -5,24 +5,10 @@
 
 use crate::common;
 
-use std::io::Cursor;
-
-use coop_core::{record::mcap::write_log, RunOptions, Scenario};
+use coop_core::{RunOptions, Scenario};
 
 fn log_bytes(s: &Scenario, seed: u64, threads: usize) -> Vec<u8> {
-    let r = coop_core::run(
-        s,
-        &RunOptions {
-            seed: Some(seed),
-            threads,
-            log: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let mut buf = Cursor::new(Vec::new());
-    write_log(&mut buf, &r).unwrap();
-    buf.into_inner()
+    common::log_and_summary(s, seed, None, threads).0
 }
 
 #[test]

@@ -5,20 +5,17 @@
 //! step on a copy of the variant); it is the same on 1 and 2 threads; and a
 //! rollout over a rollout, or over `external`, is refused.
 
-use std::io::Cursor;
-
 use rayon::prelude::*;
 
-use coop_core::record::mcap::write_log;
+use crate::common;
 use coop_core::search::SearchSim;
-use coop_core::{RunOptions, Scenario};
+use coop_core::Scenario;
 
 /// `scenarios/NAME.toml` with its variants replaced by one, `v`, given by
 /// `variant` (the body of `[variants.v]`).
 fn shipped_with(name: &str, variant: &str) -> Scenario {
-    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let path = path.replace("/crates/coop-cli", "");
-    let text = std::fs::read_to_string(&path).expect("shipped scenario");
+    let text = std::fs::read_to_string(common::scenario(&format!("{name}.toml")))
+        .expect("shipped scenario");
     let head = &text[..text.find("[variants.").expect("variants")];
     Scenario::load(&format!("{head}[variants.v]\n{variant}\n"), &[]).expect("valid")
 }
@@ -75,23 +72,6 @@ fn a_team_rollout_to_the_end_is_never_worse_than_its_zamboni() {
     improves_on("zamboni");
 }
 
-fn log_and_summary(s: &Scenario, threads: usize) -> (Vec<u8>, String) {
-    let r = coop_core::run(
-        s,
-        &RunOptions {
-            seed: Some(3),
-            steps: Some(60),
-            threads,
-            log: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let mut buf = Cursor::new(Vec::new());
-    write_log(&mut buf, &r).unwrap();
-    (buf.into_inner(), r.summary().to_string())
-}
-
 #[test]
 fn a_rollout_is_the_same_on_one_and_two_threads() {
     for knowledge in ["team", "own"] {
@@ -102,8 +82,8 @@ fn a_rollout_is_the_same_on_one_and_two_threads() {
                  knowledge = \"{knowledge}\" }}"
             ),
         );
-        let one = log_and_summary(&s, 1);
-        let two = log_and_summary(&s, 2);
+        let one = common::log_and_summary(&s, 3, Some(60), 1);
+        let two = common::log_and_summary(&s, 3, Some(60), 2);
         assert!(one.0 == two.0, "{knowledge}: the logs differ");
         assert_eq!(one.1, two.1, "{knowledge}");
     }
@@ -111,11 +91,7 @@ fn a_rollout_is_the_same_on_one_and_two_threads() {
 
 #[test]
 fn a_rollout_over_a_rollout_or_external_is_refused_naming_the_key() {
-    let path = format!(
-        "{}/scenarios/high_uncertainty_2.toml",
-        env!("CARGO_MANIFEST_DIR").replace("/crates/coop-cli", "")
-    );
-    let text = std::fs::read_to_string(path).unwrap();
+    let text = std::fs::read_to_string(common::scenario("high_uncertainty_2.toml")).unwrap();
     let head = &text[..text.find("[variants.").unwrap()];
     for base in ["rollout", "external"] {
         let bad = format!(

@@ -16,6 +16,30 @@ pub fn scenario(name: &str) -> PathBuf {
     root().join("scenarios").join(name)
 }
 
+/// A run of `s` under `seed` (for `steps`, else the scenario's) on
+/// `threads` threads: its MCAP log's bytes and its summary JSON.
+pub fn log_and_summary(
+    s: &coop_core::Scenario,
+    seed: u64,
+    steps: Option<u64>,
+    threads: usize,
+) -> (Vec<u8>, String) {
+    let r = coop_core::run(
+        s,
+        &coop_core::RunOptions {
+            seed: Some(seed),
+            steps,
+            threads,
+            log: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut buf = std::io::Cursor::new(Vec::new());
+    coop_core::record::mcap::write_log(&mut buf, &r).unwrap();
+    (buf.into_inner(), r.summary().to_string())
+}
+
 /// The `coop` binary.
 pub fn coop() -> Command {
     Command::new(env!("CARGO_BIN_EXE_coop"))

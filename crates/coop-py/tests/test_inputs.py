@@ -72,17 +72,19 @@ def test_every_builtin_strategy_of_the_core_can_be_given_to_a_vehicle():
     import coop.env as cenv
 
     # The core's list: every strategy the scenario schema names (generated
-    # from the core's registry) but external, in the registry's order.
+    # from the core's registry) but external (it needs a policy) and
+    # rollout (a decision of the whole team), in the registry's order.
     import json
     import pathlib
 
     schema = json.loads((pathlib.Path(__file__).parents[3] / "scenarios" / "schema.json").read_text())
     registered = [s["const"] for s in schema["definitions"]["Strategy"]["oneOf"]]
     assert "external" in registered and "greedy" in registered
-    assert list(cenv.BUILTIN_STRATEGIES) == [s for s in registered if s != "external"]
+    assert list(cenv.BUILTIN_STRATEGIES) == [s for s in registered if s not in ("external", "rollout")]
     for name in cenv.BUILTIN_STRATEGIES:
         env = cenv.VectorEnv("scenarios/high_uncertainty_5.toml", 1, steps=3, builtin={0: name})
         env.reset(seed=0)
         env.close()
-    with pytest.raises(ValueError, match="expected one of " + ", ".join(cenv.BUILTIN_STRATEGIES)):
-        cenv.VectorEnv("scenarios/high_uncertainty_5.toml", 1, builtin={0: "external"})
+    for alone in ("external", "rollout"):
+        with pytest.raises(ValueError, match="expected one of " + ", ".join(cenv.BUILTIN_STRATEGIES)):
+            cenv.VectorEnv("scenarios/high_uncertainty_5.toml", 1, builtin={0: alone})

@@ -83,6 +83,7 @@ fn search_held(
     compact: bool,
     parts: &mut Vec<(String, f64)>,
 ) {
+    let first = parts.len();
     let n = f64::from(o.vehicles.count);
     let r = &o.region;
     let (cols, rows) = (
@@ -169,6 +170,23 @@ fn search_held(
         ),
         (8192.0 + 85.0 * near) * n * at_once,
     ));
+    // A rollout predicts each vehicle's options on copies of its variant,
+    // all made before they are flown: its base's move and every candidate.
+    let rollout = o
+        .variants
+        .values()
+        .any(|v| v.strategy == crate::search::options::Strategy::Rollout);
+    if rollout {
+        let copies = f64::from(o.vehicles.headings) + 1.0;
+        let variant: f64 = parts[first..].iter().map(|p| p.1).sum();
+        parts.push((
+            format!(
+                "`strategy = \"rollout\"`: {copies} copies of the variant at once \
+                 (its base's move and each of `vehicles.headings` candidates)"
+            ),
+            variant * copies,
+        ));
+    }
 }
 
 /// A search variant's bytes per step, and what its result holds to the end

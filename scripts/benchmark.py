@@ -9,6 +9,7 @@ bound, and its cost per vehicle-step (one thread). One figure per
 setting. docs/benchmark.md holds the output of a run.
 
     python scripts/benchmark.py [--seeds 20] [--only fig_1_9,lossy] [--figures docs/figures]
+        [--rollouts rollout_zamboni,rollout_planner --rollout-seeds 5]
 
 Needs the coop wheel (and matplotlib for the figures); `coop bound` is
 run through the `coop` command (COOP_BIN, else `coop` on PATH, else
@@ -42,6 +43,16 @@ SETTINGS = {
 }
 
 PATTERNS = ("zamboni", "lawnmower", "zamboni_redivide")
+
+# Multiagent rollout (`strategy = "rollout"`), each over its base. A horizon
+# to the run's end costs O(steps^2) a run, so these fly fewer seeds
+# (--rollout-seeds, the first ones of the others'), their wins paired on
+# those seeds and their cost the process's CPU time.
+ROLLOUTS = {
+    "rollout_zamboni": '{ base = "zamboni", knowledge = "team" }',
+    "rollout_zamboni_own": '{ base = "zamboni", knowledge = "own" }',
+    "rollout_planner": '{ base = "planner", knowledge = "team" }',
+}
 
 
 def strategies(text: str) -> dict:
@@ -84,7 +95,7 @@ def bound(path: Path, overrides: dict, steps: int) -> dict:
     return json.loads(subprocess.run(args, check=True, capture_output=True, text=True).stdout)
 
 
-def run_setting(name: str, seeds: int) -> dict:
+def run_setting(name: str, seeds: int, rollouts: list, rollout_seeds: int) -> dict:
     file, overrides, steps, metric, lower, n = SETTINGS[name]
     seeds = n or seeds
     path = ROOT / "scenarios" / file
@@ -105,10 +116,23 @@ def run_setting(name: str, seeds: int) -> dict:
         t = time.perf_counter()
         coop.sweep(alone, range(2), steps=steps, threads=1)
         cost[v] = (time.perf_counter() - t) / (2 * steps * vehicles)
+    # The rollouts: fewer seeds, timed by the CPU time of the process.
+    rollout_n = {}
+    for v in rollouts:
+        k = min(rollout_seeds, seeds)
+        table_ = f'[variants.{v}]\nstrategy = "rollout"\nrollout = {ROLLOUTS[v]}\n'
+        tables[v] = table_
+        alone = coop.load(base + "\n" + table_, overrides=overrides or None)
+        t = time.process_time()
+        for r in coop.sweep(alone, range(k), steps=steps):
+            values.setdefault(v, {})[r["seed"]] = r[metric]
+        cost[v] = (time.process_time() - t) / (k * steps * vehicles)
+        rollout_n[v] = k
     out = {"setting": name, "scenario": file, "overrides": overrides, "steps": steps, "seeds": seeds, "metric": metric, "lower_is_better": lower, "bound": b.get(metric), "best_pattern": best_pattern, "strategies": {}}
     for v, by_seed in values.items():
-        xs = [by_seed[s] for s in range(seeds)]
-        ref = [values[best_pattern][s] for s in range(seeds)]
+        k = rollout_n.get(v, seeds)
+        xs = [by_seed[s] for s in range(k)]
+        ref = [values[best_pattern][s] for s in range(k)]
         wins = sum((x < y) if lower else (x > y) for x, y in zip(xs, ref))
         mean = statistics.mean(xs)
         out["strategies"][v] = {
@@ -117,6 +141,7 @@ def run_setting(name: str, seeds: int) -> dict:
             "wins_vs_best_pattern": wins,
             "gap_to_bound": (mean - out["bound"]) if lower else (out["bound"] - mean),
             "us_per_vehicle_step": 1e6 * cost[v],
+            "seeds": k,
         }
     return out
 
@@ -127,13 +152,14 @@ def table(r: dict) -> str:
         f"{r['steps']} steps, {r['seeds']} seeds, `{r['metric']}` ({'lower' if r['lower_is_better'] else 'higher'} is better); "
         f"bound {r['bound']:.2f}; best pattern `{r['best_pattern']}`.",
         "",
-        f"| strategy | {r['metric']} (mean ± sd) | wins vs {r['best_pattern']} (of {r['seeds']}) | gap to the bound | µs per vehicle-step |",
+        f"| strategy | {r['metric']} (mean ± sd) | wins vs {r['best_pattern']} | gap to the bound | µs per vehicle-step |",
         "|---|---|---|---|---|",
     ]
     order = sorted(r["strategies"], key=lambda v: r["strategies"][v]["mean"] * (1 if r["lower_is_better"] else -1))
     for v in order:
         s = r["strategies"][v]
-        lines.append(f"| {v} | {s['mean']:.2f} ± {s['sd']:.2f} | {s['wins_vs_best_pattern']} | {s['gap_to_bound']:.2f} | {s['us_per_vehicle_step']:.2f} |")
+        k = s.get("seeds", r["seeds"])
+        lines.append(f"| {v} | {s['mean']:.2f} ± {s['sd']:.2f} | {s['wins_vs_best_pattern']} of {k} | {s['gap_to_bound']:.2f} | {s['us_per_vehicle_step']:.2f} |")
     return "\n".join(lines)
 
 
@@ -163,12 +189,15 @@ def main() -> None:
     p.add_argument("--only", default=None, help="comma-separated settings: " + ", ".join(SETTINGS))
     p.add_argument("--figures", default="docs/figures")
     p.add_argument("--json", default=None)
+    p.add_argument("--rollouts", default="", help="comma-separated rollout rows: " + ", ".join(ROLLOUTS) + " (none by default)")
+    p.add_argument("--rollout-seeds", type=int, default=5)
     a = p.parse_args()
+    rollouts = [x for x in a.rollouts.split(",") if x]
     names = a.only.split(",") if a.only else list(SETTINGS)
     results = []
     for n in names:
         t = time.perf_counter()
-        r = run_setting(n, a.seeds)
+        r = run_setting(n, a.seeds, rollouts, a.rollout_seeds)
         results.append(r)
         print(table(r))
         print(f"\n({time.perf_counter() - t:.0f} s)\n", flush=True)

@@ -321,3 +321,53 @@ fn bytes_sent_counts_each_broadcast_in_the_wire_format() {
     let rate = m["bytes_per_vehicle_step"].as_f64().unwrap();
     assert_eq!(rate, s.bytes_sent() as f64 / (5.0 * 50.0));
 }
+
+/// `comms.share_maps = false`: messages carry plan points only. On a
+/// map-blind pattern (the same paths whatever is heard) each vehicle's map
+/// is then exactly the one it would hold if nothing were ever sent, its
+/// plan points still reach the others, and a message costs its header only.
+#[test]
+fn without_shared_maps_a_vehicle_knows_its_own_sensing_and_the_others_plans() {
+    use coop_core::search::gossip::message_bytes;
+    let text = std::fs::read_to_string(common::scenario("high_uncertainty_5.toml")).unwrap();
+    let run = |set: &[(&str, &str)], knowledge: Knowledge| {
+        let o = options(&text, set);
+        let mut s = SearchSim::setup(&o, "standard", 2)
+            .knowledge(knowledge)
+            .build();
+        for _ in 0..120 {
+            s.step();
+        }
+        s
+    };
+    for knowledge in [Knowledge::Auto, Knowledge::Ledger, Knowledge::Dense] {
+        let plans = run(&[("comms.share_maps", "false")], knowledge);
+        let silent = run(&[("comms.period", "100000")], knowledge);
+        let shared = run(&[], knowledge);
+        for i in 0..5 {
+            assert_eq!(
+                plans.known_map(i).to_vec(),
+                silent.known_map(i).to_vec(),
+                "{i}"
+            );
+            assert_ne!(
+                plans.known_map(i).to_vec(),
+                shared.known_map(i).to_vec(),
+                "{i}"
+            );
+            let heard = plans.known_plans(i).iter().filter(|p| p.is_some()).count();
+            assert_eq!(heard, 4, "vehicle {i} hears every other's plan point");
+            assert!(silent.known_plans(i).iter().all(|p| p.is_none()));
+        }
+        let (sent, _) = plans.message_counts();
+        // 120 steps, a message every 5 from each of 5 vehicles to 4 others.
+        assert_eq!(sent, 24 * 5 * 4);
+        assert_eq!(plans.bytes_sent(), 24 * 5 * message_bytes(0, 0));
+        assert!(shared.bytes_sent() > plans.bytes_sent());
+        assert_eq!(
+            plans.uncertainty_pct(),
+            shared.uncertainty_pct(),
+            "the same paths"
+        );
+    }
+}

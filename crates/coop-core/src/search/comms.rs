@@ -55,6 +55,20 @@ pub struct CommsOptions {
     /// never (default: 0).
     #[serde(default, skip_serializing_if = "is_zero_u64")]
     pub resync: u64,
+    /// Whether messages carry map batches (default: true). With false they
+    /// carry only the sender's plan point: each vehicle's map holds its own
+    /// sensing alone, and the team cooperates through the rivaling force
+    /// only (what docs/benchmark.md's C1 study measures).
+    #[serde(default = "d_share_maps", skip_serializing_if = "is_true")]
+    pub share_maps: bool,
+}
+
+fn d_share_maps() -> bool {
+    true
+}
+
+fn is_true(v: &bool) -> bool {
+    *v
 }
 
 fn is_zero_u32(v: &u32) -> bool {
@@ -110,6 +124,7 @@ impl Default for CommsOptions {
             blackouts: Vec::new(),
             relay: 0,
             resync: 0,
+            share_maps: true,
         }
     }
 }

@@ -124,6 +124,8 @@ pub struct Gossip {
     relay: u8,
     /// Every this many messages a vehicle resynchronises (0: never).
     resync: u64,
+    /// Messages carry map batches (`comms.share_maps`); else plan points only.
+    share_maps: bool,
     /// Bytes transmitted so far.
     pub bytes: u64,
 }
@@ -137,6 +139,7 @@ impl Gossip {
             peers: vec![Peer::default(); n],
             relay: o.relay.min(u8::MAX as u32) as u8,
             resync: o.resync,
+            share_maps: o.share_maps,
             bytes: 0,
         }
     }
@@ -238,6 +241,13 @@ impl Gossip {
         let peer = &mut self.peers[i];
         peer.heard.insert(id);
         peer.messages += 1;
+        if !self.share_maps {
+            // A plan point alone: the batch stays the sender's.
+            self.bytes += message_bytes(0, 0);
+            self.comms
+                .broadcast(now, i, positions[i], Arc::new(Vec::new()), path, positions);
+            return id;
+        }
         let mut payload = Vec::with_capacity(1 + peer.forward.len());
         payload.push((id, 0));
         payload.append(&mut peer.forward);

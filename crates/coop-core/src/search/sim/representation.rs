@@ -18,6 +18,7 @@ pub fn shared_knowledge_applies(o: &SearchOptions) -> bool {
         && c.blackouts.is_empty()
         && c.relay == 0
         && c.resync == 0
+        && c.share_maps
         && o.map.decay == 0.0
 }
 

@@ -52,6 +52,7 @@ ROLLOUTS = {
     "rollout_zamboni": '{ base = "zamboni", knowledge = "team" }',
     "rollout_zamboni_own": '{ base = "zamboni", knowledge = "own" }',
     "rollout_planner": '{ base = "planner", knowledge = "team" }',
+    "rollout_planner_own": '{ base = "planner", knowledge = "own" }',
 }
 
 

@@ -128,7 +128,8 @@ pub enum RolloutKnowledge {
 pub struct RolloutOptions {
     /// The strategy every vehicle flies in the simulation, and whose move is
     /// each vehicle's first option: any built-in strategy but `rollout`
-    /// and `external` (default: `zamboni`).
+    /// and `external` (default: `zamboni`, the base that meets the cost
+    /// aim; `planner` wins more at 3.5 times the cost: docs/benchmark.md).
     #[serde(default = "d_base")]
     pub base: Strategy,
     /// Steps simulated ahead, or `"end"` (default: `"end"`; see

@@ -13,6 +13,10 @@ use super::policy::{Context, Move, Policy};
 pub struct RandomSearch;
 
 impl Policy for RandomSearch {
+    fn picks_candidates(&self) -> bool {
+        true
+    }
+
     fn decide(&mut self, ctx: &mut Context<'_>) -> Move {
         let n = ctx.candidates.iter().filter(|c| c.feasible).count();
         if n == 0 {

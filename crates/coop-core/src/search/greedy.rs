@@ -39,6 +39,10 @@ impl Greedy {
 }
 
 impl Policy for Greedy {
+    fn picks_candidates(&self) -> bool {
+        true
+    }
+
     fn decide(&mut self, ctx: &mut Context<'_>) -> Move {
         self.chosen = None;
         feasible_into(ctx.candidates, &mut self.feasible);

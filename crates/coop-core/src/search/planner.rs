@@ -43,6 +43,10 @@ impl Planner {
 }
 
 impl Policy for Planner {
+    fn picks_candidates(&self) -> bool {
+        true
+    }
+
     fn lookahead(&self) -> usize {
         self.lookahead
     }

@@ -83,6 +83,14 @@ pub trait Policy: PolicyClone + Send + fmt::Debug {
     /// Chooses the move from `ctx.pose`.
     fn decide(&mut self, ctx: &mut Context<'_>) -> Move;
 
+    /// Whether its moves are (nearly always) one of the candidates: a
+    /// rollout over it then finds its move first, one step on a copy, and
+    /// does not predict that candidate a second time (default: false, for
+    /// a policy that steers continuously).
+    fn picks_candidates(&self) -> bool {
+        false
+    }
+
     /// The vehicles still flying changed (a loss became known): this one is
     /// `rank` of `of`, by id. Only the patterns act on it, and only where
     /// the variant asks them to (`redivide`).

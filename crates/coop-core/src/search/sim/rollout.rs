@@ -275,9 +275,6 @@ impl<M: LearningMap> SearchSim<M> {
             }
             let v = &self.vehicles[i];
             self.params.spec(i).kin.candidates(v.origin(), &mut cands);
-            let options: Vec<i64> = std::iter::once(-1)
-                .chain(cands.iter().filter(|c| c.feasible).map(|c| c.index as i64))
-                .collect();
             // Decentralised, vehicle i knows nothing of the others' choices
             // this step; centralised, it knows those before it.
             let trial = if own {
@@ -285,6 +282,22 @@ impl<M: LearningMap> SearchSim<M> {
             } else {
                 actions.clone()
             };
+            // The base's own move (one step on a copy), where it picks
+            // candidates: that candidate is the first option already, and
+            // is not predicted twice.
+            let base_move = v.policy.picks_candidates().then(|| {
+                let mut probe = self.copy_for(own.then_some(i));
+                probe.advance(Some(&trial));
+                probe.vehicles[i].origin()
+            });
+            let options: Vec<i64> = std::iter::once(-1)
+                .chain(
+                    cands
+                        .iter()
+                        .filter(|c| c.feasible && Some(c.pose) != base_move)
+                        .map(|c| c.index as i64),
+                )
+                .collect();
             // The copies are made here, one per option still to predict,
             // and predicted in parallel (policies need not be `Sync`).
             let jobs: Vec<(usize, Vec<i64>, Self)> = options

@@ -138,3 +138,31 @@ fn a_short_horizon_or_own_knowledge_rollout_runs_and_differs_from_its_base() {
         assert_ne!(r, b, "{options}: the rollout flew exactly its base");
     }
 }
+
+#[test]
+fn a_rollout_over_a_pattern_can_redivide_and_one_over_the_planner_cannot() {
+    let variant = |base: &str, redivide: bool| {
+        format!(
+            "strategy = \"rollout\"\nredivide = {redivide}\nrollout = {{ base = \"{base}\", horizon = 30 }}"
+        )
+    };
+    let text = std::fs::read_to_string(common::scenario("robustness.toml")).unwrap();
+    let head = &text[..text.find("[variants.").unwrap()];
+    let bad = format!("{head}[variants.v]\n{}\n", variant("planner", true));
+    let e = Scenario::load(&bad, &[]).expect_err("planner").to_string();
+    assert!(e.contains("variants.v.redivide"), "{e}");
+    // Vehicle 1 lost at step 20: re-divided, the survivors' sectors change.
+    let set = [(
+        "losses.at".to_owned(),
+        "[{ vehicle = 1, step = 20 }]".to_owned(),
+    )];
+    let load = |redivide: bool| {
+        let s = format!("{head}[variants.v]\n{}\n", variant("zamboni", redivide));
+        Scenario::load(&s, &set).expect("a rollout over the zamboni re-divides")
+    };
+    let (fixed, fair) = (load(false), load(true));
+    assert_ne!(
+        final_uncertainty(&fixed, 0, 80),
+        final_uncertainty(&fair, 0, 80)
+    );
+}

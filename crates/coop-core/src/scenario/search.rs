@@ -828,12 +828,12 @@ fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {
                 );
             }
         }
-        if var.redivide && !matches!(var.strategy, Strategy::Zamboni | Strategy::Lawnmower) {
+        if var.redivide && !matches!(var.base(), Strategy::Zamboni | Strategy::Lawnmower) {
             c.fail(
                 format!("variants.{name}.redivide"),
                 format!(
-                    "re-divides a pattern's sectors: this variant's strategy is `{}`, not `zamboni` or `lawnmower`",
-                    var.strategy.name()
+                    "re-divides a pattern's sectors: this variant's strategy is `{}`, not `zamboni` or `lawnmower` (or a rollout over one)",
+                    var.base().name()
                 ),
             );
         }

@@ -445,12 +445,12 @@ pub struct VariantOptions {
     /// `planner.weights`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weights: Option<Weights>,
-    /// For `zamboni` and `lawnmower`: when a loss becomes known to them (at
-    /// once on an ideal channel; otherwise when the lost vehicle's next
-    /// message is due and does not come, `comms.delay` later), the
-    /// vehicles still flying divide the region into as many sectors
-    /// again, by id, and each flies the pattern over its new one (default:
-    /// false, the chapter's fixed sectors).
+    /// For `zamboni` and `lawnmower` (and a rollout over one): when a loss
+    /// becomes known to them (at once on an ideal channel; otherwise when
+    /// the lost vehicle's next message is due and does not come,
+    /// `comms.delay` later), the vehicles still flying divide the region
+    /// into as many sectors again, by id, and each flies the pattern over
+    /// its new one (default: false, the chapter's fixed sectors).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub redivide: bool,
     /// For `strategy = "rollout"`: the base strategy, the horizon, the

@@ -24,7 +24,12 @@ fn vendored_schemas_are_foxgloves_unchanged() {
     if !shared.is_dir() {
         return; // outside the workspace layout; nothing to compare against
     }
-    for f in ["SceneUpdate.json", "Grid.json", "FrameTransforms.json"] {
+    for f in [
+        "SceneUpdate.json",
+        "Grid.json",
+        "FrameTransforms.json",
+        "LocationFix.json",
+    ] {
         let a = std::fs::read(shared.join(f)).unwrap();
         let b = std::fs::read(common::root().join("crates/coop-core/schemas").join(f)).unwrap();
         assert_eq!(a, b, "{f} differs from Foxglove's");

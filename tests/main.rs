@@ -13,6 +13,7 @@ mod coverage;
 mod determinism;
 mod env;
 mod foxglove_logs;
+mod geo;
 mod knowledge;
 mod layers;
 mod layouts;

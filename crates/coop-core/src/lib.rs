@@ -19,6 +19,7 @@
 //! progress come in through [`RunOptions`].
 
 pub(crate) mod fixed;
+pub mod geo;
 pub mod geom;
 pub mod limits;
 pub mod map;

@@ -90,9 +90,29 @@ pub fn result_from_log(
         let d = decoded.remove(name).unwrap_or_default();
         let mut grids = None;
         match &scenario {
-            Scenario::Search(_) => {
+            Scenario::Search(o) => {
                 if let Some((traj, head)) = d.trajectories(shape.0) {
+                    let latlon = o.region.origin.map(|g| {
+                        // On the Earth: the same positions in latitude and
+                        // longitude, as the run gave them.
+                        let geo = g.frame();
+                        let data = traj
+                            .data
+                            .chunks_exact(2)
+                            .flat_map(|p| {
+                                let g = geo.to_geodetic(p[0], p[1]);
+                                [g.lat, g.lon]
+                            })
+                            .collect();
+                        Array {
+                            shape: traj.shape.clone(),
+                            data,
+                        }
+                    });
                     arrays.insert("trajectories".into(), traj);
+                    if let Some(latlon) = latlon {
+                        arrays.insert("trajectories_latlon".into(), latlon);
+                    }
                     arrays.insert("headings".into(), head);
                 }
                 for (key, a) in d.target_arrays(start_ns, dt_ns) {

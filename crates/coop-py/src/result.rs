@@ -404,6 +404,14 @@ impl PyVariant {
         self.array(py, "trajectories")
     }
 
+    /// Search, with a `region.origin`: vehicle positions in latitude and
+    /// longitude (degrees, WGS 84), vehicles x (steps + 1) x 2; `None`
+    /// for a region off the map.
+    #[getter]
+    fn trajectories_latlon<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.array(py, "trajectories_latlon")
+    }
+
     /// Search: vehicle headings in radians, vehicles x (steps + 1).
     #[getter]
     fn headings<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {

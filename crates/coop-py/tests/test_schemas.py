@@ -59,6 +59,38 @@ def test_every_foxglove_message_validates(path, tmp_path, run_cli):
     assert checked.get("foxglove.SceneUpdate", 0) > 60
 
 
+def test_a_region_on_the_earth_logs_location_fixes_that_validate(tmp_path, run_cli):
+    """With ``region.origin`` every vehicle's ``foxglove.LocationFix`` (a
+    topic each, a fix a step) and the region's corners validate against
+    Foxglove's schema, and the result's ``trajectories_latlon`` are those
+    fixes, the same read back from the log."""
+    validators = _foxglove_validators()
+    log = tmp_path / "geo.mcap"
+    origin = "region.origin={ lat = 43.65, lon = -70.25 }"
+    run_cli("run", str(REPO / "scenarios/high_uncertainty_5.toml"), "--steps", "15", "--set", origin, "-o", str(log))
+    fixes = {}
+    with open(log, "rb") as f:
+        for schema, channel, message in mcap_reader.make_reader(f).iter_messages():
+            if schema.name != "foxglove.LocationFix":
+                continue
+            m = json.loads(message.data)
+            errors = list(validators[schema.name].iter_errors(m))
+            assert not errors, f"{channel.topic}: {errors[0].message}"
+            fixes.setdefault(channel.topic, []).append((m["latitude"], m["longitude"]))
+    assert {f"/cooperative/fix/{i}" for i in range(5)} <= set(fixes)
+    assert all(len(fixes[f"/cooperative/outline/{c}"]) == 1 for c in range(4))
+    on_earth = coop.load(str(REPO / "scenarios/high_uncertainty_5.toml"), overrides={"region.origin": {"lat": 43.65, "lon": -70.25}})
+    r = coop.run(on_earth, steps=15)
+    latlon = r["cooperative"].trajectories_latlon
+    assert latlon.shape == (5, 16, 2)
+    assert [tuple(p) for p in latlon[2]] == fixes["/cooperative/fix/2"]
+    # North of the origin is north: 1 m is about 9e-6 degrees of latitude.
+    assert abs(latlon[0, 0, 0] - 43.65) < 0.01 and abs(latlon[0, 0, 1] + 70.25) < 0.01
+    back = coop.read_log(str(log))["cooperative"].trajectories_latlon
+    assert (back == latlon).all()
+    assert coop.run(str(REPO / "scenarios/high_uncertainty_5.toml"), steps=3)["cooperative"].trajectories_latlon is None
+
+
 @pytest.mark.parametrize("m", [1, 2, 3, 4])
 def test_swarm_scenes_validate_in_every_dimension(m, tmp_path, run_cli):
     heading = [1.0] + [0.0] * (m - 1)

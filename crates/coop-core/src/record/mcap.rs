@@ -19,6 +19,7 @@ use super::{foxglove, RunResult, Topic};
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 const SCENE_UPDATE_SCHEMA: &str = include_str!("../../schemas/SceneUpdate.json");
+const LOCATION_FIX_SCHEMA: &str = include_str!("../../schemas/LocationFix.json");
 const GRID_SCHEMA: &str = include_str!("../../schemas/Grid.json");
 const FRAME_TRANSFORMS_SCHEMA: &str = include_str!("../../schemas/FrameTransforms.json");
 
@@ -60,6 +61,18 @@ pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<u64, LogEr
         ("coop.Metrics", metrics.as_str()),
     ] {
         schema_ids.insert(name, out.add_schema(name, "jsonschema", text.as_bytes())?);
+    }
+    // Only a log with geographic fixes (`region.origin`) carries their
+    // schema, so every other log keeps its bytes.
+    let fixes = result.variants.iter().any(|v| {
+        v.log
+            .iter()
+            .any(|m| matches!(m.topic, Topic::Fix(_) | Topic::Outline(_)))
+    });
+    if fixes {
+        let name = "foxglove.LocationFix";
+        let id = out.add_schema(name, "jsonschema", LOCATION_FIX_SCHEMA.as_bytes())?;
+        schema_ids.insert(name, id);
     }
     // The frames, first: every scene is stamped at or after their time.
     let names: Vec<&str> = result.variants.iter().map(|v| v.name.as_str()).collect();

@@ -69,18 +69,28 @@ pub enum Topic {
     /// `/VARIANT/target_map`: foxglove.Grid of the team's target map (per
     /// cell, the highest probability any vehicle holds).
     TargetMap,
+    /// `/VARIANT/fix/I`: foxglove.LocationFix of vehicle I, with a
+    /// `region.origin` (one topic a vehicle: Foxglove's Map panel draws a
+    /// topic's fixes as one track).
+    Fix(u32),
+    /// `/VARIANT/outline/C`: foxglove.LocationFix of the region's corner C
+    /// (0 to 3, counter-clockwise from the origin), at step 0, with a
+    /// `region.origin`.
+    Outline(u8),
 }
 
 impl Topic {
-    /// The topic's last path element.
-    pub fn suffix(self) -> &'static str {
+    /// The topic's path after the variant's name.
+    pub fn suffix(self) -> std::borrow::Cow<'static, str> {
         match self {
-            Topic::Agents => "agents",
-            Topic::SearchMap => "search_map",
-            Topic::Swarm => "swarm",
-            Topic::Metrics => "metrics",
-            Topic::Targets => "targets",
-            Topic::TargetMap => "target_map",
+            Topic::Agents => "agents".into(),
+            Topic::SearchMap => "search_map".into(),
+            Topic::Swarm => "swarm".into(),
+            Topic::Metrics => "metrics".into(),
+            Topic::Targets => "targets".into(),
+            Topic::TargetMap => "target_map".into(),
+            Topic::Fix(i) => format!("fix/{i}").into(),
+            Topic::Outline(c) => format!("outline/{c}").into(),
         }
     }
 
@@ -90,6 +100,7 @@ impl Topic {
             Topic::Agents | Topic::Swarm | Topic::Targets => "foxglove.SceneUpdate",
             Topic::SearchMap | Topic::TargetMap => "foxglove.Grid",
             Topic::Metrics => "coop.Metrics",
+            Topic::Fix(_) | Topic::Outline(_) => "foxglove.LocationFix",
         }
     }
 }

@@ -212,6 +212,13 @@ fn search_per_step(o: &SearchOptions, log: bool) -> (f64, f64) {
         .is_some_and(|t| t.motion != Default::default());
     let maps = if o.targets.is_some() { 2.0 } else { 1.0 };
     let mut b = 200.0 + 300.0 * n + 32.0 * count;
+    // On the Earth (`region.origin`): the trajectories in latitude and
+    // longitude, and with the log a LocationFix a vehicle-step (about 400
+    // bytes of JSON).
+    let on_earth = o.region.origin.is_some();
+    if on_earth {
+        b += 16.0 * n;
+    }
     // Held by every variant's result to the end: its final map (and
     // with targets each vehicle's target map), and with the log the
     // first scene of every target.
@@ -220,7 +227,8 @@ fn search_per_step(o: &SearchOptions, log: bool) -> (f64, f64) {
         let scenes = 300.0
             + 3600.0 * n
             + maps * 1.4 * cells / o.record.map_every.max(1) as f64
-            + if moving { 850.0 * count } else { 0.0 };
+            + if moving { 850.0 * count } else { 0.0 }
+            + if on_earth { 400.0 * n } else { 0.0 };
         b += 1.15 * scenes;
         end_of_variant += 1.15 * 850.0 * count;
     }

@@ -73,7 +73,8 @@ fn run_on<M: LearningMap>(
         o.record.map_every,
         steps,
         o.vehicles.dt,
-    );
+    )
+    .on_earth(o.region.origin);
     recorder.record(&sim);
     for _ in 0..steps {
         ctl.tick()?;
@@ -120,6 +121,8 @@ pub struct Recorder {
     /// What the last `/targets` scene showed: each target's report step,
     /// and how many engagements; `None` before the first.
     logged_targets: Option<(Vec<Option<u64>>, usize)>,
+    /// The region's place on the Earth (`region.origin`).
+    geo: Option<crate::geo::EnuFrame>,
 }
 
 impl Recorder {
@@ -162,7 +165,16 @@ impl Recorder {
             log: Vec::new(),
             trails: frames::Trails::new(n, variant),
             logged_targets: None,
+            geo: None,
         }
+    }
+
+    /// With the region placed on the Earth by `origin`: the log carries
+    /// each vehicle's fix and the region's corners, and the result the
+    /// trajectories in latitude and longitude.
+    pub fn on_earth(mut self, origin: Option<crate::search::options::GeoOrigin>) -> Self {
+        self.geo = origin.map(|g| g.frame());
+        self
     }
 
     /// Records `sim` at its current step.
@@ -191,6 +203,9 @@ impl Recorder {
             let (log, trails) = (&mut self.log, &mut self.trails);
             let t = LOG_START_NS + k * self.dt_ns;
             frames::agents(sim, t, trails, log);
+            if let Some(geo) = &self.geo {
+                frames::fixes(sim, geo, t, trails, log);
+            }
             frames::metrics(sim, t, &self.now, log);
             if k % self.map_every == 0 || k == self.steps {
                 frames::search_map(sim, t, trails, log);
@@ -251,6 +266,14 @@ impl Recorder {
             traj[2 * dst + 1] = p[1];
             headings[dst] = p[2];
         }
+        let latlon = self.geo.as_ref().map(|geo| {
+            traj.chunks_exact(2)
+                .flat_map(|p| {
+                    let g = geo.to_geodetic(p[0], p[1]);
+                    [g.lat, g.lon]
+                })
+                .collect::<Vec<f64>>()
+        });
         let g = sim.geometry().clone();
         let mut arrays = IndexMap::new();
         arrays.insert(
@@ -260,6 +283,15 @@ impl Recorder {
                 data: traj,
             },
         );
+        if let Some(latlon) = latlon {
+            arrays.insert(
+                "trajectories_latlon".into(),
+                Array {
+                    shape: vec![n, len, 2],
+                    data: latlon,
+                },
+            );
+        }
         arrays.insert(
             "headings".into(),
             Array {

@@ -335,3 +335,88 @@ pub fn target_map<M: LearningMap>(
         ),
     });
 }
+
+/// A foxglove.LocationFix at time `t` (nanoseconds) of the plane's point
+/// (x, y) heading `heading` (radians counter-clockwise from east), in
+/// `frame`, with `metadata`.
+fn location_fix(
+    geo: &crate::geo::EnuFrame,
+    t: u64,
+    frame: &str,
+    (x, y, heading): (f64, f64, f64),
+    color: &str,
+    metadata: &[(&str, String)],
+) -> Vec<u8> {
+    let g = geo.to_geodetic(x, y);
+    // Foxglove's heading is clockwise from north.
+    let north = (std::f64::consts::FRAC_PI_2 - heading).rem_euclid(std::f64::consts::TAU);
+    let color: serde_json::Value = serde_json::from_str(color).unwrap_or(serde_json::Value::Null);
+    let mut m = serde_json::json!({
+        "timestamp": {"sec": t / 1_000_000_000, "nsec": t % 1_000_000_000},
+        "frame_id": frame,
+        "latitude": g.lat,
+        "longitude": g.lon,
+        "altitude": g.alt,
+        "position_covariance": vec![0.0f64; 9],
+        "position_covariance_type": 0,
+        "heading": north,
+        "metadata": metadata
+            .iter()
+            .map(|(k, v)| serde_json::json!({"key": k, "value": v}))
+            .collect::<Vec<_>>(),
+    });
+    if !color.is_null() {
+        m["color"] = color;
+    }
+    m.to_string().into_bytes()
+}
+
+/// Each vehicle's foxglove.LocationFix at time `t` (`/VARIANT/fix/I`), and
+/// at step 0 the region's four corners (`/VARIANT/outline/C`), for a
+/// region placed on the Earth.
+pub fn fixes<M: LearningMap>(
+    sim: &SearchSim<M>,
+    geo: &crate::geo::EnuFrame,
+    t: u64,
+    trails: &Trails,
+    log: &mut Vec<LogMessage>,
+) {
+    for v in &sim.vehicles {
+        let p = v.pose;
+        let data = location_fix(
+            geo,
+            t,
+            &trails.frame,
+            (p.pos.x, p.pos.y, p.heading),
+            &trails.colors[v.id],
+            &[("vehicle", format!("A{}", v.id + 1))],
+        );
+        log.push(LogMessage {
+            topic: Topic::Fix(v.id as u32),
+            log_time: t,
+            data,
+        });
+    }
+    if sim.step_index() == 0 {
+        let g = sim.geometry();
+        let (w, h) = (g.cols as f64 * g.cell, g.rows as f64 * g.cell);
+        for (c, (x, y)) in [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
+            .into_iter()
+            .enumerate()
+        {
+            let data = location_fix(
+                geo,
+                t,
+                &trails.frame,
+                (x, y, 0.0),
+                &trails.swath_color,
+                &[("corner", format!("{c} of 4: ({x}, {y})"))],
+            );
+            log.push(LogMessage {
+                topic: Topic::Outline(c as u8),
+                log_time: t,
+                data,
+            });
+        }
+    }
+}

@@ -127,6 +127,18 @@ fn check_region(o: &SearchOptions, c: &mut Checker) -> bool {
     c.positive("region.width", r.width);
     c.positive("region.height", r.height);
     c.positive("region.cell_size", r.cell_size);
+    if let Some(g) = r.origin {
+        if c.finite("region.origin.lat", g.lat) && g.lat.abs() >= 90.0 {
+            c.fail(
+                "region.origin.lat",
+                format!(
+                    "must be strictly between -90 and 90 degrees (got {})",
+                    g.lat
+                ),
+            );
+        }
+        c.within("region.origin.lon", g.lon, -180.0, 180.0);
+    }
     // Each side first; the map's size and memory only for a sound region,
     // and nothing else is checked against one that is not.
     let mut region_ok = c.is_clean();

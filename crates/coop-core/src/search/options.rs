@@ -104,6 +104,30 @@ pub struct RegionOptions {
     /// Side of one piecewise-constant map cell, region units (default: 1).
     #[serde(default = "d_cell_size")]
     pub cell_size: f64,
+    /// Where the region's (0, 0) is on the Earth: `{ lat = 43.65, lon =
+    /// -70.25 }` (degrees, WGS 84). Region units are then metres, x east and
+    /// y north on the local tangent plane (docs/framework.md, "On a map"),
+    /// and logs carry each vehicle's `foxglove.LocationFix` and the
+    /// region's corners (default: none, a region off the map).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<GeoOrigin>,
+}
+
+/// A point on the Earth, degrees (WGS 84).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GeoOrigin {
+    /// Latitude, degrees north, strictly between -90 and 90 (required).
+    pub lat: f64,
+    /// Longitude, degrees east, -180 to 180 (required).
+    pub lon: f64,
+}
+
+impl GeoOrigin {
+    /// The tangent plane at this point.
+    pub fn frame(self) -> crate::geo::EnuFrame {
+        crate::geo::EnuFrame::new(self.lat, self.lon)
+    }
 }
 
 /// The vehicles' kinematics, sensor and start (section 2.2).

@@ -317,7 +317,8 @@ impl SearchEnv {
                 o.record.map_every,
                 self.config.steps,
                 o.vehicles.dt,
-            );
+            )
+            .on_earth(o.region.origin);
             r.record(&self.sim);
             r
         });

@@ -161,6 +161,36 @@ pub fn foxglove_layout(scenario: &Scenario) -> Value {
     });
     let mut config = Map::new();
     config.insert("3D!scene".into(), three_d);
+    // On the Earth: a Map panel over the region's centre, as wide as it,
+    // drawing every vehicle's fixes (its default: every LocationFix topic).
+    let map = match scenario {
+        Scenario::Search(o) => o.region.origin.map(|g| {
+            let (w, h) = (o.region.width, o.region.height);
+            let c = g.frame().to_geodetic(w / 2.0, h / 2.0);
+            // Web-map zoom z shows 40 075 km cos(lat) / 2^z across 256 px;
+            // about 4 such tiles across the panel.
+            let across = 4.0 * w.max(h);
+            let zoom = (40_075_016.0 * c.lat.to_radians().cos() / across)
+                .log2()
+                .clamp(1.0, 20.0)
+                .floor();
+            json!({
+                "center": {"lat": c.lat, "lon": c.lon},
+                "zoomLevel": zoom,
+                "layer": "map",
+                "disabledTopics": [],
+                "followTopic": "",
+            })
+        }),
+        Scenario::Swarm(_) => None,
+    };
+    let scene = match map {
+        Some(m) => {
+            config.insert("map!geo".into(), m);
+            json!({"first": "3D!scene", "second": "map!geo", "direction": "column", "splitPercentage": 60})
+        }
+        None => json!("3D!scene"),
+    };
     // The plots stack in a column, halves split in turn.
     let mut column: Option<Value> = None;
     for (id, _) in plots.iter().rev() {
@@ -178,7 +208,7 @@ pub fn foxglove_layout(scenario: &Scenario) -> Value {
         "userNodes": {},
         "playbackConfig": {"speed": 1.0},
         "layout": {
-            "first": "3D!scene",
+            "first": scene,
             "second": column.unwrap_or(json!("3D!scene")),
             "direction": "row",
             "splitPercentage": 62,
@@ -195,6 +225,33 @@ mod tests {
         assert_eq!(path("/a_b-1/metrics", "V"), "/a_b-1/metrics.V");
         assert_eq!(path("/a.b/metrics", "V"), "\"/a.b/metrics\".V");
         assert_eq!(path("/a\"b/metrics", "V"), "\"/a\\\"b/metrics\".V");
+    }
+
+    #[test]
+    fn a_region_on_the_earth_gets_a_map_panel_over_its_centre() {
+        let text = "kind = \"search\"\nsteps = 5\n[region]\nwidth = 2000.0\nheight = 1000.0\n\
+             [vehicles]\ncount = 1\nstart = [[5.0, 5.0, 0.0]]\n\
+             [variants.one]\nstrategy = \"random\"\n";
+        let off = foxglove_layout(&Scenario::load(text, &[]).unwrap());
+        assert!(off["configById"].get("map!geo").is_none());
+        assert_eq!(off["layout"]["first"], "3D!scene");
+        let set = [(
+            "region.origin".to_owned(),
+            "{ lat = 60.0, lon = 10.0 }".to_owned(),
+        )];
+        let on = foxglove_layout(&Scenario::load(text, &set).unwrap());
+        let m = &on["configById"]["map!geo"];
+        // The centre is 1000 m east and 500 m north of the origin.
+        let (lat, lon) = (
+            m["center"]["lat"].as_f64().unwrap(),
+            m["center"]["lon"].as_f64().unwrap(),
+        );
+        assert!((lat - (60.0 + 500.0 / 111_412.0)).abs() < 1e-5, "{lat}");
+        assert!((lon - (10.0 + 1000.0 / 55_800.0)).abs() < 1e-4, "{lon}");
+        // Four region widths, 8 km, at 60 degrees north: 40 075 km cos 60 /
+        // 8 km is 2^11.3, so zoom 11.
+        assert_eq!(m["zoomLevel"], 11.0);
+        assert_eq!(on["layout"]["first"]["second"], "map!geo");
     }
 
     #[test]

@@ -123,6 +123,17 @@ impl EnuFrame {
         geodetic(p)
     }
 
+    /// Plane points `[x0, y0, x1, y1, ...]` as `[lat0, lon0, lat1, lon1,
+    /// ...]` (degrees): a trajectory in latitude and longitude.
+    pub fn latlon(&self, xy: &[f64]) -> Vec<f64> {
+        xy.chunks_exact(2)
+            .flat_map(|p| {
+                let g = self.to_geodetic(p[0], p[1]);
+                [g.lat, g.lon]
+            })
+            .collect()
+    }
+
     /// The plane's (x east, y north, up) of a geodetic point: the inverse
     /// of [`EnuFrame::to_geodetic`] (up is 0 for the plane's own points).
     pub fn to_plane(&self, g: Geodetic) -> [f64; 3] {

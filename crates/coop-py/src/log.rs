@@ -92,22 +92,11 @@ pub fn result_from_log(
         match &scenario {
             Scenario::Search(o) => {
                 if let Some((traj, head)) = d.trajectories(shape.0) {
-                    let latlon = o.region.origin.map(|g| {
-                        // On the Earth: the same positions in latitude and
-                        // longitude, as the run gave them.
-                        let geo = g.frame();
-                        let data = traj
-                            .data
-                            .chunks_exact(2)
-                            .flat_map(|p| {
-                                let g = geo.to_geodetic(p[0], p[1]);
-                                [g.lat, g.lon]
-                            })
-                            .collect();
-                        Array {
-                            shape: traj.shape.clone(),
-                            data,
-                        }
+                    // On the Earth: the same positions in latitude and
+                    // longitude, as the run gave them.
+                    let latlon = o.region.origin.map(|g| Array {
+                        shape: traj.shape.clone(),
+                        data: g.frame().latlon(&traj.data),
                     });
                     arrays.insert("trajectories".into(), traj);
                     if let Some(latlon) = latlon {

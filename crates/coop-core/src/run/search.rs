@@ -266,14 +266,7 @@ impl Recorder {
             traj[2 * dst + 1] = p[1];
             headings[dst] = p[2];
         }
-        let latlon = self.geo.as_ref().map(|geo| {
-            traj.chunks_exact(2)
-                .flat_map(|p| {
-                    let g = geo.to_geodetic(p[0], p[1]);
-                    [g.lat, g.lon]
-                })
-                .collect::<Vec<f64>>()
-        });
+        let latlon = self.geo.as_ref().map(|geo| geo.latlon(&traj));
         let g = sim.geometry().clone();
         let mut arrays = IndexMap::new();
         arrays.insert(

@@ -20,6 +20,7 @@ mod layouts;
 mod losses;
 mod maps;
 mod policies;
+mod rasters;
 mod rollout;
 mod schema;
 mod specialised;

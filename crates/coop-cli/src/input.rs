@@ -37,6 +37,48 @@ pub fn read_scenario(path: &Path) -> Result<String, String> {
     })
 }
 
+/// A data file a scenario names (a raster prior) is refused over this
+/// size (1 GiB).
+pub const MAX_DATA_BYTES: usize = 1 << 30;
+
+/// How the CLI and the wheel read the data files a scenario names
+/// ([`coop_core::scenario::ReadFile`]): a relative path from `base` (the
+/// scenario file's folder), resolved to an absolute one, which the resolved
+/// scenario then names; capped at [`MAX_DATA_BYTES`].
+pub fn file_reader(base: &Path) -> impl Fn(&str) -> Result<(String, Vec<u8>), String> + '_ {
+    move |file: &str| {
+        let p = Path::new(file);
+        let joined = if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            base.join(p)
+        };
+        let path = std::path::absolute(&joined).unwrap_or(joined);
+        let shown = path.display().to_string();
+        let cannot = |e: std::io::Error| format!("cannot read {shown}: {e}");
+        let f = std::fs::File::open(&path).map_err(cannot)?;
+        let mut bytes = Vec::new();
+        f.take(MAX_DATA_BYTES as u64 + 1)
+            .read_to_end(&mut bytes)
+            .map_err(cannot)?;
+        if bytes.len() > MAX_DATA_BYTES {
+            return Err(format!(
+                "cannot read {shown}: it is larger than {} MiB",
+                MAX_DATA_BYTES >> 20
+            ));
+        }
+        Ok((shown, bytes))
+    }
+}
+
+/// The folder a scenario at `path` reads its relative data files from.
+pub fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
 /// Whether the file at `path` starts with MCAP's magic bytes.
 pub fn is_mcap(path: &Path) -> bool {
     let mut head = Vec::new();

@@ -78,7 +78,8 @@ pub fn load(args: &ScenarioArgs) -> Result<Scenario, Failure> {
 /// with the nearest existing name: `--set variants.cooprative.strategy=...`
 /// is more likely a typo than a fourth variant.
 fn warn_new_variants(args: &ScenarioArgs, text: &str, loaded: &Scenario) {
-    let Ok(file) = Scenario::load(text, &[]) else {
+    let read = crate::input::file_reader(crate::input::folder_of(&args.scenario));
+    let Ok(file) = Scenario::load_from(text, &[], &read) else {
         return;
     };
     let shipped = file.variant_names();
@@ -115,7 +116,9 @@ pub fn load_scenario_or_log(args: &ScenarioArgs) -> Result<Scenario, Failure> {
             path.display()
         )));
     };
-    Scenario::load(text, &set_overrides(args)?)
+    // The stored scenario names its data files by absolute path.
+    let read = crate::input::file_reader(crate::input::folder_of(path));
+    Scenario::load_from(text, &set_overrides(args)?, &read)
         .map_err(|e| Failure::input(format!("{} (its stored scenario): {e}", path.display())))
 }
 
@@ -156,7 +159,8 @@ pub fn load_with(
             .iter()
             .find(|(k, _)| p.from_override && !from_set && related(k))
     };
-    let mut scenario = Scenario::load(&text, &overrides).map_err(|e| {
+    let read = crate::input::file_reader(crate::input::folder_of(path));
+    let mut scenario = Scenario::load_from(&text, &overrides, &read).map_err(|e| {
         let lines: Vec<String> = e
             .problems
             .iter()

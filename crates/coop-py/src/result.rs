@@ -273,7 +273,9 @@ impl PyRunResult {
     /// The a priori search map S(x, y; theta(0)) (rows x cols, row 0 at
     /// y = 0): the polygons and target prior the vehicles start from.
     fn a_priori_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let s = Scenario::load(&self.data.run.resolved_toml, &[])
+        // The resolved scenario names its data files by absolute path.
+        let read = coop_cli::input::file_reader(std::path::Path::new("."));
+        let s = Scenario::load_from(&self.data.run.resolved_toml, &[], &read)
             .map_err(|e| coop_error(py, format!("the result's scenario does not load: {e}")))?;
         let Scenario::Search(o) = &s else {
             return Err(coop_error(py, "a_priori_map() is for search results"));

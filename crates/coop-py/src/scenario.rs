@@ -31,8 +31,17 @@ impl PyScenario {
         origin: Option<String>,
         default_name: Option<String>,
     ) -> PyResult<Self> {
-        let mut inner = Scenario::load(&text, &overrides)
+        // Data files relative to the scenario file's folder (the working
+        // directory for a scenario given as text).
+        let base = origin
+            .as_deref()
+            .map_or(std::path::PathBuf::from("."), |o| {
+                coop_cli::input::folder_of(std::path::Path::new(o)).to_path_buf()
+            });
+        let read = coop_cli::input::file_reader(&base);
+        let mut inner = Scenario::load_from(&text, &overrides, &read)
             .map_err(|e| scenario_error(py, &e, origin.as_deref()))?;
+        drop(read);
         if let Some(n) = &default_name {
             inner.set_default_name(n);
         }

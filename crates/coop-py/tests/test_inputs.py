@@ -4,12 +4,15 @@ is reported at once."""
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 
 import coop
 
 from conftest import SCENARIOS
+
+REPO = Path(__file__).resolve().parents[3]
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
@@ -88,3 +91,32 @@ def test_every_builtin_strategy_of_the_core_can_be_given_to_a_vehicle():
     for alone in ("external", "rollout"):
         with pytest.raises(ValueError, match="expected one of " + ", ".join(cenv.BUILTIN_STRATEGIES)):
             cenv.VectorEnv("scenarios/high_uncertainty_5.toml", 1, builtin={0: alone})
+
+
+def test_a_raster_prior_is_read_beside_the_scenario_file_and_from_the_cwd_for_text(tmp_path, monkeypatch):
+    """``map.prior = { file }``: ``coop.load(path)`` reads it beside the
+    scenario, whatever the working directory; a scenario given as text
+    reads it from the working directory; the map starts from it (an
+    aligned raster is its values exactly); a missing file is a
+    ``ScenarioError`` naming the key and the file."""
+    import numpy as np
+
+    text = (REPO / "scenarios/high_uncertainty_2.toml").read_text()
+    head = text[: text.index("[[map.polygons]]")]
+    tail = text[text.index("[vehicles]") :]
+    prior = np.zeros((200, 200))
+    prior[60:100, 40:80] = 0.75
+    (tmp_path / "data").mkdir()
+    np.save(tmp_path / "data" / "prior.npy", prior)
+    body = head + '\n[map.prior]\nfile = "data/prior.npy"\n\n' + tail
+    (tmp_path / "s.toml").write_text(body)
+    monkeypatch.chdir("/")
+    s = coop.load(str(tmp_path / "s.toml"))
+    r = coop.run(s, steps=2)
+    assert (r.a_priori_map() == prior).all()
+    monkeypatch.chdir(tmp_path)
+    t = coop.load(body)
+    assert (coop.run(t, steps=2).a_priori_map() == prior).all()
+    monkeypatch.chdir("/")
+    with pytest.raises(coop.ScenarioError, match=r"map\.prior\.file.*prior\.npy"):
+        coop.load(body)

@@ -47,6 +47,11 @@ pub fn target_field(
     let Some(t) = &options.targets else {
         return Ok(out);
     };
+    if let Some(r) = t.raster() {
+        // From data: the raster's probability, none where it does not reach.
+        check(cancel)?;
+        return Ok(r.on(geometry, 0.0).unwrap_or(out));
+    }
     let centers: Vec<Vec2> = t.centers.iter().map(|c| Vec2::new(c[0], c[1])).collect();
     let cols = geometry.cols;
     out.par_chunks_mut(cols.max(1))
@@ -76,8 +81,10 @@ pub fn target_field(
     Ok(out)
 }
 
-/// The initial certainty per cell: `initial_certainty`, then 1 - p where a
-/// target prior is given, then each polygon in order (cells by centre);
+/// The initial certainty per cell: `initial_certainty` (or the `map.prior`
+/// raster resampled by area, `initial_certainty` where it does not reach),
+/// then 1 - p where a target prior is given, then each polygon in order
+/// (cells by centre);
 /// `cancel` is checked on every polygon row.
 ///
 /// A polygon is filled row by row: a cell centre is inside exactly when
@@ -92,7 +99,14 @@ pub fn initial_certainty(
     targets: &[f64],
     cancel: Option<&AtomicBool>,
 ) -> Result<Vec<f64>, Cancelled> {
-    let mut theta = vec![options.initial_certainty; geometry.len()];
+    let mut theta = match options
+        .prior
+        .as_ref()
+        .and_then(|r| r.on(geometry, options.initial_certainty))
+    {
+        Some(from_data) => from_data,
+        None => vec![options.initial_certainty; geometry.len()],
+    };
     if options.targets.is_some() {
         for (t, p) in theta.iter_mut().zip(targets) {
             *t = 1.0 - p;

@@ -48,9 +48,32 @@ pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {
     }
 }
 
+/// How a scenario's data files are read (`map.prior.file`,
+/// `map.targets.file`): the file as the scenario names it, to the path it
+/// resolves to (what the resolved scenario then names, so it reloads
+/// anywhere) and its bytes, or why not. The engine reads no file itself:
+/// the CLI and the wheel hand one in (`coop_cli::input::file_reader`).
+pub type ReadFile<'a> = &'a dyn Fn(&str) -> Result<(String, Vec<u8>), String>;
+
 impl Scenario {
-    /// Loads a scenario from TOML text with `(key.path, value)` overrides.
+    /// Loads a scenario from TOML text with `(key.path, value)` overrides;
+    /// a scenario that names data files is refused (they are read by
+    /// [`Scenario::load_from`]).
     pub fn load(text: &str, overrides: &[(String, String)]) -> Result<Self, ScenarioError> {
+        Self::load_from(text, overrides, &|file| {
+            Err(format!(
+                "cannot read `{file}`: a scenario given as text reads no files (load it from \
+                 its file, or give the file's absolute path)"
+            ))
+        })
+    }
+
+    /// [`Scenario::load`], reading the data files it names with `read`.
+    pub fn load_from(
+        text: &str,
+        overrides: &[(String, String)],
+        read: ReadFile<'_>,
+    ) -> Result<Self, ScenarioError> {
         if text.len() > MAX_SCENARIO_BYTES {
             return Err(ScenarioError::one(
                 "",
@@ -89,7 +112,11 @@ impl Scenario {
                 return Err(src.locate(ScenarioError::one("kind", why)));
             }
         };
+        let mut scenario = scenario;
         let mut c = Checker::default();
+        if let Scenario::Search(o) = &mut scenario {
+            search::attach_rasters(o, read, &mut c);
+        }
         match &scenario {
             Scenario::Search(o) => o.check(&mut c),
             Scenario::Swarm(o) => o.check(&mut c),

@@ -285,9 +285,27 @@ fn check_map(o: &SearchOptions, c: &mut Checker) {
         check_polygon(&format!("map.polygons[{i}]"), p, c);
     }
     check_rbf(o, c);
+    if let Some(r) = &m.prior {
+        check_raster("map.prior", r, c);
+    }
     if let Some(t) = &m.targets {
-        if t.centers.is_empty() {
-            c.fail("map.targets.centers", "needs at least one centre");
+        match (t.centers.is_empty(), t.raster()) {
+            (true, None) => c.fail(
+                "map.targets.centers",
+                "needs at least one centre (or a `file` of target probabilities)",
+            ),
+            (false, Some(_)) => c.fail(
+                "map.targets.file",
+                "a target prior is `centers` or a `file`, not both",
+            ),
+            (_, Some(r)) => check_raster("map.targets", &r, c),
+            (false, None) => {}
+        }
+        if t.raster().is_none() && (t.cell_size.is_some() || t.origin.is_some()) {
+            c.fail(
+                "map.targets",
+                "`cell_size` and `origin` place a `file` of target probabilities: give the file",
+            );
         }
         for (j, v) in t.centers.iter().enumerate() {
             for (k, x) in v.iter().enumerate() {
@@ -295,6 +313,32 @@ fn check_map(o: &SearchOptions, c: &mut Checker) {
             }
         }
         c.positive("map.targets.sigma", t.sigma);
+    }
+}
+
+/// A raster prior: its placement, and its values in [0, 1] (certainties,
+/// or target probabilities).
+fn check_raster(key: &str, r: &crate::map::RasterOptions, c: &mut Checker) {
+    if let Some(s) = r.cell_size {
+        c.positive(&format!("{key}.cell_size"), s);
+    }
+    if let Some(o) = r.origin {
+        c.finite(&format!("{key}.origin[0]"), o[0]);
+        c.finite(&format!("{key}.origin[1]"), o[1]);
+    }
+    if let Some(d) = &r.data {
+        if let Some(i) = d.values.iter().position(|v| !(0.0..=1.0).contains(v)) {
+            c.fail(
+                format!("{key}.file"),
+                format!(
+                    "{}: values must be in [0, 1]; row {}, column {} is {}",
+                    r.file,
+                    i / d.cols,
+                    i % d.cols,
+                    d.values[i]
+                ),
+            );
+        }
     }
 }
 
@@ -848,6 +892,33 @@ fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {
                     var.base().name()
                 ),
             );
+        }
+    }
+}
+
+/// Reads the rasters `o` names (`map.prior.file`, `map.targets.file`) with
+/// `read`: each file's path becomes the one it resolved to, its values the
+/// raster's; a file that cannot be read or parsed is a problem naming the
+/// key and the file.
+pub(super) fn attach_rasters(o: &mut SearchOptions, read: super::ReadFile<'_>, c: &mut Checker) {
+    use crate::map::raster::Raster;
+    use std::sync::Arc;
+    let mut one = |key: &str, file: &mut String, data: &mut Option<Arc<Raster>>| match read(file) {
+        Ok((path, bytes)) => match Raster::parse(&bytes, &path) {
+            Ok(r) => {
+                *file = path;
+                *data = Some(Arc::new(r));
+            }
+            Err(e) => c.fail(format!("{key}.file"), format!("{path}: {e}")),
+        },
+        Err(e) => c.fail(format!("{key}.file"), e),
+    };
+    if let Some(r) = &mut o.map.prior {
+        one("map.prior", &mut r.file, &mut r.data);
+    }
+    if let Some(t) = &mut o.map.targets {
+        if let Some(f) = &mut t.file {
+            one("map.targets", f, &mut t.data);
         }
     }
 }

@@ -101,8 +101,8 @@ pub struct PolygonOptions {
 }
 
 /// A raster read from a file (`map.prior`, or `map.targets` with `file`):
-/// `.npy` or `.csv`, row 0 its southern edge, placed by its cell size and
-/// its south-west corner (docs/framework.md, "Priors from data").
+/// `.npy`, `.csv` or `.tif`, row 0 its southern edge, placed by its cell
+/// size and its south-west corner (docs/framework.md, "Priors from data").
 #[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RasterOptions {

@@ -1,7 +1,9 @@
 //! Priors from data: a raster of certainty (`map.prior = { file = ... }`)
 //! or of target probability (`map.targets = { file = ... }`), read from
-//! `.npy` (a 2-D little-endian float64 or float32 array, C order) or `.csv`
-//! (rows of comma-separated numbers), and resampled onto the search grid.
+//! `.npy` (a 2-D little-endian float64 or float32 array, C order), `.csv`
+//! (rows of comma-separated numbers) or `.tif` (a one-band TIFF or GeoTIFF,
+//! by the `tiff` crate; its geographic tags are not read), and resampled
+//! onto the search grid.
 //!
 //! Row 0 of the raster is its southern edge (the smallest y), column 0 its
 //! western one, as coop's grid: `raster[r][c]` covers x in [ox + c s, ox +
@@ -40,8 +42,10 @@ impl Raster {
             parse_npy(bytes)?
         } else if lower.ends_with(".csv") {
             parse_csv(bytes)?
+        } else if lower.ends_with(".tif") || lower.ends_with(".tiff") {
+            parse_tiff(bytes)?
         } else {
-            return Err("a raster is a .npy or a .csv file".into());
+            return Err("a raster is a .npy, .csv or .tif (GeoTIFF) file".into());
         };
         if r.rows == 0 || r.cols == 0 {
             return Err("the raster is empty".into());
@@ -192,6 +196,54 @@ fn parse_npy(b: &[u8]) -> Result<Raster, String> {
     Ok(Raster { rows, cols, values })
 }
 
+/// A one-band TIFF (a GeoTIFF's values; its geographic tags are not read:
+/// `cell_size` and `origin` place it). TIFF rows run from the top, the
+/// north: they are turned so that row 0 is the south, as coop's grid.
+fn parse_tiff(b: &[u8]) -> Result<Raster, String> {
+    use tiff::decoder::{Decoder, DecodingResult};
+    let bad = |e: tiff::TiffError| format!("not a readable TIFF: {e}");
+    let mut d = Decoder::new(std::io::Cursor::new(b)).map_err(bad)?;
+    let (w, h) = d.dimensions().map_err(bad)?;
+    match d.colortype().map_err(bad)? {
+        tiff::ColorType::Gray(_) => {}
+        other => {
+            return Err(format!(
+                "the TIFF holds {other:?} pixels, not one band of values"
+            ))
+        }
+    }
+    let (cols, rows) = (w as usize, h as usize);
+    if rows.saturating_mul(cols) > MAX_RASTER_CELLS {
+        return Err(format!(
+            "the raster of {rows} x {cols} cells is over the limit of {MAX_RASTER_CELLS}"
+        ));
+    }
+    let top_first: Vec<f64> = match d.read_image().map_err(bad)? {
+        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::F64(v) => v,
+        DecodingResult::U8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
+        _ => return Err("the TIFF's samples are not 8- to 32-bit integers or floats".into()),
+    };
+    if top_first.len() != rows * cols {
+        return Err(format!(
+            "the TIFF has {} values for {rows} x {cols} pixels",
+            top_first.len()
+        ));
+    }
+    let values = top_first
+        .chunks_exact(cols.max(1))
+        .rev()
+        .flatten()
+        .copied()
+        .collect();
+    Ok(Raster { rows, cols, values })
+}
+
 fn parse_csv(b: &[u8]) -> Result<Raster, String> {
     let text = std::str::from_utf8(b).map_err(|_| "the .csv file is not UTF-8 text")?;
     let mut values = Vec::new();
@@ -263,11 +315,20 @@ mod tests {
             (b"".to_vec(), "x.csv", "empty"),
             (npy(2, 3, &v[..5]), "x.npy", "not the 48"),
             (b"PK\x03\x04 not npy".to_vec(), "x.npy", "magic"),
-            (b"1\n".to_vec(), "x.tif", ".npy or a .csv"),
+            (b"1\n".to_vec(), "x.png", ".npy, .csv or .tif"),
+            (b"II*\0 cut".to_vec(), "x.tif", "not a readable TIFF"),
         ] {
             let e = Raster::parse(&bytes, name).unwrap_err();
             assert!(e.contains(says), "{name}: {e}");
         }
+        // A float TIFF, north row first: the same raster, turned.
+        let mut tif = std::io::Cursor::new(Vec::new());
+        let north_first: Vec<f32> = v[3..].iter().chain(&v[..3]).map(|&x| x as f32).collect();
+        tiff::encoder::TiffEncoder::new(&mut tif)
+            .unwrap()
+            .write_image::<tiff::encoder::colortype::Gray32Float>(3, 2, &north_first)
+            .unwrap();
+        assert_eq!(Raster::parse(tif.get_ref(), "p.tif").unwrap(), a);
         let mut three = npy(2, 3, &v);
         let at = three.windows(6).position(|w| w == b"(2, 3)").unwrap();
         three.splice(at..at + 6, b"(6,)  ".iter().copied());

@@ -400,3 +400,62 @@ fn a_log_of_many_static_targets_updates_only_what_changed_and_reads_back_whole()
         }
     }
 }
+
+/// `targets.motion = { kind = "drift" }` with `targets.predict`: the
+/// prediction changes only what vehicles believe, so a variant that reads
+/// no target map flies the same with and without it, while the target
+/// maps, and the variants that read them, differ; `predict` without a
+/// drift is refused, naming the key.
+#[test]
+fn predicting_a_drift_changes_beliefs_not_the_world() {
+    let text = std::fs::read_to_string(crate::common::scenario("search_engage.toml")).unwrap();
+    let run = |predict: bool| {
+        let set = [
+            (
+                "targets.motion".to_owned(),
+                "{ kind = \"drift\", current = [0.5, 0.2], diffusion = 0.2 }".to_owned(),
+            ),
+            ("targets.predict".to_owned(), predict.to_string()),
+        ];
+        let s = coop_core::Scenario::load(&text, &set).unwrap();
+        coop_core::run(
+            &s,
+            &coop_core::RunOptions {
+                steps: Some(150),
+                threads: 1,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let (plain, predicted) = (run(false), run(true));
+    let variant = |r: &coop_core::record::RunResult, n: &str| {
+        r.variants.iter().find(|v| v.name == n).unwrap().clone()
+    };
+    let (a, b) = (
+        variant(&plain, "search_only"),
+        variant(&predicted, "search_only"),
+    );
+    assert_eq!(a.arrays["trajectories"].data, b.arrays["trajectories"].data);
+    assert_eq!(
+        a.arrays["target_tracks"].data, b.arrays["target_tracks"].data,
+        "the same world"
+    );
+    assert_ne!(
+        a.arrays["target_map"].data, b.arrays["target_map"].data,
+        "other beliefs"
+    );
+    let (c, d) = (variant(&plain, "se1"), variant(&predicted, "se1"));
+    assert_ne!(c.arrays["trajectories"].data, d.arrays["trajectories"].data);
+    crate::common::assert_refused(
+        &[
+            "validate",
+            crate::common::scenario("search_engage.toml")
+                .to_str()
+                .unwrap(),
+            "--set",
+            "targets.predict=true",
+        ],
+        "targets.predict",
+    );
+}

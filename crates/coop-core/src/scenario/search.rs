@@ -727,7 +727,19 @@ fn check_targets(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
             c.non_negative("targets.motion.sigma", sigma);
             false
         }
+        MotionOptions::Drift { current, diffusion } => {
+            c.finite("targets.motion.current[0]", current[0]);
+            c.finite("targets.motion.current[1]", current[1]);
+            c.non_negative("targets.motion.diffusion", diffusion);
+            false
+        }
     };
+    if t.predict && !matches!(t.motion, MotionOptions::Drift { .. }) {
+        c.fail(
+            "targets.predict",
+            "predicts drifting targets: give `motion = { kind = \"drift\", current = [vx, vy] }`",
+        );
+    }
     for (i, s) in t.list.iter().enumerate() {
         let base = format!("targets.list[{i}]");
         let x_ok = c.finite(&format!("{base}.x"), s.x);

@@ -177,6 +177,9 @@ pub struct TargetWorld {
     truth: Truth,
     sensor: Sensor,
     diffusion: f64,
+    /// `targets.predict`: each step's shift of the target maps (cells, x
+    /// and y) and the diffusion rate of the drift's random part.
+    predict: Option<([f64; 2], f64)>,
     confirm: f64,
     vehicles: Vec<VehicleTargets>,
     /// One detection stream per vehicle, so the draws do not depend on the
@@ -273,6 +276,18 @@ impl TargetWorld {
                 p_fa: o.p_fa,
             },
             diffusion: o.diffusion,
+            predict: match o.motion {
+                // A normal step of sd s per axis adds s^2 of variance a
+                // step; diffusing at rate r adds r / 2 cell^2 per axis.
+                MotionOptions::Drift { current, diffusion } if o.predict => {
+                    let cell = g.cell;
+                    Some((
+                        [current[0] / cell, current[1] / cell],
+                        (2.0 * diffusion * diffusion / (cell * cell)).min(1.0),
+                    ))
+                }
+                _ => None,
+            },
             confirm: o.confirm,
             vehicles: vec![own; vehicles],
             streams: (0..vehicles)
@@ -522,6 +537,12 @@ impl TargetWorld {
         self.truth.step();
         self.index(g);
         for v in &mut self.vehicles {
+            // Predicted: carried and spread as the drift moves targets,
+            // before the next looks update it.
+            if let Some((shift, spread)) = self.predict {
+                v.map.advect(g, shift, &mut self.scratch);
+                v.map.diffuse(g, spread, &mut self.scratch);
+            }
             v.map.diffuse(g, self.diffusion, &mut self.scratch);
         }
     }

@@ -43,10 +43,18 @@ pub struct TargetsOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub draw: Option<DrawOptions>,
     /// How the targets move: `{ kind = "static" }` (the default),
-    /// `{ kind = "constant_velocity", speed = .. }` or
-    /// `{ kind = "random_walk", sigma = .. }`.
+    /// `{ kind = "constant_velocity", speed = .. }`,
+    /// `{ kind = "random_walk", sigma = .. }` or
+    /// `{ kind = "drift", current = [vx, vy], diffusion = .. }`.
     #[serde(default)]
     pub motion: MotionOptions,
+    /// With drifting targets: each step every vehicle's target map is
+    /// first predicted by the same model (the probability advected by the
+    /// current and spread by the diffusion, mass conserved), then updated
+    /// by what it sees; without, a drifting target is searched where it was
+    /// seen (default: false).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub predict: bool,
     /// The probability of a target in a cell that every vehicle's target
     /// map starts from, before anyone looks (default: 0.01).
     #[serde(default = "d_initial_probability")]
@@ -115,6 +123,18 @@ pub enum MotionOptions {
         /// Standard deviation of each step in x and in y, region units
         /// (required).
         sigma: f64,
+    },
+    /// Drift: each step a target moves with a uniform current, plus a
+    /// seeded normal step in x and y (diffusion), reflected at the
+    /// region's edges: a person or a raft in the water.
+    Drift {
+        /// The current `[vx, vy]`, region units per step (required).
+        #[serde(deserialize_with = "crate::fixed::array")]
+        current: [f64; 2],
+        /// Standard deviation of each step's random part in x and in y,
+        /// region units (default: 0).
+        #[serde(default)]
+        diffusion: f64,
     },
 }
 

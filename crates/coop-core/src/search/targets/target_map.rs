@@ -64,6 +64,54 @@ impl TargetMap {
         self.p[c] = sensor.posterior(self.p[c], report);
     }
 
+    /// One step of advection by `shift` (cells, x and y): each cell's
+    /// probability moves to where the current carries it, split over the
+    /// four cells around that point by area (bilinear), and reflected at
+    /// the grid's edges as the targets are, so the total is conserved; a
+    /// cell then holds at most 1 (the excess, piling against an edge the
+    /// current pushes into, is dropped). `scratch` holds the old values.
+    pub fn advect(&mut self, g: &GridGeometry, shift: [f64; 2], scratch: &mut Vec<f64>) {
+        if shift == [0.0, 0.0] {
+            return;
+        }
+        scratch.clear();
+        scratch.extend_from_slice(&self.p);
+        self.p.fill(0.0);
+        let (cols, rows) = (g.cols as i64, g.rows as i64);
+        // Reflection of an index off the edges (as positions reflect).
+        let fold = |i: i64, n: i64| -> usize {
+            let period = 2 * n;
+            let m = i.rem_euclid(period);
+            (if m < n { m } else { period - 1 - m }) as usize
+        };
+        let (sx, sy) = (shift[0].floor(), shift[1].floor());
+        let (fx, fy) = (shift[0] - sx, shift[1] - sy);
+        let (sx, sy) = (sx as i64, sy as i64);
+        let w = [
+            (0, 0, (1.0 - fx) * (1.0 - fy)),
+            (1, 0, fx * (1.0 - fy)),
+            (0, 1, (1.0 - fx) * fy),
+            (1, 1, fx * fy),
+        ];
+        for r in 0..rows {
+            for c in 0..cols {
+                let v = scratch[(r * cols + c) as usize];
+                if v == 0.0 {
+                    continue;
+                }
+                for &(dc, dr, wt) in &w {
+                    if wt > 0.0 {
+                        let (tc, tr) = (fold(c + sx + dc, cols), fold(r + sy + dr, rows));
+                        self.p[tr * g.cols + tc] += wt * v;
+                    }
+                }
+            }
+        }
+        for p in &mut self.p {
+            *p = p.min(1.0);
+        }
+    }
+
     /// One step of diffusion: every cell moves `rate` of the way toward the
     /// mean of its (up to four) neighbours inside the grid, all at once
     /// (`scratch` holds the old values). `rate` in [0, 1]. Interior rows run
@@ -168,6 +216,42 @@ mod tests {
         };
         assert!((blind.posterior(0.37, true) - 0.37).abs() < 1e-15);
         assert!((blind.posterior(0.37, false) - 0.37).abs() < 1e-15);
+    }
+
+    #[test]
+    fn advection_conserves_the_mass_and_moves_it_by_the_current() {
+        let g = GridGeometry::new(40.0, 30.0, 1.0);
+        let mut m = TargetMap::uniform(g.len(), 0.0);
+        // A blob around cell (10, 12).
+        for (dc, dr, v) in [(0, 0, 0.4), (1, 0, 0.2), (0, 1, 0.1), (-1, -1, 0.3)] {
+            m.p[(12 + dr) as usize * g.cols + (10 + dc) as usize] = v;
+        }
+        let centre = |m: &TargetMap| {
+            let total: f64 = m.p.iter().sum();
+            let (mut x, mut y) = (0.0, 0.0);
+            for (i, p) in m.p.iter().enumerate() {
+                x += p * (i % g.cols) as f64;
+                y += p * (i / g.cols) as f64;
+            }
+            (total, x / total, y / total)
+        };
+        let (t0, x0, y0) = centre(&m);
+        let mut scratch = Vec::new();
+        for _ in 0..8 {
+            m.advect(&g, [1.25, -0.5], &mut scratch);
+        }
+        let (t1, x1, y1) = centre(&m);
+        assert!((t1 - t0).abs() < 1e-12, "mass {t0} -> {t1}");
+        // Eight steps of (1.25, -0.5) cells: the centre moves (10, -4).
+        assert!((x1 - x0 - 10.0).abs() < 1e-9, "{x0} -> {x1}");
+        assert!((y1 - y0 + 4.0).abs() < 1e-9, "{y0} -> {y1}");
+        // Against an edge the mass reflects and stays.
+        for _ in 0..40 {
+            m.advect(&g, [0.0, -1.0], &mut scratch);
+        }
+        let (t2, _, _) = centre(&m);
+        assert!((t2 - t0).abs() < 1e-12, "{t2}");
+        assert!(m.p[..g.cols].iter().sum::<f64>() > 0.0);
     }
 
     #[test]

@@ -116,6 +116,19 @@ impl Truth {
                     );
                 }
             }
+            MotionOptions::Drift { current, diffusion } => {
+                for t in &mut self.targets {
+                    let (dx, dy) = if diffusion > 0.0 {
+                        (diffusion * self.rng.normal(), diffusion * self.rng.normal())
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    t.pos = Vec2::new(
+                        reflect(t.pos.x + current[0] + dx, 0.0, w).0,
+                        reflect(t.pos.y + current[1] + dy, 0.0, h).0,
+                    );
+                }
+            }
         }
     }
 
@@ -275,5 +288,40 @@ mod tests {
             }
         }
         assert_ne!(start, t.targets);
+    }
+
+    #[test]
+    fn a_drift_carries_targets_with_the_current() {
+        let g = GridGeometry::new(200.0, 200.0, 1.0);
+        let mut o = options(MotionOptions::Drift {
+            current: [0.5, -0.25],
+            diffusion: 0.0,
+        });
+        o.list = vec![TargetSpec {
+            x: 50.0,
+            y: 150.0,
+            priority: 1.0,
+            velocity: None,
+        }];
+        let mut t = Truth::new(&o, &g, &[], 3);
+        for _ in 0..40 {
+            t.step();
+        }
+        let p = t.targets[0].pos;
+        assert!(
+            (p.x - 70.0).abs() < 1e-9 && (p.y - 140.0).abs() < 1e-9,
+            "{p}"
+        );
+        // With diffusion it wanders about the same drift, inside the region.
+        o.motion = MotionOptions::Drift {
+            current: [0.5, -0.25],
+            diffusion: 1.0,
+        };
+        let mut t = Truth::new(&o, &g, &[], 3);
+        for _ in 0..40 {
+            t.step();
+        }
+        let q = t.targets[0].pos;
+        assert!(q != p && (q - p).norm() < 30.0, "{q} vs {p}");
     }
 }

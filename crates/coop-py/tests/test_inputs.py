@@ -120,3 +120,25 @@ def test_a_raster_prior_is_read_beside_the_scenario_file_and_from_the_cwd_for_te
     monkeypatch.chdir("/")
     with pytest.raises(coop.ScenarioError, match=r"map\.prior\.file.*prior\.npy"):
         coop.load(body)
+
+
+def test_a_rollout_variant_runs_from_python_and_is_refused_as_a_builtin_vehicle():
+    """``strategy = "rollout"`` runs through ``coop.run`` and
+    ``coop.Simulation`` alike (the same final metrics, on 1 and 2
+    threads: both stop the horizon at the scenario's last step), and its
+    options are checked as the CLI checks them."""
+    s = coop.load(
+        str(REPO / "scenarios/high_uncertainty_2.toml"),
+        overrides={"steps": 25, "variants": {"r": {"strategy": "rollout", "rollout": {"base": "zamboni", "horizon": 10}}}},
+    )
+    one = coop.run(s, threads=1)["r"].final
+    two = coop.run(s, threads=2)["r"].final
+    assert one == two
+    sim = coop.Simulation(s, variant="r", seed=s.seed)
+    sim.step(25)
+    assert sim.metrics()["uncertainty_pct"] == one["uncertainty_pct"]
+    with pytest.raises(coop.ScenarioError, match=r"variants\.r\.rollout\.base"):
+        coop.load(
+            str(REPO / "scenarios/high_uncertainty_2.toml"),
+            overrides={"variants": {"r": {"strategy": "rollout", "rollout": {"base": "external"}}}},
+        )

@@ -172,6 +172,29 @@ fn whole_variant(c: &mut Criterion) {
     group.finish();
 }
 
+/// One step of `strategy = "rollout"` over the zamboni (team knowledge,
+/// horizon to the end) on high_uncertainty_5 in a run of 200 steps, from
+/// its first step: each vehicle's options predicted over 200 steps
+/// (docs/benchmark.md, "Multiagent rollout", gives whole runs).
+fn rollout_step(c: &mut Criterion) {
+    let s = scenario(
+        "high_uncertainty_5.toml",
+        &[(
+            "variants.r",
+            "{ strategy = \"rollout\", rollout = { base = \"zamboni\" } }",
+        )],
+    );
+    let o = search_options(&s);
+    let sim = SearchSim::setup(o, "r", 0).steps(200).build();
+    let mut group = c.benchmark_group("rollout");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(5));
+    group.bench_function("hu5_zamboni_team_end_200_step_0", |b| {
+        b.iter_batched(|| sim.clone(), |mut s| s.step(), BatchSize::LargeInput)
+    });
+    group.finish();
+}
+
 fn sweep_throughput(c: &mut Criterion) {
     let s = scenario("low_uncertainty.toml", &[]);
     let seeds: Vec<u64> = (0..8).collect();
@@ -236,6 +259,7 @@ criterion_group!(
     region_sums,
     full_step,
     whole_variant,
+    rollout_step,
     sweep_throughput,
     logged_run
 );

@@ -11,19 +11,12 @@ use std::path::Path;
 
 /// A 2-D float64 `.npy` file of `rows` x `cols` values.
 fn npy(path: &Path, rows: usize, cols: usize, v: &[f64]) {
-    let mut header =
-        format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-    b.extend((header.len() as u16).to_le_bytes());
-    b.extend(header.as_bytes());
-    for x in v {
-        b.extend(x.to_le_bytes());
-    }
-    std::fs::write(path, b).unwrap();
+    let r = coop_core::map::raster::Raster {
+        rows,
+        cols,
+        values: v.to_vec(),
+    };
+    std::fs::write(path, r.to_npy()).unwrap();
 }
 
 /// high_uncertainty_2 without its polygons and variants, plus `extra`.
@@ -139,6 +132,25 @@ fn a_target_raster_gives_a_target_gain() {
         "--json",
     ]));
     let gain = v["p"]["final"]["target_gain_pct"].as_f64().unwrap();
+    // The map starts at 1 - p: 0.1 over the 40 x 40 square the raster's
+    // cells of 10 put it on (x and y in [80, 120)), 1 elsewhere.
+    let read = coop_cli::input::file_reader(dir.path(), Vec::new());
+    let text = std::fs::read_to_string(&s).unwrap();
+    let loaded = coop_core::Scenario::load_from(&text, &[], &read).unwrap();
+    let coop_core::Scenario::Search(o) = &loaded else {
+        unreachable!()
+    };
+    use coop_core::map::SearchMap;
+    let map = coop_core::search::SearchSim::new(o, "p", 0)
+        .team_map()
+        .values()
+        .to_vec();
+    for (i, &theta) in map.iter().enumerate() {
+        let (x, y) = (i % 200, i / 200);
+        let inside = (80..120).contains(&x) && (80..120).contains(&y);
+        let want = if inside { 1.0 - 0.9 } else { 1.0 };
+        assert!((theta - want).abs() < 1e-12, "cell ({x}, {y}): {theta}");
+    }
     assert!((0.0..=100.0).contains(&gain), "{gain}");
     // Centres and a file at once are refused.
     std::fs::write(

@@ -7,6 +7,7 @@
 use std::io::Read;
 use std::path::Path;
 
+use coop_core::map::raster::Raster;
 pub use coop_core::scenario::MAX_SCENARIO_BYTES;
 
 /// The eight bytes an MCAP file starts with.
@@ -41,11 +42,20 @@ pub fn read_scenario(path: &Path) -> Result<String, String> {
 /// size (1 GiB).
 pub const MAX_DATA_BYTES: usize = 1 << 30;
 
+/// A raster already read, by the path it resolved to.
+pub type Known = Vec<(String, std::sync::Arc<Raster>)>;
+
 /// How the CLI and the wheel read the data files a scenario names
 /// ([`coop_core::scenario::ReadFile`]): a relative path from `base` (the
 /// scenario file's folder), resolved to an absolute one, which the resolved
-/// scenario then names; capped at [`MAX_DATA_BYTES`].
-pub fn file_reader(base: &Path) -> impl Fn(&str) -> Result<(String, Vec<u8>), String> + '_ {
+/// scenario then names; a raster in `known` (what a loaded scenario holds,
+/// [`coop_core::Scenario::rasters`]) is served as it is, so the variants of
+/// one scenario (a sweep's grid points) read, parse and hold it once; any
+/// other is read, capped at [`MAX_DATA_BYTES`], and parsed.
+pub fn file_reader(
+    base: &Path,
+    known: Known,
+) -> impl Fn(&str) -> Result<(String, std::sync::Arc<Raster>), String> + '_ {
     move |file: &str| {
         let p = Path::new(file);
         let joined = if p.is_absolute() {
@@ -55,6 +65,9 @@ pub fn file_reader(base: &Path) -> impl Fn(&str) -> Result<(String, Vec<u8>), St
         };
         let path = std::path::absolute(&joined).unwrap_or(joined);
         let shown = path.display().to_string();
+        if let Some((_, r)) = known.iter().find(|(k, _)| *k == shown) {
+            return Ok((shown, r.clone()));
+        }
         let cannot = |e: std::io::Error| format!("cannot read {shown}: {e}");
         let f = std::fs::File::open(&path).map_err(cannot)?;
         let mut bytes = Vec::new();
@@ -67,7 +80,8 @@ pub fn file_reader(base: &Path) -> impl Fn(&str) -> Result<(String, Vec<u8>), St
                 MAX_DATA_BYTES >> 20
             ));
         }
-        Ok((shown, bytes))
+        let raster = Raster::parse(&bytes, &shown).map_err(|e| format!("{shown}: {e}"))?;
+        Ok((shown, std::sync::Arc::new(raster)))
     }
 }
 
@@ -121,5 +135,27 @@ mod tests {
         assert!(e.contains("larger than"), "{e}");
         let e = read_log_file(zero).unwrap_err();
         assert!(e.contains("not an MCAP log"), "{e}");
+    }
+
+    #[test]
+    fn a_known_raster_is_served_without_reading_and_others_are_read_beside_the_scenario() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("p.csv"), "0.25,0.5\n").unwrap();
+        let read = file_reader(dir.path(), Vec::new());
+        let (path, r) = read("p.csv").unwrap();
+        assert!(
+            Path::new(&path).is_absolute() && path.ends_with("p.csv"),
+            "{path}"
+        );
+        assert_eq!(r.values, [0.25, 0.5]);
+        // A variant of the same scenario gets the same raster, not a copy,
+        // even once the file is gone.
+        std::fs::remove_file(dir.path().join("p.csv")).unwrap();
+        let again = file_reader(dir.path(), vec![(path.clone(), r.clone())]);
+        let (p2, r2) = again("p.csv").unwrap();
+        assert_eq!(p2, path);
+        assert!(std::sync::Arc::ptr_eq(&r, &r2));
+        let e = file_reader(dir.path(), Vec::new())("p.csv").unwrap_err();
+        assert!(e.contains("cannot read") && e.contains("p.csv"), "{e}");
     }
 }

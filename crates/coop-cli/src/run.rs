@@ -71,18 +71,23 @@ pub struct LayoutArgs {
 
 /// Reads and validates a scenario, naming the file in every problem.
 pub fn load(args: &ScenarioArgs) -> Result<Scenario, Failure> {
-    load_with(args, &[], true)
+    load_with(args, &[], true, Vec::new())
 }
 
 /// Says on stderr which variants the overrides added to the file's `text`,
 /// with the nearest existing name: `--set variants.cooprative.strategy=...`
 /// is more likely a typo than a fourth variant.
 fn warn_new_variants(args: &ScenarioArgs, text: &str, loaded: &Scenario) {
-    let read = crate::input::file_reader(crate::input::folder_of(&args.scenario));
-    let Ok(file) = Scenario::load_from(text, &[], &read) else {
+    // The file's own variants, in its order: their names only (loading
+    // the file again would read its data files again).
+    let Ok(table) = text.parse::<toml::Table>() else {
         return;
     };
-    let shipped = file.variant_names();
+    let shipped: Vec<String> = table
+        .get("variants")
+        .and_then(toml::Value::as_table)
+        .map(|v| v.keys().cloned().collect())
+        .unwrap_or_default();
     let mut err = std::io::stderr().lock();
     for name in loaded.variant_names() {
         if shipped.contains(&name) {
@@ -117,7 +122,7 @@ pub fn load_scenario_or_log(args: &ScenarioArgs) -> Result<Scenario, Failure> {
         )));
     };
     // The stored scenario names its data files by absolute path.
-    let read = crate::input::file_reader(crate::input::folder_of(path));
+    let read = crate::input::file_reader(crate::input::folder_of(path), Vec::new());
     Scenario::load_from(text, &set_overrides(args)?, &read)
         .map_err(|e| Failure::input(format!("{} (its stored scenario): {e}", path.display())))
 }
@@ -139,6 +144,7 @@ pub fn load_with(
     args: &ScenarioArgs,
     extra: &[(String, String)],
     warn: bool,
+    known: crate::input::Known,
 ) -> Result<Scenario, Failure> {
     let path = &args.scenario;
     let text = crate::input::read_scenario(path).map_err(Failure::input)?;
@@ -159,7 +165,7 @@ pub fn load_with(
             .iter()
             .find(|(k, _)| p.from_override && !from_set && related(k))
     };
-    let read = crate::input::file_reader(crate::input::folder_of(path));
+    let read = crate::input::file_reader(crate::input::folder_of(path), known);
     let mut scenario = Scenario::load_from(&text, &overrides, &read).map_err(|e| {
         let lines: Vec<String> = e
             .problems

@@ -273,11 +273,13 @@ impl<W: Write> Out<W> {
 pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     let axes = parse_grid(&args.grid)?;
     let points = grid_points(&axes);
-    let scenarios = points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| load_with(&args.scenario, p, i == 0))
-        .collect::<Result<Vec<Scenario>, Failure>>()?;
+    // The first point reads the data files; the others share its rasters.
+    let first = load_with(&args.scenario, &points[0], true, Vec::new())?;
+    let known = first.rasters();
+    let mut scenarios = vec![first];
+    for p in &points[1..] {
+        scenarios.push(load_with(&args.scenario, p, false, known.clone())?);
+    }
     let scenario = &scenarios[0];
     let seeds = parse_seeds(&args.seeds).map_err(Failure::input)?;
     if args.steps == Some(0) {

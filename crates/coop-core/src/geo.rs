@@ -14,7 +14,7 @@
 //! 7.8 cm at 1 km, 7.8 m at 10 km; that height is the fix's altitude. The
 //! horizontal positions are the ellipsoid's points under the plane's
 //! (orthographic), so a distance d on the plane is R sin(s / R) for a
-//! ground distance s: shorter by s^3 / (6 R^2), 4 mm at 10 km and 0.4 m at
+//! ground distance s: shorter by s^3 / (6 R^2), 4 mm at 10 km and 0.5 m at
 //! 50 km. For the regions coop searches (hundreds of metres to tens of
 //! kilometres) both are far below a cell.
 
@@ -113,13 +113,12 @@ impl EnuFrame {
 
     /// The geodetic point of the plane's (x east, y north), metres.
     pub fn to_geodetic(&self, x: f64, y: f64) -> Geodetic {
-        let [e, n, u] = self.axes;
+        let [e, n, _] = self.axes;
         let p = [
             self.origin[0] + x * e[0] + y * n[0],
             self.origin[1] + x * e[1] + y * n[1],
             self.origin[2] + x * e[2] + y * n[2],
         ];
-        let _ = u;
         geodetic(p)
     }
 

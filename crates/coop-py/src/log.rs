@@ -57,7 +57,7 @@ pub fn result_from_log(
     let summary = c.summary().map_err(|e| e.to_string())?;
     let toml = meta(&c, "scenario_toml")?.to_owned();
     // The stored scenario names its data files by absolute path.
-    let read = coop_cli::input::file_reader(std::path::Path::new("."));
+    let read = coop_cli::input::file_reader(std::path::Path::new("."), Vec::new());
     let scenario = Scenario::load_from(&toml, &[], &read)
         .map_err(|e| format!("the log's scenario does not load with this coop: {e}"))?;
     let (dt, shape) = match &scenario {

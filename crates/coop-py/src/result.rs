@@ -274,7 +274,7 @@ impl PyRunResult {
     /// y = 0): the polygons and target prior the vehicles start from.
     fn a_priori_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         // The resolved scenario names its data files by absolute path.
-        let read = coop_cli::input::file_reader(std::path::Path::new("."));
+        let read = coop_cli::input::file_reader(std::path::Path::new("."), Vec::new());
         let s = Scenario::load_from(&self.data.run.resolved_toml, &[], &read)
             .map_err(|e| coop_error(py, format!("the result's scenario does not load: {e}")))?;
         let Scenario::Search(o) = &s else {

@@ -31,6 +31,19 @@ impl PyScenario {
         origin: Option<String>,
         default_name: Option<String>,
     ) -> PyResult<Self> {
+        Self::load_parts(py, text, overrides, origin, default_name, Vec::new())
+    }
+
+    /// [`PyScenario::from_parts`], serving the rasters in `known` as they
+    /// are (read, parsed and held once for every variant of a scenario).
+    fn load_parts(
+        py: Python<'_>,
+        text: String,
+        overrides: Vec<(String, String)>,
+        origin: Option<String>,
+        default_name: Option<String>,
+        known: coop_cli::input::Known,
+    ) -> PyResult<Self> {
         // Data files relative to the scenario file's folder (the working
         // directory for a scenario given as text).
         let base = origin
@@ -38,7 +51,7 @@ impl PyScenario {
             .map_or(std::path::PathBuf::from("."), |o| {
                 coop_cli::input::folder_of(std::path::Path::new(o)).to_path_buf()
             });
-        let read = coop_cli::input::file_reader(&base);
+        let read = coop_cli::input::file_reader(&base, known);
         let mut inner = Scenario::load_from(&text, &overrides, &read)
             .map_err(|e| scenario_error(py, &e, origin.as_deref()))?;
         drop(read);
@@ -62,12 +75,13 @@ impl PyScenario {
     ) -> PyResult<Self> {
         let mut all = self.overrides.clone();
         all.extend(extra);
-        Self::from_parts(
+        Self::load_parts(
             py,
             self.text.clone(),
             all,
             self.origin.clone(),
             self.default_name.clone(),
+            self.inner.rasters(),
         )
     }
 

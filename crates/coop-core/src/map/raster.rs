@@ -61,6 +61,28 @@ impl Raster {
         Ok(r)
     }
 
+    /// The raster as a `.npy` file (float64, C order, row 0 first): what
+    /// [`Raster::parse`] reads back, for scripts and tests that write data.
+    pub fn to_npy(&self) -> Vec<u8> {
+        let mut header = format!(
+            "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, {}), }}",
+            self.rows, self.cols
+        );
+        // The header is padded to a multiple of 64 bytes with the magic,
+        // version and length, and ends in a newline.
+        while (10 + header.len() + 1) % 64 != 0 {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend((header.len() as u16).to_le_bytes());
+        b.extend(header.as_bytes());
+        for x in &self.values {
+            b.extend(x.to_le_bytes());
+        }
+        b
+    }
+
     /// The raster's values resampled onto `cols` x `rows` cells of side
     /// `cell` from (0, 0), the raster's cells of side `size` from
     /// `origin`; the grid's area outside the raster counts as `fill`.
@@ -286,19 +308,12 @@ mod tests {
     use super::*;
 
     fn npy(rows: usize, cols: usize, v: &[f64]) -> Vec<u8> {
-        let mut header =
-            format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
-        while (10 + header.len() + 1) % 64 != 0 {
-            header.push(' ');
+        Raster {
+            rows,
+            cols,
+            values: v.to_vec(),
         }
-        header.push('\n');
-        let mut b = b"\x93NUMPY\x01\x00".to_vec();
-        b.extend((header.len() as u16).to_le_bytes());
-        b.extend(header.as_bytes());
-        for x in v {
-            b.extend(x.to_le_bytes());
-        }
-        b
+        .to_npy()
     }
 
     #[test]

@@ -170,20 +170,6 @@ fn search_held(
         ),
         (8192.0 + 85.0 * near) * n * at_once,
     ));
-    // The rasters read (held once, shared by every variant), and the
-    // resampled field each prior is made from.
-    let rasters = [
-        o.map.prior.as_ref().and_then(|r| r.data.as_ref()),
-        o.map.targets.as_ref().and_then(|t| t.data.as_ref()),
-    ];
-    for (key, r) in ["map.prior.file", "map.targets.file"].iter().zip(rasters) {
-        if let Some(r) = r {
-            parts.push((
-                format!("`{key}`: a raster of {} x {} values", r.rows, r.cols),
-                8.0 * (r.rows * r.cols) as f64 + 8.0 * cells,
-            ));
-        }
-    }
     // A rollout predicts each vehicle's options on copies of its variant,
     // all made before they are flown: its base's move and every candidate.
     let rollout = o
@@ -200,6 +186,21 @@ fn search_held(
             ),
             variant * copies,
         ));
+    }
+    // The rasters read (held once, shared by every variant and every
+    // rollout copy, so counted after them), and the resampled field each
+    // prior is made from.
+    let rasters = [
+        o.map.prior.as_ref().and_then(|r| r.data.as_ref()),
+        o.map.targets.as_ref().and_then(|t| t.data.as_ref()),
+    ];
+    for (key, r) in ["map.prior.file", "map.targets.file"].iter().zip(rasters) {
+        if let Some(r) = r {
+            parts.push((
+                format!("`{key}`: a raster of {} x {} values", r.rows, r.cols),
+                8.0 * (r.rows * r.cols) as f64 + 8.0 * cells,
+            ));
+        }
     }
 }
 

@@ -350,8 +350,7 @@ fn location_fix(
     let g = geo.to_geodetic(x, y);
     // Foxglove's heading is clockwise from north.
     let north = (std::f64::consts::FRAC_PI_2 - heading).rem_euclid(std::f64::consts::TAU);
-    let color: serde_json::Value = serde_json::from_str(color).unwrap_or(serde_json::Value::Null);
-    let mut m = serde_json::json!({
+    let m = serde_json::json!({
         "timestamp": {"sec": t / 1_000_000_000, "nsec": t % 1_000_000_000},
         "frame_id": frame,
         "latitude": g.lat,
@@ -365,10 +364,13 @@ fn location_fix(
             .map(|(k, v)| serde_json::json!({"key": k, "value": v}))
             .collect::<Vec<_>>(),
     });
-    if !color.is_null() {
-        m["color"] = color;
-    }
-    m.to_string().into_bytes()
+    // The colour is already JSON (the trails' own): written as it is.
+    let mut out = m.to_string();
+    out.pop();
+    out.push_str(r#","color":"#);
+    out.push_str(color);
+    out.push('}');
+    out.into_bytes()
 }
 
 /// Each vehicle's foxglove.LocationFix at time `t` (`/VARIANT/fix/I`), and

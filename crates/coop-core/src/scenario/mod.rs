@@ -51,9 +51,15 @@ pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {
 /// How a scenario's data files are read (`map.prior.file`,
 /// `map.targets.file`): the file as the scenario names it, to the path it
 /// resolves to (what the resolved scenario then names, so it reloads
-/// anywhere) and its bytes, or why not. The engine reads no file itself:
-/// the CLI and the wheel hand one in (`coop_cli::input::file_reader`).
-pub type ReadFile<'a> = &'a dyn Fn(&str) -> Result<(String, Vec<u8>), String>;
+/// anywhere) and its raster ([`Raster::parse`] of its bytes), or why not
+/// (a message that names the file). The engine reads no file itself: the
+/// CLI and the wheel hand one in (`coop_cli::input::file_reader`), which
+/// can serve the rasters a scenario already holds ([`Scenario::rasters`])
+/// to its variants with other overrides, read and parsed once.
+///
+/// [`Raster::parse`]: crate::map::raster::Raster::parse
+pub type ReadFile<'a> =
+    &'a dyn Fn(&str) -> Result<(String, std::sync::Arc<crate::map::raster::Raster>), String>;
 
 impl Scenario {
     /// Loads a scenario from TOML text with `(key.path, value)` overrides;
@@ -86,7 +92,7 @@ impl Scenario {
         }
         let src = Source::new(text, overrides)?;
         let kind = src.top_str("kind");
-        let scenario = match kind.as_deref() {
+        let mut scenario = match kind.as_deref() {
             Some("search") => Scenario::Search(src.deserialize::<SearchOptions>()?),
             Some("swarm") => Scenario::Swarm(src.deserialize::<SwarmOptions>()?),
             Some(other) => {
@@ -112,7 +118,6 @@ impl Scenario {
                 return Err(src.locate(ScenarioError::one("kind", why)));
             }
         };
-        let mut scenario = scenario;
         let mut c = Checker::default();
         if let Scenario::Search(o) = &mut scenario {
             search::attach_rasters(o, read, &mut c);
@@ -123,6 +128,24 @@ impl Scenario {
         }
         c.finish().map_err(|e| src.locate(e))?;
         Ok(scenario)
+    }
+
+    /// The rasters its data files held, by the path each resolved to.
+    pub fn rasters(&self) -> Vec<(String, std::sync::Arc<crate::map::raster::Raster>)> {
+        let Scenario::Search(o) = self else {
+            return Vec::new();
+        };
+        let prior = o.map.prior.as_ref().map(|r| (&r.file, &r.data));
+        let targets = o
+            .map
+            .targets
+            .as_ref()
+            .and_then(|t| t.file.as_ref().map(|f| (f, &t.data)));
+        prior
+            .into_iter()
+            .chain(targets)
+            .filter_map(|(f, d)| d.clone().map(|d| (f.clone(), d)))
+            .collect()
     }
 
     /// The scenario's name.

@@ -900,8 +900,13 @@ fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {
             c.fail(
                 format!("variants.{name}.redivide"),
                 format!(
-                    "re-divides a pattern's sectors: this variant's strategy is `{}`, not `zamboni` or `lawnmower` (or a rollout over one)",
-                    var.base().name()
+                    "re-divides a pattern's sectors: this variant's strategy is `{}`{}, not `zamboni` or `lawnmower` (or a rollout over one)",
+                    var.strategy.name(),
+                    if var.strategy == Strategy::Rollout {
+                        format!(" over `{}`", var.base().name())
+                    } else {
+                        String::new()
+                    }
                 ),
             );
         }
@@ -916,13 +921,10 @@ pub(super) fn attach_rasters(o: &mut SearchOptions, read: super::ReadFile<'_>, c
     use crate::map::raster::Raster;
     use std::sync::Arc;
     let mut one = |key: &str, file: &mut String, data: &mut Option<Arc<Raster>>| match read(file) {
-        Ok((path, bytes)) => match Raster::parse(&bytes, &path) {
-            Ok(r) => {
-                *file = path;
-                *data = Some(Arc::new(r));
-            }
-            Err(e) => c.fail(format!("{key}.file"), format!("{path}: {e}")),
-        },
+        Ok((path, raster)) => {
+            *file = path;
+            *data = Some(raster);
+        }
         Err(e) => c.fail(format!("{key}.file"), e),
     };
     if let Some(r) = &mut o.map.prior {

@@ -178,6 +178,169 @@ fn redivide_is_a_patterns_option() {
             "--set",
             "variants.cooperative.redivide=true",
         ],
-        "not `zamboni` or `lawnmower`",
+        "not `zamboni`, `lawnmower` or `coverage`",
+    );
+}
+
+/// `strategy = "coverage"`, map-aware coverage: on an empty region it is a
+/// pattern, covering everything but its turn zones in one pass (at most
+/// what the zamboni may leave there), from any number of vehicles.
+#[test]
+fn map_aware_coverage_covers_an_empty_region_in_one_pass_but_its_turn_zones() {
+    let (r, w) = (turn_radius(), 8.0);
+    for n in 1..=5usize {
+        let steps = one_pass_plus_a_quarter(n);
+        let missed = never_sensed(&empty_region(n, "coverage"), steps);
+        // The zamboni's bound on its turn zones (above): two corners of
+        // (r + W/2)^2 (1 - pi/4) cells per lane.
+        let lanes = n * (200.0 / n as f64 / w).ceil() as usize;
+        let corner = (r + w / 2.0).powi(2) * (1.0 - std::f64::consts::FRAC_PI_4);
+        let bound = 2.0 * lanes as f64 * corner / 40_000.0;
+        assert!(
+            missed <= bound,
+            "{n} vehicles: {:.2} % never sensed, bound {:.2} %",
+            100.0 * missed,
+            100.0 * bound
+        );
+    }
+}
+
+/// The fraction of vehicle-steps of `steps` flown more than `inset` inside
+/// the band `y0..y1`.
+fn share_inside(o: &coop_core::scenario::SearchOptions, steps: u64, y0: f64, y1: f64) -> f64 {
+    let mut sim = SearchSim::new(o, "pattern", 0);
+    let mut inside = 0usize;
+    let n = sim.vehicles.len();
+    for _ in 0..steps {
+        sim.step();
+        inside += sim
+            .vehicles
+            .iter()
+            .filter(|v| v.pose.pos.y > y0 && v.pose.pos.y < y1)
+            .count();
+    }
+    inside as f64 / (n as u64 * steps) as f64
+}
+
+/// A region whose middle third is known (certainty 0.95, over
+/// `skip_known`): map-aware coverage flies the two unknown bands and
+/// crosses the known one only to get from one to the other, where the
+/// zamboni's lanes cross it every pass; and it senses the unknown bands at
+/// least as fast.
+#[test]
+fn map_aware_coverage_leaves_what_its_map_knows() {
+    let known = |strategy: &str| {
+        let mut o = empty_region(2, strategy);
+        o.map.learning_rate = 0.5;
+        o.map.polygons = vec![coop_core::map::PolygonOptions {
+            certainty: 0.95,
+            vertices: vec![[0.0, 70.0], [200.0, 70.0], [200.0, 130.0], [0.0, 130.0]],
+        }];
+        o
+    };
+    // Over the time the zamboni takes for a pass (13 lanes of 177 and
+    // their turns in each 100-wide sector: about 1300 steps).
+    let steps = 1300;
+    // Well inside the band: more than a turn radius and half a swath.
+    let inset = turn_radius() + 4.0;
+    let aware = share_inside(&known("coverage"), steps, 70.0 + inset, 130.0 - inset);
+    let zamboni = share_inside(&known("zamboni"), steps, 70.0 + inset, 130.0 - inset);
+    assert!(
+        aware < 0.05,
+        "coverage spent {:.1} % in the known band",
+        100.0 * aware
+    );
+    assert!(zamboni > 0.12, "the zamboni spent {:.1} %", 100.0 * zamboni);
+    let left = |strategy: &str| {
+        let mut sim = SearchSim::new(&known(strategy), "pattern", 0);
+        for _ in 0..steps {
+            sim.step();
+        }
+        sim.uncertainty_pct()
+    };
+    let (aware, zamboni) = (left("coverage"), left("zamboni"));
+    assert!(
+        aware < zamboni,
+        "coverage left {aware} %, the zamboni {zamboni} %"
+    );
+}
+
+/// Map-aware coverage re-divides the region by itself when a loss becomes
+/// known (no `redivide` needed): vehicle 1 of 2 lost at step 5, and the
+/// steps one vehicle needs for the whole region.
+#[test]
+fn map_aware_coverage_takes_over_a_lost_vehicles_sector_by_itself() {
+    let mut o = empty_region(2, "coverage");
+    o.losses = Some(coop_core::search::options::LossOptions {
+        at: vec![coop_core::search::options::LossAt {
+            vehicle: 1,
+            step: 5,
+        }],
+        hazard: 0.0,
+    });
+    let missed = never_sensed(&o, one_pass_plus_a_quarter(1));
+    assert!(missed < 0.10, "{:.1} % never sensed", 100.0 * missed);
+}
+
+/// The same bytes on one and two threads, with a loss (the survivors lay
+/// their sectors again) and a lossy channel.
+#[test]
+fn map_aware_coverage_is_the_same_on_one_and_two_threads() {
+    let s = crate::common::load_with(
+        "robustness.toml",
+        &[
+            ("variants.cooperative.strategy", "\"coverage\""),
+            ("comms.loss", "0.3"),
+        ],
+    );
+    let one = crate::common::log_and_summary(&s, 4, Some(400), 1);
+    let two = crate::common::log_and_summary(&s, 4, Some(400), 2);
+    assert!(one.0 == two.0, "the logs differ");
+    assert_eq!(one.1, two.1);
+}
+
+#[test]
+fn map_aware_coverage_options_are_checked_naming_the_key() {
+    let path = crate::common::scenario("high_uncertainty_2.toml");
+    let path = path.to_str().unwrap();
+    for (set, expect) in [
+        (
+            "variants.cooperative.coverage={ skip_known = 0.0 }",
+            "variants.cooperative.coverage.skip_known",
+        ),
+        (
+            "variants.cooperative.coverage={ skip_known = 1.5 }",
+            "variants.cooperative.coverage.skip_known",
+        ),
+        (
+            "variants.cooperative.coverage={ stretch = 0.25 }",
+            "variants.cooperative.coverage.stretch",
+        ),
+        (
+            "variants.cooperative.coverage={ skip = 0.5 }",
+            "variants.cooperative.coverage.skip",
+        ),
+    ] {
+        crate::common::assert_refused(
+            &[
+                "validate",
+                path,
+                "--set",
+                "variants.cooperative.strategy=\"coverage\"",
+                "--set",
+                set,
+            ],
+            expect,
+        );
+    }
+    // On a variant that does not fly it.
+    crate::common::assert_refused(
+        &[
+            "validate",
+            path,
+            "--set",
+            "variants.cooperative.coverage={ stretch = 8.0 }",
+        ],
+        "not `coverage`",
     );
 }

@@ -73,6 +73,11 @@ fn a_team_rollout_to_the_end_is_never_worse_than_its_zamboni() {
 }
 
 #[test]
+fn a_team_rollout_to_the_end_is_never_worse_than_its_map_aware_coverage() {
+    improves_on("coverage");
+}
+
+#[test]
 fn a_rollout_is_the_same_on_one_and_two_threads() {
     for knowledge in ["team", "own"] {
         let s = shipped_with(

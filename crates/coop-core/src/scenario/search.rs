@@ -896,11 +896,48 @@ fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {
                 );
             }
         }
-        if var.redivide && !matches!(var.base(), Strategy::Zamboni | Strategy::Lawnmower) {
+        if let Some(cov) = &var.coverage {
+            let key = format!("variants.{name}.coverage");
+            if var.base() != Strategy::Coverage {
+                c.fail(
+                    key.clone(),
+                    format!(
+                        "sets map-aware coverage's options: this variant's strategy is `{}`{}, not `coverage` (or a rollout over it)",
+                        var.strategy.name(),
+                        if var.strategy == Strategy::Rollout {
+                            format!(" over `{}`", var.base().name())
+                        } else {
+                            String::new()
+                        }
+                    ),
+                );
+            }
+            let skip = format!("{key}.skip_known");
+            if c.finite(&skip, cov.skip_known) && !(cov.skip_known > 0.0 && cov.skip_known <= 1.0) {
+                c.fail(skip, format!("must be in (0, 1] (got {})", cov.skip_known));
+            }
+            let stretch = format!("{key}.stretch");
+            let cell = o.region.cell_size;
+            if c.finite(&stretch, cov.stretch) && cov.stretch < cell {
+                c.fail(
+                    stretch,
+                    format!(
+                        "must be at least region.cell_size, {cell} (a shorter stretch sees the same cells; got {})",
+                        cov.stretch
+                    ),
+                );
+            }
+        }
+        if var.redivide
+            && !matches!(
+                var.base(),
+                Strategy::Zamboni | Strategy::Lawnmower | Strategy::Coverage
+            )
+        {
             c.fail(
                 format!("variants.{name}.redivide"),
                 format!(
-                    "re-divides a pattern's sectors: this variant's strategy is `{}`{}, not `zamboni` or `lawnmower` (or a rollout over one)",
+                    "re-divides a pattern's sectors: this variant's strategy is `{}`{}, not `zamboni`, `lawnmower` or `coverage` (or a rollout over one)",
                     var.strategy.name(),
                     if var.strategy == Strategy::Rollout {
                         format!(" over `{}`", var.base().name())

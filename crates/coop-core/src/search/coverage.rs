@@ -38,7 +38,7 @@ use crate::geom::{heading_of, unit, wrap_angle, Vec2};
 use super::vehicle::{Candidate, Kinematics, Pose};
 
 /// Most passes appended to the path in one step.
-const MAX_PASSES_A_STEP: usize = 8;
+pub(super) const MAX_PASSES_A_STEP: usize = 8;
 
 /// Which order the lanes are flown in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,7 +101,7 @@ pub fn zamboni_order(n: usize, gap: usize) -> Vec<usize> {
 
 /// One piece of a reference path.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Seg {
+pub(super) enum Seg {
     /// From `a` to `b`.
     Line { a: Vec2, b: Vec2 },
     /// Around `c` at radius `r`, from angle `a0`, turning `sweep` radians
@@ -243,12 +243,67 @@ fn turn_extent(d: f64, r: f64) -> f64 {
 
 /// The shortest turn-straight-turn (Dubins CSC) path from `p0` to `p1`
 /// with turns of radius `r`.
-fn dubins_csc(p0: Pose, p1: Pose, r: f64, out: &mut Vec<Seg>) {
+pub(super) fn dubins_csc(p0: Pose, p1: Pose, r: f64, out: &mut Vec<Seg>) {
+    if dubins_csc_within(p0, p1, r, None, out).is_none() {
+        out.push(Seg::Line {
+            a: p0.pos,
+            b: p1.pos,
+        });
+    }
+}
+
+/// The shortest Dubins CSC path from `p0` to `p1` whose two turning
+/// circles lie inside the region `[0, w] x [0, h]` (`within`; any circles
+/// with `None`), appended to `out`; its length, or `None` where there is
+/// none (nothing is appended then).
+pub(super) fn dubins_csc_within(
+    p0: Pose,
+    p1: Pose,
+    r: f64,
+    within: Option<(f64, f64)>,
+    out: &mut Vec<Seg>,
+) -> Option<f64> {
+    dubins(p0, p1, r, within, false, out)
+}
+
+/// The shortest Dubins path from `p0` to `p1` (turn-straight-turn, or
+/// three turns: the shortest of the six words) whose turning circles lie
+/// inside the region `within`, appended to `out`; its length, or `None`
+/// where there is none. An arc within a nanoradian of a full turn is no
+/// turn (the words' rounding).
+pub(super) fn dubins_within(
+    p0: Pose,
+    p1: Pose,
+    r: f64,
+    within: Option<(f64, f64)>,
+    out: &mut Vec<Seg>,
+) -> Option<f64> {
+    dubins(p0, p1, r, within, true, out)
+}
+
+/// The shortest CSC path, and with `full` also CCC (with arcs of almost a
+/// full turn taken as none), as [`dubins_within`].
+fn dubins(
+    p0: Pose,
+    p1: Pose,
+    r: f64,
+    within: Option<(f64, f64)>,
+    full: bool,
+    out: &mut Vec<Seg>,
+) -> Option<f64> {
+    let inside = |c: Vec2| {
+        within.map_or(true, |(w, h)| {
+            c.x - r >= 0.0 && c.x + r <= w && c.y - r >= 0.0 && c.y + r <= h
+        })
+    };
     let mut best: Option<(f64, [Seg; 3])> = None;
     for s0 in [1.0, -1.0] {
         for s1 in [1.0, -1.0] {
             let c0 = p0.pos + unit(p0.heading + s0 * FRAC_PI_2) * r;
             let c1 = p1.pos + unit(p1.heading + s1 * FRAC_PI_2) * r;
+            if !(inside(c0) && inside(c1)) {
+                continue;
+            }
             let d = c1 - c0;
             let dn = d.norm();
             let psi = if s0 == s1 {
@@ -262,11 +317,7 @@ fn dubins_csc(p0: Pose, p1: Pose, r: f64, out: &mut Vec<Seg>) {
             };
             let t0 = c0 + unit(psi - s0 * FRAC_PI_2) * r;
             let t1 = c1 + unit(psi - s1 * FRAC_PI_2) * r;
-            let arc = |c: Vec2, from: Vec2, to: Vec2, s: f64| {
-                let a0 = heading_of(from - c);
-                let sweep = s * (s * (heading_of(to - c) - a0)).rem_euclid(TAU);
-                Seg::Arc { c, r, a0, sweep }
-            };
+            let arc = |c: Vec2, from: Vec2, to: Vec2, s: f64| arc_between(c, r, from, to, s, full);
             let segs = [
                 arc(c0, p0.pos, t0, s0),
                 Seg::Line { a: t0, b: t1 },
@@ -278,12 +329,58 @@ fn dubins_csc(p0: Pose, p1: Pose, r: f64, out: &mut Vec<Seg>) {
             }
         }
     }
-    match best {
-        Some((_, segs)) => out.extend(segs),
-        None => out.push(Seg::Line {
-            a: p0.pos,
-            b: p1.pos,
-        }),
+    if full && r > 0.0 {
+        // Three turns (LRL, RLR): the middle circle touches both end
+        // circles, on either side of the line between them.
+        for s in [1.0, -1.0] {
+            let c0 = p0.pos + unit(p0.heading + s * FRAC_PI_2) * r;
+            let c1 = p1.pos + unit(p1.heading + s * FRAC_PI_2) * r;
+            let d = c1 - c0;
+            let dn = d.norm();
+            if !(inside(c0) && inside(c1)) || dn >= 4.0 * r || dn == 0.0 {
+                continue;
+            }
+            let h = (4.0 * r * r - dn * dn / 4.0).sqrt();
+            let normal = Vec2::new(-d.y, d.x) / dn;
+            for side in [1.0, -1.0] {
+                let cm = c0 + d / 2.0 + normal * (side * h);
+                if !inside(cm) {
+                    continue;
+                }
+                let t0 = (c0 + cm) / 2.0;
+                let t1 = (cm + c1) / 2.0;
+                let segs = [
+                    arc_between(c0, r, p0.pos, t0, s, true),
+                    arc_between(cm, r, t0, t1, -s, true),
+                    arc_between(c1, r, t1, p1.pos, s, true),
+                ];
+                let len: f64 = segs.iter().map(Seg::len).sum();
+                if best.as_ref().map_or(true, |(l, _)| len < *l) {
+                    best = Some((len, segs));
+                }
+            }
+        }
+    }
+    best.map(|(len, segs)| {
+        out.extend(segs);
+        len
+    })
+}
+
+/// The arc around `c` (radius `r`) from `from` to `to`, turning left for
+/// `s` = 1 and right for -1; with `snap`, one within a nanoradian of a
+/// full turn is no turn.
+fn arc_between(c: Vec2, r: f64, from: Vec2, to: Vec2, s: f64, snap: bool) -> Seg {
+    let a0 = heading_of(from - c);
+    let mut turn = (s * (heading_of(to - c) - a0)).rem_euclid(TAU);
+    if snap && turn > TAU - 1e-9 {
+        turn = 0.0;
+    }
+    Seg::Arc {
+        c,
+        r,
+        a0,
+        sweep: s * turn,
     }
 }
 
@@ -324,22 +421,22 @@ pub struct Coverage {
 
 /// A reference path built piece by piece and followed by pure pursuit.
 #[derive(Clone, Debug, Default)]
-struct Route {
+pub(super) struct Route {
     /// The path ahead, and the distance along the whole path at which its
     /// first piece starts.
     segs: VecDeque<Seg>,
     start: f64,
     /// Distance along the path of the point the vehicle was last nearest.
-    progress: f64,
+    pub(super) progress: f64,
     /// The path's length so far (where the next piece will start).
-    end: f64,
+    pub(super) end: f64,
     /// Pieces to append ([`Route::push`]).
-    buf: Vec<Seg>,
+    pub(super) buf: Vec<Seg>,
 }
 
 impl Route {
     /// Appends the pieces in `buf`.
-    fn push(&mut self) {
+    pub(super) fn push(&mut self) {
         for s in self.buf.drain(..) {
             self.end += s.len();
             self.segs.push_back(s);
@@ -365,7 +462,7 @@ impl Route {
     /// the nearest point within `reach` of the last one: at most the turn
     /// limit, obeying the boundary rule (the feasible turn nearest the
     /// wanted one, else the kinematics' fallback).
-    fn steer(
+    pub(super) fn steer(
         &mut self,
         kin: &Kinematics,
         pose: Pose,

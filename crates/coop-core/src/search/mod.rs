@@ -12,6 +12,7 @@ pub mod coverage;
 pub mod gossip;
 pub mod greedy;
 pub mod knowledge;
+pub mod map_coverage;
 pub mod observe;
 pub mod options;
 pub mod path_index;

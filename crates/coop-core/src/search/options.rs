@@ -483,6 +483,42 @@ pub struct VariantOptions {
     /// = true }`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rollout: Option<super::sim::RolloutOptions>,
+    /// For `strategy = "coverage"` (and a rollout over it): map-aware
+    /// coverage's parameters (default: `{ skip_known = 0.9, stretch = 4
+    /// }`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coverage: Option<CoverageOptions>,
+}
+
+fn d_skip_known() -> f64 {
+    0.9
+}
+fn d_stretch() -> f64 {
+    4.0
+}
+
+/// Map-aware coverage's parameters (`strategy = "coverage"`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CoverageOptions {
+    /// A lane stretch whose mean certainty on the vehicle's own map is at
+    /// least this is skipped (above 0, at most 1), until everything in its
+    /// sector is known to it.
+    #[serde(default = "d_skip_known")]
+    pub skip_known: f64,
+    /// The length of a lane stretch, the unit of work a vehicle skips or
+    /// flies (metres; the lanes are cut into pieces of about this length).
+    #[serde(default = "d_stretch")]
+    pub stretch: f64,
+}
+
+impl Default for CoverageOptions {
+    fn default() -> Self {
+        Self {
+            skip_known: d_skip_known(),
+            stretch: d_stretch(),
+        }
+    }
 }
 
 impl VariantOptions {

@@ -41,7 +41,9 @@ pub struct Context<'a> {
     /// The vehicle's own knowledge of the search map.
     pub map: &'a dyn SearchMap,
     /// The last plan points it knows of the others (near ones only, where
-    /// an index picks them).
+    /// an index picks them; empty unless the policy
+    /// [`needs_force`](Policy::needs_force) or
+    /// [`reads_others`](Policy::reads_others)).
     pub others: &'a [KnownPath],
     /// The rivaling force F_i at `pose` (zero unless the policy
     /// [`needs_force`](Policy::needs_force)).
@@ -77,6 +79,12 @@ pub trait Policy: PolicyClone + Send + fmt::Debug {
     /// Whether it reads [`Context::force`] (computing it costs a look at
     /// the others' paths).
     fn needs_force(&self) -> bool {
+        false
+    }
+
+    /// Whether it reads [`Context::others`] without the force (map-aware
+    /// coverage leaves the lanes teammates fly).
+    fn reads_others(&self) -> bool {
         false
     }
 

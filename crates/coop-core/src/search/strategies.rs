@@ -7,7 +7,8 @@
 use super::baseline::RandomSearch;
 use super::coverage::{Coverage, LaneOrder};
 use super::greedy::Greedy;
-use super::options::SearchOptions;
+use super::map_coverage::MapCoverage;
+use super::options::{CoverageOptions, SearchOptions};
 use super::planner::Planner;
 use super::policy::{Context, Move, Policy};
 use super::terms::Objective;
@@ -24,6 +25,8 @@ pub struct Build<'a> {
     pub kin: &'a Kinematics,
     /// The vehicle's id.
     pub i: usize,
+    /// Map-aware coverage's parameters (the variant's, or the defaults).
+    pub coverage: &'a CoverageOptions,
 }
 
 impl Build<'_> {
@@ -97,8 +100,9 @@ macro_rules! strategies {
             objective: &Objective,
             kin: &Kinematics,
             i: usize,
+            coverage: &CoverageOptions,
         ) -> Box<dyn Policy> {
-            let b = Build { o, objective, kin, i };
+            let b = Build { o, objective, kin, i, coverage };
             match strategy { $( Strategy::$variant => ($make)(&b), )* }
         }
     };
@@ -119,6 +123,23 @@ strategies! {
     /// per vehicle.
     Lawnmower: "lawnmower", reads_map: false, built_in: true =>
         |b: &Build| b.coverage(LaneOrder::Lawnmower);
+    /// Map-aware coverage: the patterns' lanes, flown where the vehicle's
+    /// own map says there is work, in sectors of equal work that the
+    /// survivors lay again when a loss becomes known (search::map_coverage).
+    Coverage: "coverage", reads_map: true, built_in: true => |b: &Build| -> Box<dyn Policy> {
+        let v = &b.o.vehicles;
+        Box::new(MapCoverage::new(
+            b.o.region.width,
+            b.o.region.height,
+            v.swath,
+            b.kin.turn_radius,
+            b.kin.step,
+            b.coverage.skip_known,
+            b.coverage.stretch,
+            b.i,
+            v.count as usize,
+        ))
+    };
     /// The one-step S1 maximiser: the feasible move that senses the most
     /// uncertainty now (a lower bound on planning).
     Greedy: "greedy", reads_map: true, built_in: true =>

@@ -253,12 +253,13 @@ impl<M: LearningMap> SearchSim<M> {
         };
         let knowledge = team_knowledge(o, representation, maps, reads_map, seed, cancel)?;
         let starts = v.starts(seed);
+        let coverage = var.coverage.clone().unwrap_or_default();
         let vehicles = (0..n)
             .map(|i| {
                 let pose = start_pose(o, seed, i, starts[i]);
                 let spec = &specs[if own.is_empty() { 0 } else { i }];
                 let (kin, oi) = (&spec.kin, own.get(i).unwrap_or(o));
-                let policy = strategies::build(strategy, oi, &spec.objective, kin, i);
+                let policy = strategies::build(strategy, oi, &spec.objective, kin, i, &coverage);
                 let q = if driven {
                     o.planner.lookahead as usize
                 } else {
@@ -300,7 +301,9 @@ impl<M: LearningMap> SearchSim<M> {
                 periods: v.comms_period.clone().unwrap_or_else(|| vec![c.period; n]),
                 driven,
                 external: strategy == Strategy::External,
-                redivide: var.redivide.then(|| {
+                coverage: coverage.clone(),
+                // Map-aware coverage re-divides by itself.
+                redivide: (var.redivide || strategy == Strategy::Coverage).then(|| {
                     let ideal = c.loss == 0.0
                         && c.range.is_none()
                         && c.delay_jitter == 0

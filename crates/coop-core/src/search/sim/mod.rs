@@ -28,7 +28,7 @@ use super::comms::Comms;
 use super::gossip::Gossip;
 use super::knowledge::{KnownMap, Slot, TeamKnowledge};
 use super::observe::{ActionError, Observation};
-use super::options::{SearchOptions, Strategy};
+use super::options::{CoverageOptions, SearchOptions, Strategy};
 use super::path_index::PathIndex;
 use super::planner::initial_plan;
 use super::policy::{Context, Move, Policy};
@@ -199,6 +199,8 @@ struct Params {
     /// With `redivide`: whether a loss is known at once (an ideal channel
     /// without delay), and `comms.delay`.
     redivide: Option<(bool, u64)>,
+    /// Map-aware coverage's parameters, for a vehicle set to it.
+    coverage: CoverageOptions,
 }
 
 /// What a specialised vehicle has of its own.
@@ -299,7 +301,14 @@ impl<M: LearningMap> SearchSim<M> {
         };
         let spec = self.params.spec(i);
         let vehicle = &mut self.vehicles[i];
-        vehicle.policy = strategies::build(strategy, oi, &spec.objective, &spec.kin, i);
+        vehicle.policy = strategies::build(
+            strategy,
+            oi,
+            &spec.objective,
+            &spec.kin,
+            i,
+            &self.params.coverage,
+        );
         vehicle.external = strategy == Strategy::External;
     }
 
@@ -808,6 +817,9 @@ fn decide_and_sense<M: LearningMap>(
     } else if v.reads_force {
         slot.others(v.id, origin.pos, &mut v.near, &mut v.others);
         p.rivaling.total(origin.pos, origin.heading, &v.others)
+    } else if decides && v.policy.reads_others() {
+        slot.others(v.id, origin.pos, &mut v.near, &mut v.others);
+        Vec2::zeros()
     } else {
         v.others.clear();
         Vec2::zeros()

@@ -9,7 +9,8 @@ bound, and its cost per vehicle-step (one thread). One figure per
 setting. docs/benchmark.md holds the output of a run.
 
     python scripts/benchmark.py [--seeds 20] [--only fig_1_9,lossy] [--figures docs/figures]
-        [--rollouts rollout_zamboni,rollout_planner --rollout-seeds 5]
+        [--rollouts rollout_zamboni,rollout_planner --rollout-seeds 5] [--json FILE]
+        [--merge EARLIER.json ...]
 
 Needs the coop wheel (and matplotlib for the figures); `coop bound` is
 run through the `coop` command (COOP_BIN, else `coop` on PATH, else
@@ -53,6 +54,8 @@ ROLLOUTS = {
     "rollout_zamboni_own": '{ base = "zamboni", knowledge = "own" }',
     "rollout_planner": '{ base = "planner", knowledge = "team" }',
     "rollout_planner_own": '{ base = "planner", knowledge = "own" }',
+    "rollout_coverage": '{ base = "coverage", knowledge = "team" }',
+    "rollout_coverage_own": '{ base = "coverage", knowledge = "own" }',
 }
 
 
@@ -62,7 +65,7 @@ def strategies(text: str) -> dict:
     rescaled to sum to 1), and the zamboni re-dividing after losses."""
     m = re.search(r"^weights\s*=\s*\[([^\]]*)\]", text, re.M)
     w1, w2, _ = (float(x) for x in m.group(1).split(",")) if m else (0.3125, 0.375, 0.3125)
-    plain = {v: f'[variants.{v}]\nstrategy = "{v}"\n' for v in ("random", "greedy", "lawnmower", "zamboni", "planner")}
+    plain = {v: f'[variants.{v}]\nstrategy = "{v}"\n' for v in ("random", "greedy", "lawnmower", "zamboni", "coverage", "planner")}
     plain["planner_no_c1"] = f'[variants.planner_no_c1]\nstrategy = "planner"\nweights = [{w1 / (w1 + w2)!r}, {w2 / (w1 + w2)!r}, 0.0]\n'
     # The fair pattern: its survivors re-divide the region after a loss
     # (the same as the zamboni where no vehicle is lost).
@@ -160,7 +163,8 @@ def table(r: dict) -> str:
     for v in order:
         s = r["strategies"][v]
         k = s.get("seeds", r["seeds"])
-        lines.append(f"| {v} | {s['mean']:.2f} ± {s['sd']:.2f} | {s['wins_vs_best_pattern']} of {k} | {s['gap_to_bound']:.2f} | {s['us_per_vehicle_step']:.2f} |")
+        mark = " (earlier run)" if s.get("carried") else ""
+        lines.append(f"| {v}{mark} | {s['mean']:.2f} ± {s['sd']:.2f} | {s['wins_vs_best_pattern']} of {k} | {s['gap_to_bound']:.2f} | {s['us_per_vehicle_step']:.2f} |")
     return "\n".join(lines)
 
 
@@ -192,13 +196,26 @@ def main() -> None:
     p.add_argument("--json", default=None)
     p.add_argument("--rollouts", default="", help="comma-separated rollout rows: " + ", ".join(ROLLOUTS) + " (none by default)")
     p.add_argument("--rollout-seeds", type=int, default=5)
+    p.add_argument(
+        "--merge",
+        nargs="*",
+        default=[],
+        help="earlier --json outputs: their rows this run does not fly (earlier rollouts) are added to its tables, marked",
+    )
     a = p.parse_args()
+    earlier: dict = {}
+    for f in a.merge:
+        for r in json.loads(Path(f).read_text()):
+            earlier.setdefault(r["setting"], {}).update(r["strategies"])
     rollouts = [x for x in a.rollouts.split(",") if x]
     names = a.only.split(",") if a.only else list(SETTINGS)
     results = []
     for n in names:
         t = time.perf_counter()
         r = run_setting(n, a.seeds, rollouts, a.rollout_seeds)
+        for v, row in earlier.get(n, {}).items():
+            if v not in r["strategies"]:
+                r["strategies"][v] = dict(row, carried=True)
         results.append(r)
         print(table(r))
         print(f"\n({time.perf_counter() - t:.0f} s)\n", flush=True)

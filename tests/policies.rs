@@ -316,7 +316,14 @@ fn weights_by_term_name() {
 }
 
 /// Every strategy a variant can name without Python.
-const BUILT_IN: [&str; 5] = ["planner", "random", "zamboni", "lawnmower", "greedy"];
+const BUILT_IN: [&str; 6] = [
+    "planner",
+    "random",
+    "zamboni",
+    "lawnmower",
+    "coverage",
+    "greedy",
+];
 
 /// Runs every built-in strategy from the given starts and checks that each
 /// vehicle stays in the 60 x 50 region of `common::SMALL_SEARCH`.

@@ -61,7 +61,7 @@ SEARCH = {
     "comms.loss": floats(0.0, 1.0),
     "comms.range": floats(1.0, 300.0),
     "record.map_every": ints(1, 20),
-    "variants.cooperative.strategy": st.sampled_from(["planner", "random", "zamboni", "greedy"]),
+    "variants.cooperative.strategy": st.sampled_from(["planner", "random", "zamboni", "coverage", "greedy"]),
     "variants.cooperative.weights": weights,
     "vehicles.speeed": anything,
     "planner": anything,

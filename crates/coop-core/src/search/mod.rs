@@ -1,8 +1,8 @@
 //! Cooperative search (sections 2-4): vehicles that learn a search map,
 //! plan a recursive q-step path with the multi-objective cost J, cooperate
 //! through the rivaling force of each other's paths and talk every T_c steps;
-//! and the random, zamboni, lawnmower and greedy strategies they are compared
-//! against, each a [`Policy`].
+//! and the random, zamboni, lawnmower, map-aware coverage and greedy
+//! strategies they are compared against, each a [`Policy`].
 
 pub mod baseline;
 pub mod bound;

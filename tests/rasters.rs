@@ -196,3 +196,60 @@ fn a_bad_raster_is_exit_2_naming_the_key_and_the_file() {
         "{e}"
     );
 }
+
+/// `targets.motion.field`: a current read from rasters. A field that is
+/// the same everywhere gives exactly the run of that uniform current (the
+/// world and the predicted beliefs alike), a field that differs over the
+/// region gives another, and a missing part is exit 2 naming its key.
+#[test]
+fn a_current_field_from_rasters_drifts_the_targets_where_it_flows() {
+    let dir = common::tempdir();
+    std::fs::create_dir(dir.path().join("data")).unwrap();
+    // 20 x 20 cells of 10 units over the 200 x 200 region.
+    npy(&dir.path().join("data/east.npy"), 20, 20, &[0.5; 400]);
+    npy(&dir.path().join("data/north.npy"), 20, 20, &[0.25; 400]);
+    let shear: Vec<f64> = (0..400)
+        .map(|i| if i % 20 < 10 { 0.5 } else { -0.5 })
+        .collect();
+    npy(&dir.path().join("data/shear.npy"), 20, 20, &shear);
+    let text = std::fs::read_to_string(common::scenario("search_engage.toml")).unwrap();
+    let write = |name: &str, motion: &str| {
+        let path = dir.path().join(name);
+        let body = text.replace(
+            "motion = { kind = \"static\" }",
+            &format!("motion = {motion}\npredict = true"),
+        );
+        assert_ne!(body, text, "test setup: the motion line");
+        std::fs::write(&path, body).unwrap();
+        path
+    };
+    let field = |east: &str| {
+        format!(
+            "{{ kind = \"drift\", current = [0.0, 0.0], diffusion = 0.1, field = {{ east = {{ file = \"data/{east}.npy\", cell_size = 10.0 }}, north = {{ file = \"data/north.npy\", cell_size = 10.0 }} }} }}"
+        )
+    };
+    let uniform = write(
+        "uniform.toml",
+        "{ kind = \"drift\", current = [0.5, 0.25], diffusion = 0.1 }",
+    );
+    let even = write("even.toml", &field("east"));
+    let sheared = write("shear.toml", &field("shear"));
+    let run = |s: &Path| {
+        common::coop()
+            .args(["run", s.to_str().unwrap(), "--steps", "150", "--json"])
+            .output()
+            .unwrap()
+    };
+    let (a, b, c) = (
+        final_json(&run(&uniform)),
+        final_json(&run(&even)),
+        final_json(&run(&sheared)),
+    );
+    assert_eq!(a, b, "a field the same everywhere is that uniform current");
+    assert_ne!(a, c, "a sheared field moves the targets otherwise");
+    let missing = write("missing.toml", &field("nowhere"));
+    common::assert_refused(
+        &["validate", missing.to_str().unwrap()],
+        "targets.motion.field.east.file",
+    );
+}

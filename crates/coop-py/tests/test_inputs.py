@@ -44,7 +44,7 @@ def test_a_new_variant_comes_last_however_the_override_is_spelled():
     assert list(a.variants) == list(b.variants) == shipped + ["zz"]
 
 
-@pytest.mark.parametrize("strategy", ["greedy", "random", "zamboni", "lawnmower", "planner"])
+@pytest.mark.parametrize("strategy", ["greedy", "random", "zamboni", "lawnmower", "coverage", "planner"])
 def test_a_vehicle_with_no_feasible_move_falls_back_in_python_too(strategy):
     # A corner heading out at speed 5: greedy indexed an empty candidate
     # list and coop.run raised PanicException.
@@ -120,6 +120,39 @@ def test_a_raster_prior_is_read_beside_the_scenario_file_and_from_the_cwd_for_te
     monkeypatch.chdir("/")
     with pytest.raises(coop.ScenarioError, match=r"map\.prior\.file.*prior\.npy"):
         coop.load(body)
+
+
+def test_a_current_field_from_rasters_drifts_targets_from_python(tmp_path):
+    """``targets.motion.field``: a current read from ``.npy`` rasters
+    beside the scenario; a field the same everywhere gives the uniform
+    current's run (the target tracks and the predicted maps), an
+    overridden field file that is missing is a ``ScenarioError`` naming
+    the key."""
+    import numpy as np
+
+    (tmp_path / "data").mkdir()
+    np.save(tmp_path / "data" / "east.npy", np.full((20, 20), 0.5))
+    np.save(tmp_path / "data" / "north.npy", np.full((20, 20), -0.25))
+    text = (REPO / "scenarios/search_engage.toml").read_text()
+    field = (
+        '{ kind = "drift", current = [0.0, 0.0], diffusion = 0.1, field = { '
+        'east = { file = "data/east.npy", cell_size = 10.0 }, '
+        'north = { file = "data/north.npy", cell_size = 10.0 } } }'
+    )
+    body = text.replace('motion = { kind = "static" }', f"motion = {field}\npredict = true")
+    assert body != text
+    (tmp_path / "s.toml").write_text(body)
+    a = coop.run(coop.load(str(tmp_path / "s.toml")), steps=120)
+    uniform = text.replace(
+        'motion = { kind = "static" }',
+        'motion = { kind = "drift", current = [0.5, -0.25], diffusion = 0.1 }\npredict = true',
+    )
+    b = coop.run(coop.load(uniform), steps=120)
+    for v in a.variants:
+        assert (a[v].target_tracks == b[v].target_tracks).all()
+        assert (a[v].target_map == b[v].target_map).all()
+    with pytest.raises(coop.ScenarioError, match=r"targets\.motion\.field\.east\.file"):
+        coop.load(str(tmp_path / "s.toml"), {"targets.motion.field.east.file": "data/nowhere.npy"})
 
 
 def test_a_rollout_variant_runs_from_python_and_is_refused_as_a_builtin_vehicle():

@@ -190,15 +190,35 @@ fn search_held(
     // The rasters read (held once, shared by every variant and every
     // rollout copy, so counted after them), and the resampled field each
     // prior is made from.
+    let field = o.targets.as_ref().and_then(|t| match &t.motion {
+        crate::search::targets::MotionOptions::Drift { field: Some(f), .. } => Some(f),
+        _ => None,
+    });
     let rasters = [
         o.map.prior.as_ref().and_then(|r| r.data.as_ref()),
         o.map.targets.as_ref().and_then(|t| t.data.as_ref()),
+        field.and_then(|f| f.east.data.as_ref()),
+        field.and_then(|f| f.north.data.as_ref()),
     ];
-    for (key, r) in ["map.prior.file", "map.targets.file"].iter().zip(rasters) {
+    let keys = [
+        "map.prior.file",
+        "map.targets.file",
+        "targets.motion.field.east.file",
+        "targets.motion.field.north.file",
+    ];
+    for (key, r) in keys.iter().zip(rasters) {
         if let Some(r) = r {
+            // The raster, and the field resampled from it (a current
+            // field's cells are two numbers, held by the truth and by
+            // the prediction: counted as two fields per part).
+            let fields = if key.starts_with("targets.") {
+                2.0
+            } else {
+                1.0
+            };
             parts.push((
                 format!("`{key}`: a raster of {} x {} values", r.rows, r.cols),
-                8.0 * (r.rows * r.cols) as f64 + 8.0 * cells,
+                8.0 * (r.rows * r.cols) as f64 + fields * 8.0 * cells,
             ));
         }
     }

@@ -141,9 +141,17 @@ impl Scenario {
             .targets
             .as_ref()
             .and_then(|t| t.file.as_ref().map(|f| (f, &t.data)));
+        let field = o.targets.as_ref().and_then(|t| match &t.motion {
+            crate::search::targets::MotionOptions::Drift { field: Some(f), .. } => Some(f),
+            _ => None,
+        });
+        let parts = field
+            .into_iter()
+            .flat_map(|f| [(&f.east.file, &f.east.data), (&f.north.file, &f.north.data)]);
         prior
             .into_iter()
             .chain(targets)
+            .chain(parts)
             .filter_map(|(f, d)| d.clone().map(|d| (f.clone(), d)))
             .collect()
     }

@@ -727,7 +727,9 @@ fn check_targets(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
             c.non_negative("targets.motion.sigma", sigma);
             false
         }
-        MotionOptions::Drift { current, diffusion } => {
+        MotionOptions::Drift {
+            current, diffusion, ..
+        } => {
             c.finite("targets.motion.current[0]", current[0]);
             c.finite("targets.motion.current[1]", current[1]);
             c.non_negative("targets.motion.diffusion", diffusion);
@@ -970,6 +972,20 @@ pub(super) fn attach_rasters(o: &mut SearchOptions, read: super::ReadFile<'_>, c
     if let Some(t) = &mut o.map.targets {
         if let Some(f) = &mut t.file {
             one("map.targets", f, &mut t.data);
+        }
+    }
+    if let Some(t) = &mut o.targets {
+        if let crate::search::targets::MotionOptions::Drift { field: Some(f), .. } = &mut t.motion {
+            one(
+                "targets.motion.field.east",
+                &mut f.east.file,
+                &mut f.east.data,
+            );
+            one(
+                "targets.motion.field.north",
+                &mut f.north.file,
+                &mut f.north.data,
+            );
         }
     }
 }

@@ -13,7 +13,9 @@ pub mod options;
 pub mod target_map;
 pub mod truth;
 
-pub use options::{DrawOptions, EngageOptions, MotionOptions, TargetSpec, TargetsOptions};
+pub use options::{
+    CurrentField, DrawOptions, EngageOptions, MotionOptions, TargetSpec, TargetsOptions,
+};
 pub use target_map::{Sensor, TargetMap};
 pub use truth::{Target, Truth};
 
@@ -54,6 +56,15 @@ pub enum Mode {
     Engaged,
     /// Out of fuel: it stopped, lost.
     Lost,
+}
+
+/// How far a predicted target map's mass moves a step, in cells.
+#[derive(Clone, Debug)]
+enum Shift {
+    /// The same for every cell (a uniform current).
+    Uniform([f64; 2]),
+    /// Each cell's own (a current field), row-major.
+    Field(Arc<Vec<[f64; 2]>>),
 }
 
 /// One engagement: who engaged what, and when.
@@ -178,8 +189,9 @@ pub struct TargetWorld {
     sensor: Sensor,
     diffusion: f64,
     /// `targets.predict`: each step's shift of the target maps (cells, x
-    /// and y) and the diffusion rate of the drift's random part.
-    predict: Option<([f64; 2], f64)>,
+    /// and y: one for every cell, or each cell's with a current field) and
+    /// the diffusion rate of the drift's random part.
+    predict: Option<(Shift, f64)>,
     confirm: f64,
     vehicles: Vec<VehicleTargets>,
     /// One detection stream per vehicle, so the draws do not depend on the
@@ -276,13 +288,23 @@ impl TargetWorld {
                 p_fa: o.p_fa,
             },
             diffusion: o.diffusion,
-            predict: match o.motion {
+            predict: match &o.motion {
                 // A normal step of sd s per axis adds s^2 of variance a
                 // step; diffusing at rate r adds r / 2 cell^2 per axis.
-                MotionOptions::Drift { current, diffusion } if o.predict => {
+                &MotionOptions::Drift {
+                    current,
+                    diffusion,
+                    ref field,
+                } if o.predict => {
                     let cell = g.cell;
+                    let shift = match field.as_ref().and_then(|f| f.on(g, current)) {
+                        Some(v) => Shift::Field(Arc::new(
+                            v.iter().map(|c| [c[0] / cell, c[1] / cell]).collect(),
+                        )),
+                        None => Shift::Uniform([current[0] / cell, current[1] / cell]),
+                    };
                     Some((
-                        [current[0] / cell, current[1] / cell],
+                        shift,
                         (2.0 * diffusion * diffusion / (cell * cell)).min(1.0),
                     ))
                 }
@@ -539,9 +561,12 @@ impl TargetWorld {
         for v in &mut self.vehicles {
             // Predicted: carried and spread as the drift moves targets,
             // before the next looks update it.
-            if let Some((shift, spread)) = self.predict {
-                v.map.advect(g, shift, &mut self.scratch);
-                v.map.diffuse(g, spread, &mut self.scratch);
+            if let Some((shift, spread)) = &self.predict {
+                match shift {
+                    Shift::Uniform(s) => v.map.advect(g, *s, &mut self.scratch),
+                    Shift::Field(s) => v.map.advect_field(g, s, &mut self.scratch),
+                }
+                v.map.diffuse(g, *spread, &mut self.scratch);
             }
             v.map.diffuse(g, self.diffusion, &mut self.scratch);
         }

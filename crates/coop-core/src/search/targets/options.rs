@@ -45,7 +45,8 @@ pub struct TargetsOptions {
     /// How the targets move: `{ kind = "static" }` (the default),
     /// `{ kind = "constant_velocity", speed = .. }`,
     /// `{ kind = "random_walk", sigma = .. }` or
-    /// `{ kind = "drift", current = [vx, vy], diffusion = .. }`.
+    /// `{ kind = "drift", current = [vx, vy], diffusion = .., field = { east
+    /// = { file = .. }, north = { file = .. } } }`.
     #[serde(default)]
     pub motion: MotionOptions,
     /// With drifting targets: each step every vehicle's target map is
@@ -124,9 +125,10 @@ pub enum MotionOptions {
         /// (required).
         sigma: f64,
     },
-    /// Drift: each step a target moves with a uniform current, plus a
-    /// seeded normal step in x and y (diffusion), reflected at the
-    /// region's edges: a person or a raft in the water.
+    /// Drift: each step a target moves with the current (uniform, plus a
+    /// field read from rasters where `field` is given), plus a seeded
+    /// normal step in x and y (diffusion), reflected at the region's
+    /// edges: a person or a raft in the water.
     Drift {
         /// The current `[vx, vy]`, region units per step (required).
         #[serde(deserialize_with = "crate::fixed::array")]
@@ -135,7 +137,53 @@ pub enum MotionOptions {
         /// region units (default: 0).
         #[serde(default)]
         diffusion: f64,
+        /// A current that varies over the region, added to `current`: its
+        /// east and north parts as rasters, region units per step (default:
+        /// none).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        field: Option<CurrentField>,
     },
+}
+
+/// A current field (`targets.motion.field`): its east (x) and north (y)
+/// parts, each a raster (`.npy`, `.csv` or `.tif`, row 0 its southern
+/// edge, placed by its cell size and south-west corner) of region units
+/// per step, resampled onto the map's grid by area (exact where the grids
+/// align) and zero where it does not reach. A target moves by the current
+/// of the cell it is in; a predicted target map carries each cell's mass by
+/// that cell's current.
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CurrentField {
+    /// The east part (required).
+    pub east: crate::map::RasterOptions,
+    /// The north part (required).
+    pub north: crate::map::RasterOptions,
+}
+
+impl PartialEq for CurrentField {
+    /// The same files, placed alike (their values are the files').
+    fn eq(&self, o: &Self) -> bool {
+        let same = |a: &crate::map::RasterOptions, b: &crate::map::RasterOptions| {
+            a.file == b.file && a.cell_size == b.cell_size && a.origin == b.origin
+        };
+        same(&self.east, &o.east) && same(&self.north, &o.north)
+    }
+}
+
+impl CurrentField {
+    /// The current of every cell of `g` (x and y, region units per step):
+    /// `uniform` plus the field; `None` before its files were read.
+    pub fn on(&self, g: &crate::map::GridGeometry, uniform: [f64; 2]) -> Option<Vec<[f64; 2]>> {
+        let east = self.east.on(g, 0.0)?;
+        let north = self.north.on(g, 0.0)?;
+        Some(
+            east.iter()
+                .zip(&north)
+                .map(|(&x, &y)| [uniform[0] + x, uniform[1] + y])
+                .collect(),
+        )
+    }
 }
 
 fn d_burn() -> f64 {

@@ -74,6 +74,25 @@ impl TargetMap {
         if shift == [0.0, 0.0] {
             return;
         }
+        self.carry(g, scratch, |_| shift);
+    }
+
+    /// [`TargetMap::advect`] with each cell's own shift (`shifts`, cells in
+    /// x and y, row-major: a current field): each cell's probability mass
+    /// is carried by its cell's shift, so the mass is conserved as there.
+    pub fn advect_field(&mut self, g: &GridGeometry, shifts: &[[f64; 2]], scratch: &mut Vec<f64>) {
+        self.carry(g, scratch, |at| shifts[at]);
+    }
+
+    /// Carries each cell's mass by `shift_of(cell)` cells, split bilinearly
+    /// among the four cells around where it lands, reflected at the edges;
+    /// a cell's probability is capped at 1 after.
+    fn carry(
+        &mut self,
+        g: &GridGeometry,
+        scratch: &mut Vec<f64>,
+        shift_of: impl Fn(usize) -> [f64; 2],
+    ) {
         scratch.clear();
         scratch.extend_from_slice(&self.p);
         self.p.fill(0.0);
@@ -84,22 +103,23 @@ impl TargetMap {
             let m = i.rem_euclid(period);
             (if m < n { m } else { period - 1 - m }) as usize
         };
-        let (sx, sy) = (shift[0].floor(), shift[1].floor());
-        let (fx, fy) = (shift[0] - sx, shift[1] - sy);
-        let (sx, sy) = (sx as i64, sy as i64);
-        let w = [
-            (0, 0, (1.0 - fx) * (1.0 - fy)),
-            (1, 0, fx * (1.0 - fy)),
-            (0, 1, (1.0 - fx) * fy),
-            (1, 1, fx * fy),
-        ];
         for r in 0..rows {
             for c in 0..cols {
-                let v = scratch[(r * cols + c) as usize];
+                let at = (r * cols + c) as usize;
+                let v = scratch[at];
                 if v == 0.0 {
                     continue;
                 }
-                for &(dc, dr, wt) in &w {
+                let shift = shift_of(at);
+                let (sx, sy) = (shift[0].floor(), shift[1].floor());
+                let (fx, fy) = (shift[0] - sx, shift[1] - sy);
+                let (sx, sy) = (sx as i64, sy as i64);
+                for (dc, dr, wt) in [
+                    (0, 0, (1.0 - fx) * (1.0 - fy)),
+                    (1, 0, fx * (1.0 - fy)),
+                    (0, 1, (1.0 - fx) * fy),
+                    (1, 1, fx * fy),
+                ] {
                     if wt > 0.0 {
                         let (tc, tr) = (fold(c + sx + dc, cols), fold(r + sy + dr, rows));
                         self.p[tr * g.cols + tc] += wt * v;
@@ -320,5 +340,57 @@ mod tests {
                 assert_eq!(m.p, want, "{cols} x {rows}");
             }
         }
+    }
+
+    #[test]
+    fn a_current_field_carries_each_cell_by_its_own_current_and_keeps_the_mass() {
+        let g = GridGeometry::new(40.0, 30.0, 1.0);
+        let mut m = TargetMap::uniform(g.len(), 0.0);
+        for (i, p) in m.p.iter_mut().enumerate() {
+            *p = 0.001 * ((i * 7919) % 101) as f64;
+        }
+        // The same shift everywhere is the uniform advection, bit for bit.
+        let (mut a, mut b) = (m.clone(), m.clone());
+        let mut scratch = Vec::new();
+        a.advect(&g, [1.25, -0.5], &mut scratch);
+        b.advect_field(&g, &vec![[1.25, -0.5]; g.len()], &mut scratch);
+        assert_eq!(a.p, b.p);
+        // A shear: the west half flows north, the east half south; the
+        // mass is kept, and a blob in each half goes its own way.
+        let shifts: Vec<[f64; 2]> = (0..g.len())
+            .map(|i| {
+                if i % g.cols < 20 {
+                    [0.0, 0.75]
+                } else {
+                    [0.0, -0.75]
+                }
+            })
+            .collect();
+        let mut blob = TargetMap::uniform(g.len(), 0.0);
+        blob.p[10 * g.cols + 5] = 0.5;
+        blob.p[20 * g.cols + 30] = 0.25;
+        let before: f64 = blob.p.iter().sum();
+        for _ in 0..4 {
+            blob.advect_field(&g, &shifts, &mut scratch);
+        }
+        let after: f64 = blob.p.iter().sum();
+        assert!((after - before).abs() < 1e-12, "mass {before} -> {after}");
+        let centre_y = |cols: std::ops::Range<usize>| {
+            let (mut w, mut y) = (0.0, 0.0);
+            for (i, p) in blob.p.iter().enumerate() {
+                if cols.contains(&(i % g.cols)) {
+                    w += p;
+                    y += p * (i / g.cols) as f64;
+                }
+            }
+            y / w
+        };
+        // Four steps of 0.75 cells: 3 cells each way.
+        assert!((centre_y(0..20) - 13.0).abs() < 1e-9, "{}", centre_y(0..20));
+        assert!(
+            (centre_y(20..40) - 17.0).abs() < 1e-9,
+            "{}",
+            centre_y(20..40)
+        );
     }
 }

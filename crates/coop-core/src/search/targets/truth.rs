@@ -26,6 +26,9 @@ pub struct Truth {
     /// The targets: the listed ones in order, then the drawn ones.
     pub targets: Vec<Target>,
     motion: MotionOptions,
+    /// With a current field: each cell's current (region units per step),
+    /// and the grid it is on.
+    field: Option<(std::sync::Arc<Vec<[f64; 2]>>, GridGeometry)>,
     width: f64,
     height: f64,
     rng: Stream,
@@ -82,6 +85,16 @@ impl Truth {
         Self {
             targets,
             motion: o.motion.clone(),
+            field: match &o.motion {
+                MotionOptions::Drift {
+                    current,
+                    field: Some(f),
+                    ..
+                } => f
+                    .on(g, *current)
+                    .map(|v| (std::sync::Arc::new(v), g.clone())),
+                _ => None,
+            },
             width: g.width(),
             height: g.height(),
             rng: Stream::derive(seed, "targets/motion", 0),
@@ -116,8 +129,15 @@ impl Truth {
                     );
                 }
             }
-            MotionOptions::Drift { current, diffusion } => {
+            MotionOptions::Drift {
+                current, diffusion, ..
+            } => {
                 for t in &mut self.targets {
+                    // The current of the cell it is in, with a field.
+                    let current = match &self.field {
+                        Some((v, g)) => v[cell_of(g, t.pos)],
+                        None => current,
+                    };
                     let (dx, dy) = if diffusion > 0.0 {
                         (diffusion * self.rng.normal(), diffusion * self.rng.normal())
                     } else {
@@ -296,6 +316,7 @@ mod tests {
         let mut o = options(MotionOptions::Drift {
             current: [0.5, -0.25],
             diffusion: 0.0,
+            field: None,
         });
         o.list = vec![TargetSpec {
             x: 50.0,
@@ -316,6 +337,7 @@ mod tests {
         o.motion = MotionOptions::Drift {
             current: [0.5, -0.25],
             diffusion: 1.0,
+            field: None,
         };
         let mut t = Truth::new(&o, &g, &[], 3);
         for _ in 0..40 {
@@ -323,5 +345,63 @@ mod tests {
         }
         let q = t.targets[0].pos;
         assert!(q != p && (q - p).norm() < 30.0, "{q} vs {p}");
+    }
+
+    #[test]
+    fn a_current_field_moves_each_target_by_the_current_where_it_is() {
+        use crate::map::raster::Raster;
+        use crate::map::RasterOptions;
+        use std::sync::Arc;
+        // 20 x 20 raster cells of 10 units: east 1 in the western half, 0
+        // in the eastern; north -0.5 everywhere.
+        let raster = |f: &dyn Fn(usize) -> f64| RasterOptions {
+            file: "x.npy".into(),
+            cell_size: Some(10.0),
+            origin: None,
+            data: Some(Arc::new(Raster {
+                rows: 20,
+                cols: 20,
+                values: (0..400).map(|i| f(i % 20)).collect(),
+            })),
+        };
+        let g = GridGeometry::new(200.0, 200.0, 1.0);
+        let mut o = options(MotionOptions::Drift {
+            current: [0.0, 0.0],
+            diffusion: 0.0,
+            field: Some(super::super::options::CurrentField {
+                east: raster(&|c| if c < 10 { 1.0 } else { 0.0 }),
+                north: raster(&|_| -0.5),
+            }),
+        });
+        o.list = [20.0, 150.0]
+            .iter()
+            .map(|&x| TargetSpec {
+                x,
+                y: 150.0,
+                priority: 1.0,
+                velocity: None,
+            })
+            .collect();
+        let mut t = Truth::new(&o, &g, &[], 3);
+        for _ in 0..40 {
+            t.step();
+        }
+        // The western target went 40 east and 20 south; the eastern one 20
+        // south only.
+        let (a, b) = (t.targets[0].pos, t.targets[1].pos);
+        assert!(
+            (a.x - 60.0).abs() < 1e-9 && (a.y - 130.0).abs() < 1e-9,
+            "{a}"
+        );
+        assert!(
+            (b.x - 150.0).abs() < 1e-9 && (b.y - 130.0).abs() < 1e-9,
+            "{b}"
+        );
+        // Carried into the still half, it stops going east.
+        for _ in 0..100 {
+            t.step();
+        }
+        let a = t.targets[0].pos;
+        assert!((a.x - 100.0).abs() <= 1.0, "{a}");
     }
 }

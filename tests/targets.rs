@@ -459,3 +459,151 @@ fn predicting_a_drift_changes_beliefs_not_the_world() {
         "targets.predict",
     );
 }
+
+/// search_engage.toml with two recharging bases (`engage.bases`), every
+/// variant's strategy replaced by `strategy` (`None`: as shipped).
+fn with_bases(strategy: Option<&str>, bases: bool) -> coop_core::Scenario {
+    let mut set = vec![];
+    if bases {
+        set.push((
+            "engage.bases".to_owned(),
+            "[[100.0, 100.0], [20.0, 180.0]]".to_owned(),
+        ));
+        set.push(("engage.recharge_steps".to_owned(), "25".to_owned()));
+    }
+    if let Some(s) = strategy {
+        for v in ["search_only", "se1", "se1_e1", "se1_e1_ec1"] {
+            set.push((format!("variants.{v}.strategy"), format!("\"{s}\"")));
+        }
+    }
+    let text = std::fs::read_to_string(crate::common::scenario("search_engage.toml")).unwrap();
+    coop_core::Scenario::load(&text, &set).unwrap()
+}
+
+/// `engage.bases`: 1200 steps need three budgets of 400 fuel. With bases
+/// no vehicle of any strategy is lost for fuel, every vehicle recharges at
+/// least twice (those that commit to a target with E1 stop there), each
+/// recharge lasts `recharge_steps` without a move, on the base; without
+/// bases the vehicles that do not engage are all lost.
+#[test]
+fn a_vehicle_with_a_base_never_runs_out_of_fuel() {
+    let bases = [[100.0, 100.0], [20.0, 180.0]];
+    for strategy in [None, Some("zamboni"), Some("coverage"), Some("random")] {
+        let run = |b: bool| {
+            coop_core::run(
+                &with_bases(strategy, b),
+                &coop_core::RunOptions {
+                    steps: Some(1200),
+                    ..Default::default()
+                },
+            )
+            .unwrap()
+        };
+        let (with, without) = (run(true), run(false));
+        for (v, w) in with.variants.iter().zip(&without.variants) {
+            let name = format!("{strategy:?}/{}", v.name);
+            let lost = |x: &coop_core::record::VariantResult| {
+                x.final_metrics["vehicles_lost"].as_u64().unwrap()
+            };
+            assert_eq!(lost(v), 0, "{name}: lost with bases");
+            // Vehicles that engaged a target stopped there (E1).
+            let mut engaging: Vec<usize> = v.arrays["engagements"]
+                .data
+                .chunks(4)
+                .map(|row| row[1] as usize)
+                .collect();
+            engaging.sort_unstable();
+            engaging.dedup();
+            let engaged = engaging.len() as u64;
+            let r = &v.arrays["recharges"];
+            let mut per = [0; 5];
+            let t = &v.arrays["trajectories"];
+            let len = t.shape[1];
+            for row in r.data.chunks(4) {
+                let (landed, i, base, resumed) = (row[0], row[1] as usize, row[2] as usize, row[3]);
+                per[i] += 1;
+                let at = |k: usize| [t.data[2 * (i * len + k)], t.data[2 * (i * len + k) + 1]];
+                let p = at(landed as usize);
+                let d = ((p[0] - bases[base][0]).powi(2) + (p[1] - bases[base][1]).powi(2)).sqrt();
+                assert!(d <= 4.0, "{name}: landed {d} from its base");
+                if resumed >= 0.0 {
+                    assert_eq!(resumed - landed, 25.0, "{name}");
+                    for k in landed as usize..=resumed as usize {
+                        assert_eq!(at(k), p, "{name}: vehicle {i} moved while recharging");
+                    }
+                }
+            }
+            let twice = per.iter().filter(|&&n| n >= 2).count() as u64;
+            assert!(
+                twice + engaged >= 5,
+                "{name}: recharges per vehicle {per:?}, {engaged} engaged"
+            );
+            assert_eq!(
+                v.final_metrics["recharges"].as_u64().unwrap(),
+                r.shape[0] as u64
+            );
+            assert!(!w.final_metrics.contains_key("recharges"));
+            assert!(!w.arrays.contains_key("recharges"));
+            if engaged == 0 {
+                assert_eq!(lost(w), 5, "{name}: without bases all run dry");
+            }
+        }
+    }
+}
+
+#[test]
+fn recharging_is_the_same_on_one_and_two_threads_and_its_log_counts_it() {
+    let s = with_bases(None, true);
+    let one = crate::common::log_and_summary(&s, 2, Some(500), 1);
+    let two = crate::common::log_and_summary(&s, 2, Some(500), 2);
+    assert!(one.0 == two.0, "the logs differ");
+    assert_eq!(one.1, two.1);
+    // The metrics messages carry the count, with bases only.
+    let count = |bytes: &[u8]| {
+        let log = coop_core::record::mcap::read_log(bytes, true).unwrap();
+        let metrics: Vec<usize> = (0..log.channels.len())
+            .filter(|&c| log.channels[c].topic.ends_with("/metrics"))
+            .collect();
+        let last = log
+            .messages
+            .iter()
+            .filter(|m| metrics.contains(&m.channel))
+            .filter_map(|m| {
+                let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+                v.get("recharges").map(|r| r.as_u64().unwrap())
+            })
+            .max();
+        last
+    };
+    assert!(
+        count(&one.0).is_some_and(|n| n > 0),
+        "the log counts recharges"
+    );
+    let plain = crate::common::log_and_summary(&with_bases(None, false), 2, Some(100), 1);
+    assert_eq!(count(&plain.0), None, "and a log without bases does not");
+}
+
+#[test]
+fn bases_are_checked_naming_the_key() {
+    let path = crate::common::scenario("search_engage.toml");
+    let path = path.to_str().unwrap();
+    for (set, expect) in [
+        (vec!["engage.bases=[[10.0, 10.0]]"], "engage.recharge_steps"),
+        (vec!["engage.recharge_steps=5"], "engage.recharge_steps"),
+        (
+            vec!["engage.bases=[[10.0, 250.0]]", "engage.recharge_steps=5"],
+            "engage.bases[0]",
+        ),
+        (
+            vec!["engage.bases=[[10.0, 10.0]]", "engage.recharge_steps=0"],
+            "engage.recharge_steps",
+        ),
+    ] {
+        let mut args = vec!["validate", path];
+        for s in &set {
+            args.push("--set");
+            args.push(s);
+        }
+        crate::common::assert_refused(&args, expect);
+    }
+}

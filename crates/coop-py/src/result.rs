@@ -450,6 +450,14 @@ impl PyVariant {
         self.array(py, "engagements")
     }
 
+    /// Search with `engage.bases`: one row per landing on a base, in
+    /// order: step landed, vehicle, base (its index), step it resumed (-1
+    /// while recharging); None without bases.
+    #[getter]
+    fn recharges<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.array(py, "recharges")
+    }
+
     /// Swarm: member positions, members x (steps + 1) x M.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {

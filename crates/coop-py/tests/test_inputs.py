@@ -155,6 +155,25 @@ def test_a_current_field_from_rasters_drifts_targets_from_python(tmp_path):
         coop.load(str(tmp_path / "s.toml"), {"targets.motion.field.east.file": "data/nowhere.npy"})
 
 
+def test_recharging_bases_from_python():
+    """``engage.bases`` with ``engage.recharge_steps``: no vehicle is lost
+    for fuel over three budgets' worth of steps, ``Variant.recharges``
+    lists the landings (and the final metrics count them); without bases
+    there is neither."""
+    path = "scenarios/search_engage.toml"
+    bases = {"engage.bases": [[100.0, 100.0], [20.0, 180.0]], "engage.recharge_steps": 25}
+    r = coop.run(coop.load(path, bases), steps=1200)
+    v = r["search_only"]
+    assert v.final["vehicles_lost"] == 0
+    assert v.recharges.shape[1] == 4 and v.final["recharges"] == v.recharges.shape[0] >= 10
+    assert set(v.recharges[:, 1].astype(int)) == set(range(5))
+    plain = coop.run(coop.load(path), steps=1200)["search_only"]
+    assert plain.recharges is None and "recharges" not in plain.final
+    assert plain.final["vehicles_lost"] == 5
+    with pytest.raises(coop.ScenarioError, match=r"engage\.recharge_steps"):
+        coop.load(path, {"engage.bases": [[10.0, 10.0]]})
+
+
 def test_a_rollout_variant_runs_from_python_and_is_refused_as_a_builtin_vehicle():
     """``strategy = "rollout"`` runs through ``coop.run`` and
     ``coop.Simulation`` alike (the same final metrics, on 1 and 2

@@ -317,8 +317,10 @@ impl Recorder {
 /// The target arrays of a run: `target_tracks` (targets x (steps + 1) x 2,
 /// the real positions), `target_priority`, `target_detected_step` (the step
 /// each was first reported, -1 for never), `engagements` (one row per
-/// engagement: step, vehicle, committed cell, real target or -1) and
-/// `target_map` (each vehicle's final target map, vehicles x rows x cols).
+/// engagement: step, vehicle, committed cell, real target or -1),
+/// `recharges` with `engage.bases` (one row per landing: step, vehicle,
+/// base, the step it resumed or -1) and `target_map` (each vehicle's final
+/// target map, vehicles x rows x cols).
 fn target_arrays(
     t: &TargetWorld,
     g: &GridGeometry,
@@ -360,6 +362,26 @@ fn target_arrays(
                 .collect(),
         },
     );
+    if t.has_bases() {
+        let r = t.recharges();
+        arrays.insert(
+            "recharges".into(),
+            Array {
+                shape: vec![r.len(), 4],
+                data: r
+                    .iter()
+                    .flat_map(|x| {
+                        [
+                            x.landed as f64,
+                            x.vehicle as f64,
+                            x.base as f64,
+                            x.resumed.map_or(-1.0, |k| k as f64),
+                        ]
+                    })
+                    .collect(),
+            },
+        );
+    }
     let e = t.engagements();
     arrays.insert(
         "engagements".into(),

@@ -158,6 +158,10 @@ pub fn metrics<M: LearningMap>(
             Metric::Maybe(None) | Metric::MaybeCount(None) => j.raw("null"),
         };
     }
+    // With `engage.bases` only, so a log without bases keeps its bytes.
+    if let Some(n) = sim.recharges() {
+        j.raw(",\"recharges\":").int(n);
+    }
     j.raw("}");
     log.push(LogMessage {
         topic: Topic::Metrics,

@@ -861,6 +861,32 @@ fn check_engage(o: &SearchOptions, c: &mut Checker) {
     if let Some(p) = e.shared_priority {
         c.positive("engage.shared_priority", p);
     }
+    let (w, h) = (o.region.width, o.region.height);
+    for (i, b) in e.bases.iter().enumerate() {
+        let key = format!("engage.bases[{i}]");
+        let ok = c.finite(&format!("{key}[0]"), b[0]) && c.finite(&format!("{key}[1]"), b[1]);
+        if ok && !((0.0..=w).contains(&b[0]) && (0.0..=h).contains(&b[1])) {
+            c.fail(
+                key,
+                format!(
+                    "must lie in the region, [0, {w}] x [0, {h}] (got [{}, {}])",
+                    b[0], b[1]
+                ),
+            );
+        }
+    }
+    match (e.bases.is_empty(), e.recharge_steps) {
+        (false, None) => c.fail(
+            "engage.recharge_steps",
+            "is needed with engage.bases: the steps a vehicle spends recharging on a base",
+        ),
+        (false, Some(0)) => c.fail("engage.recharge_steps", "must be >= 1 (got 0)"),
+        (true, Some(_)) => c.fail(
+            "engage.recharge_steps",
+            "recharges on a base: give engage.bases = [[x, y], ...]",
+        ),
+        _ => {}
+    }
 }
 
 fn check_record_and_variants(o: &SearchOptions, c: &mut Checker) {

@@ -502,38 +502,8 @@ impl Route {
             }
         }
         let carrot = self.point_at(self.progress + lookahead);
-        let limit = if kin.turn_radius.is_finite() {
-            kin.turn_limit
-        } else {
-            0.0
-        };
-        let want = wrap_angle(heading_of(carrot - pose.pos) - pose.heading).clamp(-limit, limit);
-        let go = |turn: f64| {
-            let heading = wrap_angle(pose.heading + turn);
-            Pose {
-                pos: pose.pos + unit(heading) * kin.step,
-                heading,
-            }
-        };
-        let next = go(want);
-        if kin.feasible(next) {
-            return next;
-        }
-        // The feasible turn nearest the wanted one, on a fine grid.
-        const FINE: i32 = 16;
-        let mut best: Option<(f64, Pose)> = None;
-        for j in -FINE..=FINE {
-            let t = limit * f64::from(j) / f64::from(FINE);
-            let p = go(t);
-            let err = (t - want).abs();
-            if kin.feasible(p) && best.as_ref().map_or(true, |(e, _)| err < *e) {
-                best = Some((err, p));
-            }
-        }
-        match best {
-            Some((_, p)) => p,
-            None => kin.fallback(pose, cands).pose,
-        }
+        let want = wrap_angle(heading_of(carrot - pose.pos) - pose.heading);
+        kin.turn_toward(pose, want, cands)
     }
 }
 

@@ -186,6 +186,65 @@ impl Kinematics {
         }
     }
 
+    /// The move from `pose` turning by `want` radians (clamped to the turn
+    /// limit; no turn without one): that one where the boundary rule
+    /// allows it, else the feasible turn nearest it on a fine grid, else
+    /// the fallback over `cands`.
+    pub fn turn_toward(&self, pose: Pose, want: f64, cands: &[Candidate]) -> Pose {
+        let limit = if self.turn_radius.is_finite() {
+            self.turn_limit
+        } else {
+            0.0
+        };
+        let want = want.clamp(-limit, limit);
+        let go = |turn: f64| {
+            let heading = wrap_angle(pose.heading + turn);
+            Pose {
+                pos: pose.pos + unit(heading) * self.step,
+                heading,
+            }
+        };
+        let next = go(want);
+        if self.feasible(next) {
+            return next;
+        }
+        // The feasible turn nearest the wanted one, on a fine grid.
+        const FINE: i32 = 16;
+        let mut best: Option<(f64, Pose)> = None;
+        for j in -FINE..=FINE {
+            let t = limit * f64::from(j) / f64::from(FINE);
+            let p = go(t);
+            let err = (t - want).abs();
+            if self.feasible(p) && best.as_ref().map_or(true, |(e, _)| err < *e) {
+                best = Some((err, p));
+            }
+        }
+        match best {
+            Some((_, p)) => p,
+            None => self.fallback(pose, cands).pose,
+        }
+    }
+
+    /// The move from `pose` toward the point `goal` (a vehicle returning to
+    /// base): the turn toward its bearing, except that a goal inside the
+    /// circle a full turn on that side flies is flown away from, straight,
+    /// until it is not (turning toward it would circle it for ever). The
+    /// steps of a full turn are chords of a circle of radius
+    /// [`Kinematics::turn_radius`] whose centre lies at half the turn limit
+    /// past the side: while the goal is outside it, turning on keeps it
+    /// there, so the rule does not flicker.
+    pub fn home(&self, pose: Pose, goal: Vec2, cands: &[Candidate]) -> Pose {
+        let want = wrap_angle(heading_of(goal - pose.pos) - pose.heading);
+        let r = self.turn_radius;
+        let circled = r.is_finite() && {
+            let side = if want >= 0.0 { 1.0 } else { -1.0 };
+            let towards =
+                pose.heading + side * (self.turn_limit / 2.0 + std::f64::consts::FRAC_PI_2);
+            (goal - (pose.pos + unit(towards) * r)).norm() < r
+        };
+        self.turn_toward(pose, if circled { 0.0 } else { want }, cands)
+    }
+
     /// The fallback move when no candidate is feasible: the heading closest
     /// to the bearing of the region centre, clamped into the region.
     /// Given no candidates at all, it makes the m candidates of `pose` and
@@ -260,6 +319,42 @@ pub fn choose(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn homing_reaches_its_goal_from_anywhere() {
+        // The chapter's vehicles (2 a step, 15 degrees: turn radius 7.66),
+        // a goal within 4: from 2000 poses on a lattice of positions and
+        // headings, each within 200 steps, never leaving the region.
+        let kin = Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 200.0, 200.0);
+        let goal = Vec2::new(100.0, 100.0);
+        let mut cands = Vec::new();
+        let mut worst = 0;
+        for k in 0..2000u32 {
+            let x = 10.0 + f64::from(k % 20) * 9.0 + f64::from(k % 7) * 0.37;
+            let y = 10.0 + f64::from((k / 20) % 10) * 18.0 + f64::from(k % 5) * 0.61;
+            let mut pose = Pose {
+                pos: Vec2::new(x, y),
+                heading: f64::from(k) * 0.7,
+            };
+            let mut steps = 0;
+            while (pose.pos - goal).norm() > 4.0 {
+                kin.candidates(pose, &mut cands);
+                let next = kin.home(pose, goal, &cands);
+                assert!(wrap_angle(next.heading - pose.heading).abs() <= kin.turn_limit + 1e-12);
+                assert!(kin.feasible(next));
+                pose = next;
+                steps += 1;
+                assert!(
+                    steps <= 200,
+                    "from ({x}, {y}): still {} away",
+                    (pose.pos - goal).norm()
+                );
+            }
+            worst = worst.max(steps);
+        }
+        // The farthest start is 127 away: 64 steps straight, plus turns.
+        assert!(worst < 120, "{worst} steps");
+    }
+
     use super::*;
     use std::f64::consts::FRAC_PI_2;
 

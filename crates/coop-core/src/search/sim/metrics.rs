@@ -180,12 +180,31 @@ impl<M: LearningMap> SearchSim<M> {
     /// The metrics at the current step: those of [`METRICS`] reported every
     /// step.
     pub fn metrics(&self) -> IndexMap<String, Value> {
-        METRICS
+        let mut m: IndexMap<String, Value> = METRICS
             .iter()
             .zip(self.metric_list())
             .filter(|(d, _)| d.scope != Scope::Final)
             .map(|(d, v)| (d.name.to_owned(), v.json()))
-            .collect()
+            .collect();
+        self.with_recharges(&mut m);
+        m
+    }
+
+    /// Recharges so far (landings on a base), where the variant has
+    /// `engage.bases`; `None` without (the key is then in no output, so a
+    /// scenario without bases reports what it always did).
+    pub fn recharges(&self) -> Option<u64> {
+        self.objects
+            .as_ref()
+            .filter(|t| t.has_bases())
+            .map(|t| t.recharges().len() as u64)
+    }
+
+    /// Adds `recharges` to `m`, where the variant has bases.
+    fn with_recharges(&self, m: &mut IndexMap<String, Value>) {
+        if let Some(n) = self.recharges() {
+            m.insert("recharges".into(), json!(n));
+        }
     }
 
     /// The metrics recorded each step ([`Scope::Series`]), in [`METRICS`]'
@@ -263,13 +282,16 @@ impl<M: LearningMap> SearchSim<M> {
 
     /// The metrics `coop run` reports at the end: [`SearchSim::metrics`]
     /// and the channel's `messages_sent`, `messages_dropped`, `bytes_sent`
-    /// (in all, like the message counts) and `bytes_per_vehicle_step`.
+    /// (in all, like the message counts) and `bytes_per_vehicle_step`;
+    /// with `engage.bases`, `recharges` last.
     pub fn final_metrics(&self) -> IndexMap<String, Value> {
-        METRICS
+        let mut m: IndexMap<String, Value> = METRICS
             .iter()
             .zip(self.metric_list())
             .map(|(d, v)| (d.name.to_owned(), v.json()))
-            .collect()
+            .collect();
+        self.with_recharges(&mut m);
+        m
     }
 
     /// [`SearchSim::final_metrics`]' values in its order, into `out` (NaN

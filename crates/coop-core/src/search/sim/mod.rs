@@ -560,6 +560,18 @@ impl<M: LearningMap> SearchSim<M> {
     fn advance_moves(&mut self, actions: Option<&[i64]>) {
         self.begin();
         let k = self.step;
+        // Recharges that are over: those vehicles fly on from the base,
+        // their plans made afresh there.
+        if let Some(t) = &mut self.objects {
+            let mut resumed = Vec::new();
+            t.resume(k, &mut resumed);
+            for i in resumed {
+                let kin = &self.params.spec(i).kin;
+                let v = &mut self.vehicles[i];
+                let (pos, heading) = (v.pose.pos, v.pose.heading);
+                v.place(kin, pos, heading);
+            }
+        }
         let params = &self.params;
         let geometry = &self.geometry;
         let parallel = self.vehicles.len() >= PARALLEL_FROM;
@@ -811,7 +823,15 @@ fn decide_and_sense<M: LearningMap>(
     } else {
         None
     };
-    let decides = own && held.is_none();
+    // Returning to base (`engage.bases`): every strategy flies home; a
+    // vehicle driven from outside is left to its driver (E1 shows it the
+    // base).
+    let homing = if own {
+        targets.and_then(|t| t.returning_to())
+    } else {
+        None
+    };
+    let decides = own && held.is_none() && homing.is_none();
     let force = if v.reads_force && force_observed {
         v.observed_force
     } else if v.reads_force {
@@ -824,7 +844,10 @@ fn decide_and_sense<M: LearningMap>(
         v.others.clear();
         Vec2::zeros()
     };
-    let chosen = if let Some(m) = held {
+    let chosen = if let Some(goal) = homing {
+        v.held = None;
+        Move::Pose(kin.home(origin, goal, &v.cands))
+    } else if let Some(m) = held {
         m
     } else if own {
         let map = slot.map();

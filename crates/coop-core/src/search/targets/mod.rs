@@ -56,6 +56,32 @@ pub enum Mode {
     Engaged,
     /// Out of fuel: it stopped, lost.
     Lost,
+    /// At its reserve, flying back to base `base` (`engage.bases`).
+    Returning {
+        /// The base, by index.
+        base: usize,
+    },
+    /// On base `base`, recharging until the end of step `until`: it
+    /// neither moves nor senses.
+    Recharging {
+        /// The base, by index.
+        base: usize,
+        /// The step it resumes at.
+        until: u64,
+    },
+}
+
+/// One recharge: who landed where and when, and when it resumed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Recharge {
+    /// The step it landed at (completed).
+    pub landed: u64,
+    /// The vehicle.
+    pub vehicle: usize,
+    /// The base, by index.
+    pub base: usize,
+    /// The step it resumed at, once it has.
+    pub resumed: Option<u64>,
 }
 
 /// How far a predicted target map's mass moves a step, in cells.
@@ -132,9 +158,20 @@ impl VehicleTargets {
         self.mode
     }
 
-    /// Whether it still moves and senses (not engaged, not lost).
+    /// Whether it moves and senses now (not engaged, lost or recharging).
     pub fn active(&self) -> bool {
-        matches!(self.mode, Mode::Search | Mode::Engaging { .. })
+        matches!(
+            self.mode,
+            Mode::Search | Mode::Engaging { .. } | Mode::Returning { .. }
+        )
+    }
+
+    /// The base it flies back to, while returning.
+    pub fn returning_to(&self) -> Option<Vec2> {
+        match self.mode {
+            Mode::Returning { .. } => self.goal,
+            _ => None,
+        }
     }
 
     /// Fuel left, where the scenario sets a budget.
@@ -142,7 +179,8 @@ impl VehicleTargets {
         self.fuel
     }
 
-    /// The centre of the cell it committed to, while engaging.
+    /// The centre of the cell it committed to, while engaging; its base,
+    /// while returning (E1's goal either way).
     pub fn goal(&self) -> Option<Vec2> {
         self.goal
     }
@@ -204,6 +242,8 @@ pub struct TargetWorld {
     /// Per target, the vehicles that engaged it, in order.
     engaged_by: Vec<Vec<usize>>,
     engagements: Vec<Engagement>,
+    /// Every recharge so far, in order (`engage.bases`).
+    recharges: Vec<Recharge>,
     /// (cell, target) for every target, sorted: which targets a look sees.
     by_cell: Vec<(usize, usize)>,
     /// Per target, the step at which a vehicle first reported it.
@@ -225,6 +265,11 @@ struct Engage {
     e1: bool,
     /// EC1 is weighted: commitments avoid targets others committed to.
     ec1: bool,
+    /// The full budget, restored by a recharge.
+    fuel: f64,
+    /// `engage.bases` and `engage.recharge_steps`.
+    bases: Vec<Vec2>,
+    recharge_steps: u64,
 }
 
 /// Which engagement sub-goals a variant weights.
@@ -324,7 +369,11 @@ impl TargetWorld {
                 track: e.track.unwrap_or(at.swath),
                 e1: goals.e1,
                 ec1: goals.ec1,
+                fuel: e.fuel,
+                bases: e.bases.iter().map(|b| Vec2::new(b[0], b[1])).collect(),
+                recharge_steps: e.recharge_steps.unwrap_or(0),
             }),
+            recharges: Vec::new(),
             engaged_by,
             engagements: Vec::new(),
             geometry: g.clone(),
@@ -408,7 +457,9 @@ impl TargetWorld {
             }
             // A committed vehicle follows its target: a report near the
             // goal is the target where it is now.
-            if let (Some(e), Some(goal), Some(_)) = (&self.engage, v.goal, report) {
+            if let (Some(e), Some(goal), Some(_), Mode::Engaging { .. }) =
+                (&self.engage, v.goal, report, v.mode)
+            {
                 let at = self.geometry.center(cell);
                 if (at - goal).norm() <= e.track {
                     v.goal = Some(at);
@@ -484,6 +535,22 @@ impl TargetWorld {
                 return;
             }
         }
+        if let (Mode::Returning { base }, Some(goal)) = (v.mode, v.goal) {
+            if (pos - goal).norm() <= e.radius {
+                v.mode = Mode::Recharging {
+                    base,
+                    until: step + e.recharge_steps,
+                };
+                v.goal = None;
+                self.recharges.push(Recharge {
+                    landed: step,
+                    vehicle: i,
+                    base,
+                    resumed: None,
+                });
+                return;
+            }
+        }
         if v.fuel.is_some_and(|f| f <= 0.0) {
             v.mode = Mode::Lost;
             v.goal = None;
@@ -508,6 +575,53 @@ impl TargetWorld {
                 v.goal = Some(g.center(cell as usize));
                 v.announce = Some((cell, step));
                 v.committed_at = step;
+            }
+        }
+        // Not committed to a target: back to the nearest base (the lowest
+        // index of those as near), to recharge.
+        if !e.bases.is_empty() && v.mode == Mode::Search && v.fuel.is_some_and(|f| f <= e.reserve) {
+            let (base, at) = e
+                .bases
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1 - pos).norm().total_cmp(&(b.1 - pos).norm()))
+                .map(|(k, b)| (k, *b))
+                .expect("bases is not empty");
+            v.mode = Mode::Returning { base };
+            v.goal = Some(at);
+        }
+    }
+
+    /// Every recharge so far, in order of landing.
+    pub fn recharges(&self) -> &[Recharge] {
+        &self.recharges
+    }
+
+    /// Whether the variant has recharging bases (`engage.bases`).
+    pub fn has_bases(&self) -> bool {
+        self.engage.as_ref().is_some_and(|e| !e.bases.is_empty())
+    }
+
+    /// The start of step `step`: vehicles whose recharge is over resume
+    /// searching with a full budget; their ids, into `out` (cleared).
+    pub fn resume(&mut self, step: u64, out: &mut Vec<usize>) {
+        out.clear();
+        let Some(e) = &self.engage else { return };
+        for (i, v) in self.vehicles.iter_mut().enumerate() {
+            if let Mode::Recharging { until, .. } = v.mode {
+                if until <= step {
+                    v.mode = Mode::Search;
+                    v.fuel = Some(e.fuel);
+                    out.push(i);
+                    if let Some(r) = self
+                        .recharges
+                        .iter_mut()
+                        .rev()
+                        .find(|r| r.vehicle == i && r.resumed.is_none())
+                    {
+                        r.resumed = Some(step);
+                    }
+                }
             }
         }
     }
@@ -539,7 +653,7 @@ impl TargetWorld {
     /// hazard): it stops, whatever it was doing.
     pub fn lose(&mut self, i: usize) {
         let v = &mut self.vehicles[i];
-        if v.active() {
+        if v.active() || matches!(v.mode, Mode::Recharging { .. }) {
             v.mode = Mode::Lost;
             v.goal = None;
         }

@@ -221,4 +221,15 @@ pub struct EngageOptions {
     /// shared).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shared_priority: Option<f64>,
+    /// Recharging bases `[[x, y], ...]`, region units: a vehicle at its
+    /// reserve that does not commit to a target (E1) returns to the
+    /// nearest, lands within `radius` of it, recharges for
+    /// `recharge_steps` and resumes with a full budget (default: none; a
+    /// vehicle out of fuel is lost).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bases: Vec<[f64; 2]>,
+    /// Steps a vehicle spends on a base recharging, neither moving nor
+    /// sensing (required with `bases`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recharge_steps: Option<u64>,
 }

@@ -257,8 +257,10 @@ fn unit_to_u8(v: f64) -> u8 {
 /// The JSON Schema of `/VARIANT/metrics` messages (schema name
 /// `coop.Metrics`) in a log of a `kind` scenario: every field with its type
 /// and meaning, so that Foxglove's plot panel can offer them
-/// (`search/frames.rs` and `swarm/frames.rs` write them).
-pub fn metrics_schema(kind: &str) -> String {
+/// (`search/frames.rs` and `swarm/frames.rs` write them). With
+/// `recharges` (a log with `engage.bases`) it declares that count too, so
+/// every other log keeps its bytes.
+pub fn metrics_schema(kind: &str, recharges: bool) -> String {
     use serde_json::json;
     let count = json!({"type": "integer", "minimum": 0});
     let number = json!({"type": "number"});
@@ -296,6 +298,13 @@ pub fn metrics_schema(kind: &str) -> String {
                 };
                 (d.name, ty, d.doc)
             })
+            .chain(recharges.then(|| {
+                (
+                    "recharges",
+                    count.clone(),
+                    "landings on a base so far (with engage.bases)",
+                )
+            }))
             .collect()
     };
     let mut props = serde_json::Map::new();

@@ -53,7 +53,11 @@ pub fn write_log<W: Write + Seek>(w: W, result: &RunResult) -> Result<u64, LogEr
         .profile("");
     let mut out = options.create(w)?;
     let mut schema_ids = BTreeMap::new();
-    let metrics = foxglove::metrics_schema(&result.kind);
+    let recharges = result
+        .variants
+        .iter()
+        .any(|v| v.arrays.contains_key("recharges"));
+    let metrics = foxglove::metrics_schema(&result.kind, recharges);
     for (name, text) in [
         ("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA),
         ("foxglove.Grid", GRID_SCHEMA),

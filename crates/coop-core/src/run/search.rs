@@ -437,14 +437,21 @@ mod tests {
             v.extend_from_slice(names);
             v
         };
-        let schema: serde_json::Value = serde_json::from_str(&metrics_schema("search")).unwrap();
-        let props: Vec<&str> = schema["properties"]
-            .as_object()
-            .unwrap()
-            .keys()
-            .map(String::as_str)
-            .collect();
-        assert_eq!(props, with_step(&series));
+        let props = |recharges: bool| -> Vec<String> {
+            let schema: serde_json::Value =
+                serde_json::from_str(&metrics_schema("search", recharges)).unwrap();
+            schema["properties"]
+                .as_object()
+                .unwrap()
+                .keys()
+                .cloned()
+                .collect()
+        };
+        assert_eq!(props(false), with_step(&series));
+        // A log with bases declares their count too, last.
+        let mut with_bases = with_step(&series);
+        with_bases.push("recharges");
+        assert_eq!(props(true), with_bases);
         for (text, targets) in [
             (
                 include_str!("../../../../scenarios/search_engage.toml"),

@@ -158,17 +158,26 @@ fn full_step(c: &mut Criterion) {
 }
 
 fn whole_variant(c: &mut Criterion) {
-    let s = scenario("high_uncertainty_5.toml", &[]);
+    let s = scenario(
+        "high_uncertainty_5.toml",
+        &[("variants.coverage", "{ strategy = \"coverage\" }")],
+    );
     let o = search_options(&s);
     let mut group = c.benchmark_group("variant");
     group.sample_size(20);
     group.throughput(Throughput::Elements(5 * 2000));
-    group.bench_function("hu5_cooperative_2000_steps_no_log", |b| {
-        b.iter(|| {
-            coop_core::run::search::run_variant(o, "cooperative", 0, 2000, &Control::quiet(false))
-                .unwrap()
-        })
-    });
+    // The planner, and map-aware coverage (its passes' tours included).
+    for (name, variant) in [
+        ("hu5_cooperative_2000_steps_no_log", "cooperative"),
+        ("hu5_coverage_2000_steps_no_log", "coverage"),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                coop_core::run::search::run_variant(o, variant, 0, 2000, &Control::quiet(false))
+                    .unwrap()
+            })
+        });
+    }
     group.finish();
 }
 

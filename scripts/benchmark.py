@@ -175,13 +175,16 @@ def figure(r: dict, folder: Path) -> None:
     import matplotlib.pyplot as plt
 
     names = sorted(r["strategies"], key=lambda v: r["strategies"][v]["mean"] * (1 if r["lower_is_better"] else -1))
-    fig, ax = plt.subplots(figsize=(6, 3.2))
-    ax.bar(names, [r["strategies"][v]["mean"] for v in names], yerr=[r["strategies"][v]["sd"] for v in names], color="#7a9cc6")
-    ax.axhline(r["bound"], color="black", linestyle="--", label="coverage bound")
-    ax.set_ylabel(r["metric"])
-    ax.set_title(f"{r['setting']}: {r['scenario']}, {r['steps']} steps, {r['seeds']} seeds")
-    ax.tick_params(axis="x", labelrotation=30)
-    ax.legend(fontsize=7)
+    # One bar a strategy, the best at the top; rollouts (fewer seeds) darker.
+    fig, ax = plt.subplots(figsize=(6.4, 0.32 * len(names) + 1.2))
+    ys = list(range(len(names)))[::-1]
+    colours = ["#44679a" if v.startswith("rollout") else "#7a9cc6" for v in names]
+    ax.barh(ys, [r["strategies"][v]["mean"] for v in names], xerr=[r["strategies"][v]["sd"] for v in names], color=colours)
+    ax.set_yticks(ys, names, fontsize=8)
+    ax.axvline(r["bound"], color="black", linestyle="--", label="coverage bound")
+    ax.set_xlabel(r["metric"])
+    ax.set_title(f"{r['setting']}: {r['scenario']}, {r['steps']} steps", fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     folder.mkdir(parents=True, exist_ok=True)
     fig.savefig(folder / f"benchmark_{r['setting']}.png", dpi=110)

@@ -244,26 +244,12 @@ fn turn_extent(d: f64, r: f64) -> f64 {
 /// The shortest turn-straight-turn (Dubins CSC) path from `p0` to `p1`
 /// with turns of radius `r`.
 pub(super) fn dubins_csc(p0: Pose, p1: Pose, r: f64, out: &mut Vec<Seg>) {
-    if dubins_csc_within(p0, p1, r, None, out).is_none() {
+    if dubins(p0, p1, r, None, false, out).is_none() {
         out.push(Seg::Line {
             a: p0.pos,
             b: p1.pos,
         });
     }
-}
-
-/// The shortest Dubins CSC path from `p0` to `p1` whose two turning
-/// circles lie inside the region `[0, w] x [0, h]` (`within`; any circles
-/// with `None`), appended to `out`; its length, or `None` where there is
-/// none (nothing is appended then).
-pub(super) fn dubins_csc_within(
-    p0: Pose,
-    p1: Pose,
-    r: f64,
-    within: Option<(f64, f64)>,
-    out: &mut Vec<Seg>,
-) -> Option<f64> {
-    dubins(p0, p1, r, within, false, out)
 }
 
 /// The shortest Dubins path from `p0` to `p1` (turn-straight-turn, or
@@ -281,8 +267,9 @@ pub(super) fn dubins_within(
     dubins(p0, p1, r, within, true, out)
 }
 
-/// The shortest CSC path, and with `full` also CCC (with arcs of almost a
-/// full turn taken as none), as [`dubins_within`].
+/// The shortest CSC path whose two turning circles lie inside `within`
+/// (any circles with `None`), and with `full` also CCC (with arcs of almost
+/// a full turn taken as none), as [`dubins_within`].
 fn dubins(
     p0: Pose,
     p1: Pose,

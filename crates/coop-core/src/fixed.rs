@@ -31,6 +31,32 @@ pub fn rows<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Vec<[f64;
         .collect()
 }
 
+/// A list of rows of exactly `N` numbers each, for an optional key.
+pub fn some_rows<'de, D: Deserializer<'de>, const N: usize>(
+    d: D,
+) -> Result<Option<Vec<[f64; N]>>, D::Error> {
+    rows(d).map(Some)
+}
+
+/// A list of polygons, each a list of rows of exactly `N` numbers.
+pub fn polygons<'de, D: Deserializer<'de>, const N: usize>(
+    d: D,
+) -> Result<Vec<Vec<[f64; N]>>, D::Error> {
+    Vec::<Vec<Vec<f64>>>::deserialize(d)?
+        .into_iter()
+        .enumerate()
+        .map(|(k, poly)| {
+            poly.into_iter()
+                .enumerate()
+                .map(|(i, row)| {
+                    to_array(row)
+                        .map_err(|m| D::Error::custom(format!("polygon {k}, row {i}: {m}")))
+                })
+                .collect()
+        })
+        .collect()
+}
+
 fn to_array<const N: usize>(v: Vec<f64>) -> Result<[f64; N], String> {
     let n = v.len();
     v.try_into()

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::GridGeometry;
 use super::MapOptions;
-use crate::geom::{point_in_polygon, Vec2};
+use crate::geom::{point_in_polygon, Area, Vec2};
 
 /// p(x, y) = exp(-d_c(x, y)^2 / sigma) with d_c the distance to the nearest centre (eq. 8).
 pub fn target_probability(p: Vec2, centers: &[Vec2], sigma: f64) -> f64 {
@@ -157,6 +157,41 @@ pub fn initial_certainty(
     Ok(theta)
 }
 
+/// Which cells of `geometry` lie in `area`: those whose centre
+/// [`Area::contains`], found row by row with the arithmetic of
+/// [`point_in_polygon`] (each polygon's crossings of the row, sorted).
+pub fn area_mask(geometry: &GridGeometry, area: &Area) -> Vec<bool> {
+    let cols = geometry.cols;
+    let mut mask = vec![false; geometry.len()];
+    let (mut xs, mut hole) = (Vec::new(), vec![false; cols]);
+    for (iy, row) in mask.chunks_exact_mut(cols).enumerate() {
+        let py = geometry.center(iy * cols).y;
+        parity_row(geometry, area.boundary(), py, &mut xs, row);
+        for h in area.holes() {
+            parity_row(geometry, h, py, &mut xs, &mut hole);
+            for (r, &x) in row.iter_mut().zip(&hole) {
+                *r &= !x;
+            }
+        }
+    }
+    mask
+}
+
+/// Per cell of the row at height `y`: whether its centre is inside `poly`
+/// (an odd number of its edges crossing the row strictly right of it).
+fn parity_row(geometry: &GridGeometry, poly: &[Vec2], y: f64, xs: &mut Vec<f64>, out: &mut [bool]) {
+    crossings(poly, y, xs);
+    xs.sort_by(f64::total_cmp);
+    let mut passed = 0;
+    for (ix, o) in out.iter_mut().enumerate() {
+        let px = (ix as f64 + 0.5) * geometry.cell;
+        while passed < xs.len() && xs[passed] <= px {
+            passed += 1;
+        }
+        *o = (xs.len() - passed) % 2 == 1;
+    }
+}
+
 /// The x of every edge of `poly` that crosses the line at `y`, in the
 /// sense and with the arithmetic of [`point_in_polygon`].
 fn crossings(poly: &[Vec2], y: f64, xs: &mut Vec<f64>) {
@@ -206,6 +241,32 @@ mod tests {
             o.targets.as_mut().unwrap().centers = centers;
         }
         o
+    }
+
+    #[test]
+    fn the_area_mask_is_the_point_test_cell_for_cell() {
+        let g = GridGeometry::new(60.0, 40.0, 1.0);
+        let v = |p: &[[f64; 2]]| p.iter().map(|q| Vec2::new(q[0], q[1])).collect::<Vec<_>>();
+        let area = Area::new(
+            v(&[
+                [2.0, 1.0],
+                [58.0, 3.5],
+                [50.0, 39.0],
+                [30.0, 20.0],
+                [5.0, 38.0],
+            ]),
+            vec![
+                v(&[[40.0, 10.0], [48.0, 10.0], [44.0, 18.5]]),
+                v(&[[10.0, 10.0], [14.0, 10.0], [14.0, 14.0], [10.0, 14.0]]),
+            ],
+        );
+        let mask = area_mask(&g, &area);
+        let mut inside = 0;
+        for (i, &m) in mask.iter().enumerate() {
+            assert_eq!(m, area.contains(g.center(i)), "cell {i}");
+            inside += usize::from(m);
+        }
+        assert!(inside > 500 && inside < g.len() - 500, "{inside}");
     }
 
     #[test]

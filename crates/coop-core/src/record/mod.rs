@@ -75,7 +75,8 @@ pub enum Topic {
     Fix(u32),
     /// `/VARIANT/outline/C`: foxglove.LocationFix of the region's corner C
     /// (0 to 3, counter-clockwise from the origin), at step 0, with a
-    /// `region.origin`.
+    /// `region.origin`; in an irregular region, ring C's vertices instead
+    /// (0 the boundary, then each hole).
     Outline(u8),
 }
 

@@ -127,6 +127,30 @@ pub fn agents<M: LearningMap>(
             *last = 0;
         }
     }
+    if let Some(area) = sim.area() {
+        // The irregular region's outline and holes, drawn for good (every
+        // trail block again, so a seek finds it).
+        if k % TRAIL_BLOCK == 0 {
+            j.raw(",").entity_start(t, &trails.frame_json, "area", &[]);
+            j.raw(r#"[],"cubes":[],"spheres":[],"cylinders":[],"lines":["#);
+            for (n, ring) in std::iter::once(area.boundary())
+                .chain(area.holes().iter().map(Vec::as_slice))
+                .enumerate()
+            {
+                if n > 0 {
+                    j.raw(",");
+                }
+                j.line(
+                    LINE_LOOP,
+                    ring.iter().map(|q| (q.x, q.y)),
+                    0.2,
+                    0.8,
+                    &trails.swath_color,
+                );
+            }
+            j.raw(r#"],"triangles":[],"texts":[],"models":[]}"#);
+        }
+    }
     j.raw("]}");
     log.push(LogMessage {
         topic: Topic::Agents,
@@ -404,6 +428,39 @@ pub fn fixes<M: LearningMap>(
         });
     }
     if sim.step_index() == 0 {
+        if let Some(area) = sim.area() {
+            // An irregular region's rings: the boundary on outline/0, each
+            // hole on the next, one fix a vertex.
+            for (r, ring) in std::iter::once(area.boundary())
+                .chain(area.holes().iter().map(Vec::as_slice))
+                .enumerate()
+            {
+                let name = if r == 0 {
+                    "boundary".to_string()
+                } else {
+                    format!("hole {}", r - 1)
+                };
+                for (i, q) in ring.iter().enumerate() {
+                    let data = location_fix(
+                        geo,
+                        t,
+                        &trails.frame,
+                        (q.x, q.y, 0.0),
+                        &trails.swath_color,
+                        &[(
+                            "vertex",
+                            format!("{name}, {i} of {}: ({}, {})", ring.len(), q.x, q.y),
+                        )],
+                    );
+                    log.push(LogMessage {
+                        topic: Topic::Outline(r as u8),
+                        log_time: t,
+                        data,
+                    });
+                }
+            }
+            return;
+        }
         let g = sim.geometry();
         let (w, h) = (g.cols as f64 * g.cell, g.rows as f64 * g.cell);
         for (c, (x, y)) in [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]

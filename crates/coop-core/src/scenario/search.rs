@@ -4,7 +4,7 @@
 //! and are re-exported here.
 
 use super::error::Checker;
-use crate::geom::{polygon_area2, Vec2};
+use crate::geom::{point_in_polygon, polygon_area2, Vec2};
 
 pub use crate::map::{MapKind, MapOptions, PolygonOptions, RbfOptions, TargetOptions};
 pub use crate::search::options::*;
@@ -111,6 +111,7 @@ impl SearchOptions {
         check_engage(self, c);
         check_losses(self, c);
         check_record_and_variants(self, c);
+        check_area(self, c, region_ok);
     }
 }
 
@@ -189,6 +190,248 @@ fn check_region(o: &SearchOptions, c: &mut Checker) -> bool {
         }
     }
     region_ok
+}
+
+/// Most vertices an irregular region has, boundary and holes together
+/// (the check that no two edges cross compares every pair).
+const MAX_AREA_VERTICES: usize = 4096;
+
+/// Most holes (a log names each ring's outline topic by a byte).
+const MAX_HOLES: usize = 254;
+
+/// An irregular region (`region.boundary`, `region.holes`): each polygon
+/// simple, inside the rectangle, the holes inside the boundary and apart;
+/// at least one cell in it; and the starts, listed targets and bases in it.
+fn check_area(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
+    let r = &o.region;
+    if r.boundary.is_none() && r.holes.is_empty() {
+        return;
+    }
+    let key = if r.boundary.is_some() {
+        "region.boundary"
+    } else {
+        "region.holes"
+    };
+    if o.map.kind == MapKind::Rbf {
+        c.fail(
+            key,
+            "an irregular region needs map.kind = \"grid\" (an RBF map's certainty is smooth across its edge)",
+        );
+    }
+    if o.map.decay > 0.0 {
+        c.fail(
+            key,
+            "an irregular region does not work with map.decay yet (the cells outside would decay)",
+        );
+    }
+    let total =
+        r.boundary.as_ref().map_or(0, Vec::len) + r.holes.iter().map(Vec::len).sum::<usize>();
+    if total > MAX_AREA_VERTICES {
+        c.fail(
+            key,
+            format!("an irregular region may have at most {MAX_AREA_VERTICES} vertices in all (got {total})"),
+        );
+        return;
+    }
+    if r.holes.len() > MAX_HOLES {
+        c.fail(
+            "region.holes",
+            format!("at most {MAX_HOLES} holes (got {})", r.holes.len()),
+        );
+        return;
+    }
+    let mut polys: Vec<(String, Vec<Vec2>)> = Vec::new();
+    let mut sound = region_ok;
+    let mut polygon =
+        |key: String, vs: &[[f64; 2]], c: &mut Checker| {
+            if vs.len() < 3 {
+                c.fail(
+                    &key,
+                    format!("a polygon needs at least 3 vertices (got {})", vs.len()),
+                );
+                return false;
+            }
+            let mut ok = true;
+            for (j, v) in vs.iter().enumerate() {
+                for (k, x) in v.iter().enumerate() {
+                    ok &= c.finite(&format!("{key}[{j}][{k}]"), *x);
+                }
+            }
+            if !ok {
+                return false;
+            }
+            if let Some((j, v)) = vs.iter().enumerate().find(|(_, v)| {
+                !((0.0..=r.width).contains(&v[0]) && (0.0..=r.height).contains(&v[1]))
+            }) {
+                if region_ok {
+                    c.fail(
+                        format!("{key}[{j}]"),
+                        format!(
+                            "lies outside the region [0, {}] x [0, {}] (got [{}, {}])",
+                            r.width, r.height, v[0], v[1]
+                        ),
+                    );
+                }
+                return false;
+            }
+            let poly: Vec<Vec2> = vs.iter().map(|v| Vec2::new(v[0], v[1])).collect();
+            if polygon_area2(&poly).abs() <= 0.0 {
+                c.fail(&key, "encloses no area");
+                return false;
+            }
+            if let Some((a, b)) = first_crossing(&poly, &poly) {
+                c.fail(
+                    &key,
+                    format!("is not a simple polygon: edges {a} and {b} cross"),
+                );
+                return false;
+            }
+            polys.push((key, poly));
+            true
+        };
+    if let Some(b) = &r.boundary {
+        sound &= polygon("region.boundary".into(), b, c);
+    }
+    for (i, h) in r.holes.iter().enumerate() {
+        sound &= polygon(format!("region.holes[{i}]"), h, c);
+    }
+    if !sound {
+        return;
+    }
+    // The holes inside the boundary (the rectangle without one), apart
+    // from it and from each other.
+    let outer: Vec<Vec2> = match &r.boundary {
+        Some(_) => polys[0].1.clone(),
+        None => vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(r.width, 0.0),
+            Vec2::new(r.width, r.height),
+            Vec2::new(0.0, r.height),
+        ],
+    };
+    let holes = &polys[usize::from(r.boundary.is_some())..];
+    for (k, (key, h)) in holes.iter().enumerate() {
+        if first_crossing(h, &outer).is_some() || !h.iter().all(|&v| point_in_polygon(v, &outer)) {
+            c.fail(
+                key,
+                format!(
+                    "must lie inside {} (a hole is a no-fly zone within the region)",
+                    if r.boundary.is_some() {
+                        "region.boundary"
+                    } else {
+                        "the region"
+                    }
+                ),
+            );
+            return;
+        }
+        for (other_key, g) in &holes[..k] {
+            if first_crossing(h, g).is_some()
+                || point_in_polygon(h[0], g)
+                || point_in_polygon(g[0], h)
+            {
+                c.fail(key, format!("overlaps {other_key}: holes must lie apart"));
+                return;
+            }
+        }
+    }
+    let area = r.area().expect("a boundary or holes");
+    if region_ok {
+        let g = crate::map::GridGeometry::new(r.width, r.height, r.cell_size);
+        if !crate::map::prior::area_mask(&g, &area).contains(&true) {
+            c.fail(
+                key,
+                format!("holds no cell centre of the {}-unit grid", r.cell_size),
+            );
+            return;
+        }
+    }
+    let outside = |x: f64, y: f64| !area.contains(Vec2::new(x, y));
+    let in_rect = |x: f64, y: f64| (0.0..=r.width).contains(&x) && (0.0..=r.height).contains(&y);
+    let say = if r.boundary.is_some() {
+        "lies outside region.boundary or in a hole"
+    } else {
+        "lies in a hole (region.holes)"
+    };
+    if o.vehicles.layout.is_none() {
+        for (i, s) in o.vehicles.start.iter().enumerate() {
+            if in_rect(s[0], s[1]) && outside(s[0], s[1]) {
+                c.fail(
+                    format!("vehicles.start[{i}]"),
+                    format!("{say} (got ({}, {}))", s[0], s[1]),
+                );
+            }
+        }
+    }
+    if let Some(t) = &o.targets {
+        for (i, s) in t.list.iter().enumerate() {
+            if s.x.is_finite() && s.y.is_finite() && in_rect(s.x, s.y) && outside(s.x, s.y) {
+                c.fail(
+                    format!("targets.list[{i}]"),
+                    format!("{say} (got ({}, {}))", s.x, s.y),
+                );
+            }
+        }
+    }
+    if let Some(e) = &o.engage {
+        for (i, b) in e.bases.iter().enumerate() {
+            if b.iter().all(|x| x.is_finite()) && in_rect(b[0], b[1]) && outside(b[0], b[1]) {
+                c.fail(
+                    format!("engage.bases[{i}]"),
+                    format!("{say} (got [{}, {}])", b[0], b[1]),
+                );
+            }
+        }
+    }
+}
+
+/// The first pair of edges (by index) of `a` and `b` that cross or touch,
+/// where `a` and `b` are the same polygon leaving out neighbouring edges
+/// (which share a vertex) unless they fold back over each other.
+fn first_crossing(a: &[Vec2], b: &[Vec2]) -> Option<(usize, usize)> {
+    let same = std::ptr::eq(a, b);
+    let (n, m) = (a.len(), b.len());
+    let orient = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp(&(r - p));
+    let on = |p: Vec2, q: Vec2, r: Vec2| {
+        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+    };
+    let cross = |p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2| {
+        let (d1, d2) = (orient(q1, q2, p1), orient(q1, q2, p2));
+        let (d3, d4) = (orient(p1, p2, q1), orient(p1, p2, q2));
+        if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+            && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+        {
+            return true;
+        }
+        (d1 == 0.0 && on(q1, q2, p1))
+            || (d2 == 0.0 && on(q1, q2, p2))
+            || (d3 == 0.0 && on(p1, p2, q1))
+            || (d4 == 0.0 && on(p1, p2, q2))
+    };
+    for i in 0..n {
+        let (p1, p2) = (a[i], a[(i + 1) % n]);
+        let start = if same { i + 1 } else { 0 };
+        for j in start..m {
+            let (q1, q2) = (b[j], b[(j + 1) % m]);
+            if same && (j == i + 1 || (i == 0 && j == m - 1)) {
+                // Neighbours share a vertex: they fold back only when
+                // collinear and pointing back over each other.
+                let (u, v) = if j == i + 1 {
+                    (p2 - p1, q2 - q1)
+                } else {
+                    (q2 - q1, p2 - p1)
+                };
+                if u.perp(&v) == 0.0 && u.dot(&v) < 0.0 {
+                    return Some((i, j));
+                }
+                continue;
+            }
+            if cross(p1, p2, q1, q2) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
 }
 
 /// A start layout's points, each finite and inside the region.

@@ -55,7 +55,11 @@ pub fn coverage_bound(
     let prior = Prior::<crate::map::Grid>::new(o, cancel)?;
     let budget = visits(o, steps);
     let map = prior.map();
+    // In an irregular region, only its cells (the target field is zero
+    // outside it).
+    let inside = prior.inside();
     let u0: Vec<f64> = (0..map.geometry().len())
+        .filter(|&c| inside.map_or(true, |m| m[c]))
         .map(|c| 1.0 - map.certainty(c))
         .collect();
     let lambda = map.learning_rate();

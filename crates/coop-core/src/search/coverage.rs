@@ -29,16 +29,63 @@
 //! from the start onto its first lane, then flies the lane order for as
 //! long as the run lasts: the zamboni round and round (every lane once a
 //! cycle), the lawnmower back and forth. It draws no random numbers.
+//!
+//! In an irregular region (`region.boundary`, `region.holes`) the sectors
+//! hold equal areas of it ([`area_sectors`]), and each lane is clipped to
+//! the stretches of its line inside the area, each end that meets an edge
+//! pulled in by the margin a rectangle's lane ends keep. A pass flies its
+//! lane's stretches in its direction, and every change between stretches
+//! is the shortest Dubins path whose turning circles lie in the area (any
+//! turn-straight-turn path where none does: the boundary rule bends it).
+//! A path the boundary rule keeps the vehicle off for [`STUCK_STEPS`] is
+//! given up from the piece it is on.
 
 use std::collections::VecDeque;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::sync::Arc;
 
-use crate::geom::{heading_of, unit, wrap_angle, Vec2};
+use crate::geom::{heading_of, unit, wrap_angle, Area, Vec2};
 
 use super::vehicle::{Candidate, Kinematics, Pose};
 
 /// Most passes appended to the path in one step.
 pub(super) const MAX_PASSES_A_STEP: usize = 8;
+
+/// In an irregular region, steps without progress along the path after
+/// which the pattern drops the piece it is on (the boundary rule kept the
+/// vehicle off it): twice a full turn's steps at the chapter's limits.
+const STUCK_STEPS: u32 = 48;
+
+/// The `n` equal-area sectors of `area` across a region `width` wide: the
+/// `n + 1` sector edges, from 0 to `width`, each where the area's extent
+/// to its left (summed over 1024 columns) is nearest its share.
+pub fn area_sectors(area: &Area, width: f64, n: usize) -> Vec<f64> {
+    const COLUMNS: usize = 1024;
+    let n = n.max(1);
+    let dx = width / COLUMNS as f64;
+    let mut col = Vec::new();
+    let mut cum = Vec::with_capacity(COLUMNS + 1);
+    cum.push(0.0);
+    for i in 0..COLUMNS {
+        area.column((i as f64 + 0.5) * dx, &mut col);
+        let len: f64 = col.iter().map(|(a, b)| b - a).sum();
+        cum.push(cum[i] + len);
+    }
+    let total = cum[COLUMNS];
+    let mut edges = vec![0.0];
+    for k in 1..n {
+        let want = total * k as f64 / n as f64;
+        // The first column edge whose area to its left reaches the share,
+        // interpolated within the column.
+        let j = cum.partition_point(|&c| c < want).clamp(1, COLUMNS);
+        let (a, b) = (cum[j - 1], cum[j]);
+        let f = if b > a { (want - a) / (b - a) } else { 0.0 };
+        let x = ((j - 1) as f64 + f) * dx;
+        edges.push(x.max(*edges.last().expect("an edge")));
+    }
+    edges.push(width);
+    edges
+}
 
 /// Which order the lanes are flown in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -243,6 +290,15 @@ fn turn_extent(d: f64, r: f64) -> f64 {
 
 /// The shortest turn-straight-turn (Dubins CSC) path from `p0` to `p1`
 /// with turns of radius `r`.
+/// Where a Dubins path's turning circles must lie: the `w` x `h`
+/// rectangle, and in it the irregular region `area` where there is one.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Within<'a> {
+    pub(super) w: f64,
+    pub(super) h: f64,
+    pub(super) area: Option<&'a Area>,
+}
+
 pub(super) fn dubins_csc(p0: Pose, p1: Pose, r: f64, out: &mut Vec<Seg>) {
     if dubins(p0, p1, r, None, false, out).is_none() {
         out.push(Seg::Line {
@@ -261,7 +317,7 @@ pub(super) fn dubins_within(
     p0: Pose,
     p1: Pose,
     r: f64,
-    within: Option<(f64, f64)>,
+    within: Option<Within<'_>>,
     out: &mut Vec<Seg>,
 ) -> Option<f64> {
     dubins(p0, p1, r, within, true, out)
@@ -274,13 +330,17 @@ fn dubins(
     p0: Pose,
     p1: Pose,
     r: f64,
-    within: Option<(f64, f64)>,
+    within: Option<Within<'_>>,
     full: bool,
     out: &mut Vec<Seg>,
 ) -> Option<f64> {
     let inside = |c: Vec2| {
-        within.map_or(true, |(w, h)| {
-            c.x - r >= 0.0 && c.x + r <= w && c.y - r >= 0.0 && c.y + r <= h
+        within.map_or(true, |Within { w, h, area }| {
+            c.x - r >= 0.0
+                && c.x + r <= w
+                && c.y - r >= 0.0
+                && c.y + r <= h
+                && area.map_or(true, |a| a.circle_inside(c, r))
         })
     };
     let mut best: Option<(f64, [Seg; 3])> = None;
@@ -404,6 +464,13 @@ pub struct Coverage {
     step: f64,
     /// The region's width, which sectors divide.
     region_width: f64,
+    /// In an irregular region: the area, each lane's stretches inside it
+    /// (by lane order, bottom to top), the pose the path built so far
+    /// ends at, and the steps without progress along it.
+    area: Option<Arc<Area>>,
+    stretches: Vec<Vec<(f64, f64)>>,
+    end_pose: Option<Pose>,
+    stuck: u32,
 }
 
 /// A reference path built piece by piece and followed by pure pursuit.
@@ -580,7 +647,48 @@ impl Coverage {
             turn_radius,
             step,
             region_width: x1,
+            area: None,
+            stretches: Vec::new(),
+            end_pose: None,
+            stuck: 0,
         }
+    }
+
+    /// The pattern in the irregular region `area`: each lane clipped to the
+    /// stretches of its line in it (ends that meet an edge pulled in by the
+    /// lane ends' margin), the passes joined by Dubins paths.
+    pub fn in_area(mut self, area: Option<Arc<Area>>) -> Self {
+        let Some(a) = area else {
+            return self;
+        };
+        let margin = self.swath / 2.0 + self.radius + 1e-6;
+        let mut col = Vec::new();
+        self.stretches = self
+            .lanes
+            .iter()
+            .map(|&x| {
+                a.column(x, &mut col);
+                col.iter()
+                    .filter_map(|&(lo, hi)| {
+                        // Within the rectangle's lane ends; an end that
+                        // meets the boundary or a hole pulled in.
+                        let lo = if lo <= 1e-9 {
+                            self.y_lo
+                        } else {
+                            (lo + margin).max(self.y_lo)
+                        };
+                        let hi = if hi >= self.height - 1e-9 {
+                            self.y_hi
+                        } else {
+                            (hi - margin).min(self.y_hi)
+                        };
+                        (hi > lo).then_some((lo, hi))
+                    })
+                    .collect()
+            })
+            .collect();
+        self.area = Some(a);
+        self
     }
 
     /// Says the region is `width` wide (the sectors' total, for
@@ -594,17 +702,27 @@ impl Coverage {
     /// of the region from now on, from where the vehicle is (a Dubins path
     /// onto its first lane, as at the start).
     pub fn regroup(&mut self, rank: usize, of: usize) {
-        let sector = self.region_width / of.max(1) as f64;
+        let (x0, x1) = match &self.area {
+            Some(a) => {
+                let edges = area_sectors(a, self.region_width, of);
+                (edges[rank], edges[rank + 1])
+            }
+            None => {
+                let sector = self.region_width / of.max(1) as f64;
+                (sector * rank as f64, sector * (rank + 1) as f64)
+            }
+        };
         *self = Coverage::new(
             self.order,
-            sector * rank as f64,
-            sector * (rank + 1) as f64,
+            x0,
+            x1,
             self.height,
             self.swath,
             self.turn_radius,
             self.step,
         )
-        .in_region(self.region_width);
+        .in_region(self.region_width)
+        .in_area(self.area.clone());
     }
 
     /// The lane centre x positions in flying order (for tests and docs).
@@ -641,6 +759,61 @@ impl Coverage {
         }
     }
 
+    /// In an irregular region, appends the next lane's stretches in the
+    /// pass's direction, each reached by a Dubins path (a lane with none is
+    /// passed over, at most a round of lanes a call).
+    fn extend_in_area(&mut self, from: Pose) {
+        let area = self.area.clone().expect("an area");
+        let mut end = self.end_pose.unwrap_or(from);
+        for _ in 0..self.lanes.len().max(1) {
+            let x = self.lanes[self.at];
+            let mut runs = self.stretches[self.at].clone();
+            if !self.up {
+                runs.reverse();
+            }
+            let heading = if self.up { FRAC_PI_2 } else { -FRAC_PI_2 };
+            for &(lo, hi) in &runs {
+                let (a, b) = if self.up { (lo, hi) } else { (hi, lo) };
+                let start = Pose {
+                    pos: Vec2::new(x, a),
+                    heading,
+                };
+                let within = Within {
+                    w: self.region_width,
+                    h: self.height,
+                    area: Some(&area),
+                };
+                if dubins(
+                    end,
+                    start,
+                    self.radius,
+                    Some(within),
+                    true,
+                    &mut self.route.buf,
+                )
+                .is_none()
+                {
+                    dubins_csc(end, start, self.radius, &mut self.route.buf);
+                }
+                self.route.buf.push(Seg::Line {
+                    a: start.pos,
+                    b: Vec2::new(x, b),
+                });
+                end = Pose {
+                    pos: Vec2::new(x, b),
+                    heading,
+                };
+            }
+            self.advance();
+            self.up = !self.up;
+            if !runs.is_empty() {
+                break;
+            }
+        }
+        self.end_pose = Some(end);
+        self.route.push();
+    }
+
     /// Appends the current pass and the turn onto the next.
     fn extend(&mut self) {
         let x = self.lanes[self.at];
@@ -669,6 +842,9 @@ impl Coverage {
 
     /// Chooses the next move and advances along the pattern.
     pub fn next_move(&mut self, kin: &Kinematics, pose: Pose, cands: &[Candidate]) -> Pose {
+        if self.area.is_some() {
+            return self.next_move_in_area(kin, pose, cands);
+        }
         if !self.started {
             self.started = true;
             // The first pass flies away from the nearer lane end.
@@ -695,6 +871,47 @@ impl Coverage {
             self.stalled = self.route.end - before <= 1e-9;
         }
         self.route.steer(kin, pose, cands, self.lookahead, reach)
+    }
+}
+
+impl Coverage {
+    /// [`Coverage::next_move`] in an irregular region.
+    fn next_move_in_area(&mut self, kin: &Kinematics, pose: Pose, cands: &[Candidate]) -> Pose {
+        if !self.started {
+            self.started = true;
+            // The first pass flies away from the nearer end of its lane's
+            // stretches.
+            let lane = &self.stretches[0];
+            if let (Some(&(lo, _)), Some(&(_, hi))) = (lane.first(), lane.last()) {
+                self.up = pose.pos.y <= (lo + hi) / 2.0;
+            }
+        }
+        let reach = self.lookahead + 4.0 * kin.step;
+        if self.stuck > STUCK_STEPS {
+            // The boundary rule keeps the vehicle off this piece: give it
+            // up, and fly on to the next from where the vehicle is.
+            self.route = Route::default();
+            self.end_pose = None;
+            self.stuck = 0;
+        }
+        for _ in 0..MAX_PASSES_A_STEP {
+            if self.stalled
+                || (self.end_pose.is_some() && self.route.end >= self.route.progress + reach)
+            {
+                break;
+            }
+            let before = self.route.end;
+            self.extend_in_area(pose);
+            self.stalled = self.route.end - before <= 1e-9;
+        }
+        let before = self.route.progress;
+        let next = self.route.steer(kin, pose, cands, self.lookahead, reach);
+        if self.route.progress - before < kin.step / 4.0 {
+            self.stuck += 1;
+        } else {
+            self.stuck = 0;
+        }
+        next
     }
 }
 

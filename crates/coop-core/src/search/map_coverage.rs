@@ -42,11 +42,14 @@
 
 use std::collections::VecDeque;
 use std::f64::consts::PI;
+use std::sync::Arc;
 
-use crate::geom::{heading_of, Vec2};
+use crate::geom::{heading_of, Area, Vec2};
 use crate::map::{SearchMap, Spans};
 
-use super::coverage::{dubins_csc, dubins_within, zamboni_order, Route, Seg, MAX_PASSES_A_STEP};
+use super::coverage::{
+    dubins_csc, dubins_within, zamboni_order, Route, Seg, Within, MAX_PASSES_A_STEP,
+};
 use super::policy::{Context, Move, Policy};
 use super::rivaling::KnownPath;
 use super::sensor::sweep_spans;
@@ -133,6 +136,10 @@ pub struct MapCoverage {
     end: Option<Pose>,
     spans: Spans,
     stuck: u32,
+    /// In an irregular region: the area, and per stretch (lane-major)
+    /// whether its middle lies in it (one outside is never flown).
+    area: Option<Arc<Area>>,
+    in_area: Vec<bool>,
 }
 
 impl MapCoverage {
@@ -180,6 +187,23 @@ impl MapCoverage {
             end: None,
             spans: Spans::default(),
             stuck: 0,
+            area: None,
+            in_area: Vec::new(),
+        }
+    }
+
+    /// The same in the irregular region `area` (`None`: the rectangle).
+    pub fn in_area(mut self, area: Option<Arc<Area>>) -> Self {
+        self.area = area;
+        self
+    }
+
+    /// Where the Dubins paths' turning circles must lie.
+    fn within(&self) -> Within<'_> {
+        Within {
+            w: self.region.0,
+            h: self.region.1,
+            area: self.area.as_deref(),
         }
     }
 
@@ -300,6 +324,15 @@ impl MapCoverage {
         self.pieces = (((self.y_hi - self.y_lo) / self.stretch).round() as usize).max(1);
         self.piece = (self.y_hi - self.y_lo) / self.pieces as f64;
         self.todo.clear();
+        self.in_area.clear();
+        if let Some(a) = &self.area {
+            for &x in &self.lanes {
+                for j in 0..self.pieces {
+                    let y = self.y_lo + self.piece * (j as f64 + 0.5);
+                    self.in_area.push(a.contains(Vec2::new(x, y)));
+                }
+            }
+        }
     }
 
     /// The uncertainty sum and cell count of stretches `lo..hi` of lane
@@ -343,9 +376,15 @@ impl MapCoverage {
                 open[l * pieces + j] = n > 0.0 && 1.0 - m < self.skip_known;
             }
         }
+        // In an irregular region, a stretch whose middle lies outside it
+        // is never flown.
+        let flyable = |k: usize| self.in_area.get(k).copied().unwrap_or(true);
+        for (k, o) in open.iter_mut().enumerate() {
+            *o = *o && flyable(k);
+        }
         if !open.iter().any(|&o| o) {
-            for (o, &m) in open.iter_mut().zip(&u) {
-                *o = m > 0.0;
+            for (k, (o, &m)) in open.iter_mut().zip(&u).enumerate() {
+                *o = m > 0.0 && flyable(k);
             }
         }
         // A stretch more than a visit ahead of the most uncertain open one
@@ -381,8 +420,11 @@ impl MapCoverage {
                 while j < pieces && row[j] {
                     j += 1;
                 }
+                // Never joined across a stretch outside the area.
+                let bridge =
+                    (run.map_or(start, |(_, h)| h)..start).all(|k| flyable(l * pieces + k));
                 run = match run {
-                    Some((lo, hi)) if start - hi <= join => Some((lo, j)),
+                    Some((lo, hi)) if start - hi <= join && bridge => Some((lo, j)),
                     Some((lo, hi)) => {
                         runs.push((l, lo, hi));
                         Some((start, j))
@@ -474,7 +516,7 @@ impl MapCoverage {
     /// twice over and a full turn (the boundary rule will bend it).
     fn travel(&self, a: Pose, b: Pose) -> f64 {
         let mut scratch = Vec::new();
-        dubins_within(a, b, self.radius, Some(self.region), &mut scratch)
+        dubins_within(a, b, self.radius, Some(self.within()), &mut scratch)
             .unwrap_or_else(|| 2.0 * (b.pos - a.pos).norm() + 2.0 * PI * self.radius)
     }
 
@@ -541,7 +583,11 @@ impl MapCoverage {
                 from,
                 start,
                 self.radius,
-                Some(self.region),
+                Some(Within {
+                    w: self.region.0,
+                    h: self.region.1,
+                    area: self.area.as_deref(),
+                }),
                 &mut self.route.buf,
             )
             .is_none()

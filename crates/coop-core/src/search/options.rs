@@ -111,6 +111,56 @@ pub struct RegionOptions {
     /// region's corners (default: none, a region off the map).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin: Option<GeoOrigin>,
+    /// An irregular region: the polygon `[[x, y], ...]` (region units, at
+    /// least 3 vertices, simple, inside the width x height rectangle) that
+    /// bounds it. Cells whose centre lies outside do not exist for sensing
+    /// or metrics, and the boundary rule keeps every vehicle inside
+    /// (docs/framework.md, "Irregular regions"; default: none, the whole
+    /// rectangle).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::fixed::some_rows"
+    )]
+    pub boundary: Option<Vec<[f64; 2]>>,
+    /// No-fly zones: polygons `[[[x, y], ...], ...]` inside the region
+    /// (inside `boundary` where there is one), each simple and apart from
+    /// the others; their cells do not exist and no vehicle enters them
+    /// (default: none).
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "crate::fixed::polygons"
+    )]
+    pub holes: Vec<Vec<[f64; 2]>>,
+}
+
+impl RegionOptions {
+    /// The irregular region, where `boundary` or `holes` make one (the
+    /// rectangle less the holes where there is no boundary).
+    pub fn area(&self) -> Option<crate::geom::Area> {
+        if self.boundary.is_none() && self.holes.is_empty() {
+            return None;
+        }
+        let pts = |p: &[[f64; 2]]| -> Vec<crate::geom::Vec2> {
+            p.iter()
+                .map(|v| crate::geom::Vec2::new(v[0], v[1]))
+                .collect()
+        };
+        let boundary = match &self.boundary {
+            Some(b) => pts(b),
+            None => pts(&[
+                [0.0, 0.0],
+                [self.width, 0.0],
+                [self.width, self.height],
+                [0.0, self.height],
+            ]),
+        };
+        Some(crate::geom::Area::new(
+            boundary,
+            self.holes.iter().map(|h| pts(h)).collect(),
+        ))
+    }
 }
 
 /// A point on the Earth, degrees (WGS 84).

@@ -36,17 +36,27 @@ impl Build<'_> {
         let (o, i) = (self.o, self.i);
         let n = o.vehicles.count as f64;
         let sector = o.region.width / n;
+        let area = self.kin.area_arc();
+        // In an irregular region, sectors of equal area.
+        let (x0, x1) = match &area {
+            Some(a) => {
+                let edges = super::coverage::area_sectors(a, o.region.width, n as usize);
+                (edges[i], edges[i + 1])
+            }
+            None => (sector * i as f64, sector * (i + 1) as f64),
+        };
         Box::new(
             Coverage::new(
                 order,
-                sector * i as f64,
-                sector * (i + 1) as f64,
+                x0,
+                x1,
                 o.region.height,
                 o.vehicles.swath,
                 self.kin.turn_radius,
                 self.kin.step,
             )
-            .in_region(o.region.width),
+            .in_region(o.region.width)
+            .in_area(area),
         )
     }
 }
@@ -138,7 +148,7 @@ strategies! {
             b.coverage.stretch,
             b.i,
             v.count as usize,
-        ))
+        ).in_area(b.kin.area_arc()))
     };
     /// The one-step S1 maximiser: the feasible move that senses the most
     /// uncertainty now (a lower bound on planning).

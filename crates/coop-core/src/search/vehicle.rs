@@ -9,8 +9,15 @@
 //! a circle, so it never has to leave the region. If no candidate is feasible
 //! (a start too close to the edge) the vehicle takes the candidate heading
 //! closest to the bearing of the region centre, its position clamped inside.
+//!
+//! In an irregular region (`region.boundary`, `region.holes`) "the region"
+//! is the [`Area`]: a position must lie in it, and a full-turn circle has
+//! its centre in it and no edge of the boundary or a hole nearer than the
+//! turn radius; the fallback turns toward [`Area::centre`].
 
-use crate::geom::{heading_of, unit, wrap_angle, Vec2};
+use std::sync::Arc;
+
+use crate::geom::{heading_of, unit, wrap_angle, Area, Vec2};
 
 /// A vehicle's position and heading (radians).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,6 +61,8 @@ pub struct Kinematics {
     /// cos and sin of the offset from a heading to its left full-turn
     /// circle's centre, theta_m / 2 + pi / 2 (the right one is the mirror).
     circle_offset: (f64, f64),
+    /// The irregular region inside the rectangle, where there is one.
+    area: Option<Arc<Area>>,
 }
 
 impl Kinematics {
@@ -81,7 +90,25 @@ impl Kinematics {
             width,
             height,
             circle_offset: (off.cos(), off.sin()),
+            area: None,
         }
+    }
+
+    /// The same limits in the irregular region `area` (inside the
+    /// rectangle), or in the whole rectangle with `None`.
+    pub fn with_area(mut self, area: Option<Arc<Area>>) -> Self {
+        self.area = area;
+        self
+    }
+
+    /// The irregular region, where there is one.
+    pub fn area(&self) -> Option<&Area> {
+        self.area.as_deref()
+    }
+
+    /// The irregular region, shared, where there is one.
+    pub fn area_arc(&self) -> Option<Arc<Area>> {
+        self.area.clone()
     }
 
     /// Number of candidate headings m.
@@ -90,12 +117,20 @@ impl Kinematics {
     }
 
     fn inside(&self, p: Vec2) -> bool {
-        p.x >= 0.0 && p.x <= self.width && p.y >= 0.0 && p.y <= self.height
+        p.x >= 0.0
+            && p.x <= self.width
+            && p.y >= 0.0
+            && p.y <= self.height
+            && self.area.as_ref().map_or(true, |a| a.contains(p))
     }
 
     fn circle_inside(&self, c: Vec2) -> bool {
         let r = self.turn_radius;
-        c.x - r >= 0.0 && c.x + r <= self.width && c.y - r >= 0.0 && c.y + r <= self.height
+        c.x - r >= 0.0
+            && c.x + r <= self.width
+            && c.y - r >= 0.0
+            && c.y + r <= self.height
+            && self.area.as_ref().map_or(true, |a| a.circle_inside(c, r))
     }
 
     /// Whether a vehicle at `pose` (heading = direction of the move that
@@ -121,6 +156,10 @@ impl Kinematics {
     /// rule flips is it recomputed exactly as [`Kinematics::feasible`] does,
     /// so the answer is the same.
     pub fn feasible_dir(&self, pose: Pose, dir: Vec2) -> bool {
+        if self.area.is_some() {
+            // The polygon's edges decide: the exact rule.
+            return self.feasible(pose);
+        }
         if !self.inside(pose.pos) {
             return false;
         }
@@ -256,7 +295,10 @@ impl Kinematics {
             assert!(!all.is_empty(), "the scenario check keeps m >= 1");
             return self.fallback(pose, &all);
         }
-        let centre = Vec2::new(self.width / 2.0, self.height / 2.0);
+        let centre = match &self.area {
+            Some(a) => a.centre(),
+            None => Vec2::new(self.width / 2.0, self.height / 2.0),
+        };
         let bearing = heading_of(centre - pose.pos);
         let mut best = cands[0];
         let mut best_err = f64::INFINITY;
@@ -271,6 +313,13 @@ impl Kinematics {
             best.pose.pos.x.clamp(0.0, self.width),
             best.pose.pos.y.clamp(0.0, self.height),
         );
+        if let Some(a) = &self.area {
+            // Into the area: where the move would leave it, the vehicle
+            // turns where it is.
+            if !a.contains(best.pose.pos) {
+                best.pose.pos = a.clamp(pose.pos);
+            }
+        }
         best
     }
 }

@@ -2,6 +2,8 @@
 //! each copy of a batch) and [`Setup`], whose build makes the
 //! vehicles, their policies, kinematics and terms, and the team's knowledge.
 
+use std::sync::Arc;
+
 use super::*;
 
 /// The part of a variant's set-up that no seed changes: the target field
@@ -12,6 +14,8 @@ pub struct Prior<M> {
     target_p: Vec<f64>,
     map: M,
     planning: Option<M>,
+    /// In an irregular region, which cells lie in it.
+    inside: Option<Arc<Vec<bool>>>,
 }
 
 impl<M: LearningMap> Prior<M> {
@@ -21,9 +25,40 @@ impl<M: LearningMap> Prior<M> {
         cancel: Option<&std::sync::atomic::AtomicBool>,
     ) -> Result<Self, prior::Cancelled> {
         let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
-        let target_p = prior::target_field(&geometry, &o.map, cancel)?;
-        let theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
-        let map = M::from_prior(geometry, theta0, &o.map);
+        let mut target_p = prior::target_field(&geometry, &o.map, cancel)?;
+        let inside = o
+            .region
+            .area()
+            .map(|a| Arc::new(prior::area_mask(&geometry, &a)));
+        if let Some(m) = &inside {
+            // No target lies outside: the field is the area's.
+            mask_out(&mut target_p, m, 0.0);
+        }
+        let mut theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
+        if let Some(m) = &inside {
+            // Cells outside are known, and never sensed.
+            mask_out(&mut theta0, m, 1.0);
+        }
+        let mut map = M::from_prior(geometry.clone(), theta0.clone(), &o.map);
+        if let Some(out) = inside.as_ref().and_then(|m| m.iter().position(|&i| !i)) {
+            // Outside, the certainty a visit leaves as it is: 1, or where
+            // the learning rule rounds 1 away, the value it settles on, so
+            // a vehicle's own map (which senses its whole footprint) holds
+            // the same bits there as the team's (which senses none of it).
+            let mut settled = 1.0;
+            for k in 1..=64 {
+                let next = map.certainty_after(out, k);
+                if next == settled {
+                    break;
+                }
+                settled = next;
+            }
+            if settled != 1.0 {
+                let m = inside.as_ref().expect("a mask");
+                mask_out(&mut theta0, m, settled);
+                map = M::from_prior(geometry, theta0, &o.map);
+            }
+        }
         // Read only with a target prior: otherwise all zeros, and not kept
         // (a sim's sums over it are then 0 either way).
         let target_p = if o.map.targets.is_some() {
@@ -35,7 +70,13 @@ impl<M: LearningMap> Prior<M> {
             target_p,
             map,
             planning: None,
+            inside,
         })
+    }
+
+    /// In an irregular region, which cells lie in it (`None`: all).
+    pub fn inside(&self) -> Option<&[bool]> {
+        self.inside.as_deref().map(Vec::as_slice)
     }
 
     /// The prior map (every vehicle's, and the team's, at step 0).
@@ -73,6 +114,7 @@ impl Prior<AnyMap> {
                 target_p: self.target_p,
                 map,
                 planning: None,
+                inside: self.inside,
             },
             map => Self { map, ..self }.with_planning(),
         }
@@ -184,6 +226,7 @@ impl<M: LearningMap> SearchSim<M> {
         let v = &o.vehicles;
         let n = v.count as usize;
         let turn_limit = v.turn_limit_deg.to_radians();
+        let area = o.region.area().map(Arc::new);
         let kin_at = |speed: f64| {
             Kinematics::new(
                 speed,
@@ -193,6 +236,7 @@ impl<M: LearningMap> SearchSim<M> {
                 o.region.width,
                 o.region.height,
             )
+            .with_area(area.clone())
         };
         // Specialised agents: vehicle i sees the scenario with its own speed
         // and swath (its kinematics, its terms, its coverage lanes).
@@ -213,6 +257,7 @@ impl<M: LearningMap> SearchSim<M> {
             target_p,
             map: prior_map,
             planning: planned,
+            inside,
         } = prior;
         let var = &o.variants[variant];
         let weights = var.weights.as_ref().unwrap_or(&o.planner.weights);
@@ -250,13 +295,14 @@ impl<M: LearningMap> SearchSim<M> {
             planned,
             geometry: &geometry,
             target_p: &target_p,
+            inside: inside.as_deref().map(Vec::as_slice),
         };
         let knowledge = team_knowledge(o, representation, maps, reads_map, seed, cancel)?;
         let starts = v.starts(seed);
         let coverage = var.coverage.clone().unwrap_or_default();
         let vehicles = (0..n)
             .map(|i| {
-                let pose = start_pose(o, seed, i, starts[i]);
+                let pose = start_pose(o, area.as_deref(), seed, i, starts[i]);
                 let spec = &specs[if own.is_empty() { 0 } else { i }];
                 let (kin, oi) = (&spec.kin, own.get(i).unwrap_or(o));
                 let policy = strategies::build(strategy, oi, &spec.objective, kin, i, &coverage);
@@ -273,11 +319,17 @@ impl<M: LearningMap> SearchSim<M> {
         // The map's own values: an RBF network's fit of the prior is smooth.
         let uncertainty_sum = team.uncertainty_total();
         let target_total: f64 = target_p.iter().sum();
+        // Drawn targets fall in the area: uniformly over its cells, without
+        // a target prior.
+        let in_area: Vec<f64> = match (&inside, o.map.targets.is_some()) {
+            (Some(m), false) => m.iter().map(|&i| f64::from(u8::from(i))).collect(),
+            _ => Vec::new(),
+        };
         let objects = o.targets.as_ref().map(|t| {
             let prior: &[f64] = if o.map.targets.is_some() {
                 &target_p
             } else {
-                &[]
+                &in_area
             };
             let names = specs[0].objective.names();
             // Only a policy that follows J can follow E1's goal.
@@ -290,6 +342,7 @@ impl<M: LearningMap> SearchSim<M> {
                 geometry: &geometry,
                 swath: v.swath,
                 comms: &o.comms,
+                inside: inside.as_deref().map(Vec::as_slice),
             };
             TargetWorld::new(t, o.engage.as_ref(), goals, at, prior, seed, variant, n)
         });
@@ -302,6 +355,7 @@ impl<M: LearningMap> SearchSim<M> {
                 driven,
                 external: strategy == Strategy::External,
                 coverage: coverage.clone(),
+                inside: inside.clone(),
                 // Map-aware coverage re-divides by itself.
                 redivide: (var.redivide || strategy == Strategy::Coverage).then(|| {
                     let ideal = c.loss == 0.0
@@ -314,6 +368,9 @@ impl<M: LearningMap> SearchSim<M> {
                 }),
             },
             first_visitor: FirstVisitors::new(geometry.len(), n),
+            cells: inside
+                .as_ref()
+                .map_or(geometry.len(), |m| m.iter().filter(|&&i| i).count()),
             geometry,
             vehicles,
             team,
@@ -349,7 +406,13 @@ impl<M: LearningMap> SearchSim<M> {
 /// Vehicle `i`'s start pose: its start, moved within `start_jitter` and
 /// turned within `heading_jitter_deg` by its own stream, clamped into the
 /// region.
-fn start_pose(o: &SearchOptions, seed: u64, i: usize, s: [f64; 3]) -> Pose {
+fn start_pose(
+    o: &SearchOptions,
+    area: Option<&crate::geom::Area>,
+    seed: u64,
+    i: usize,
+    s: [f64; 3],
+) -> Pose {
     let v = &o.vehicles;
     let mut jitter = Stream::derive(seed, "start", i as u64);
     let (dx, dy) = jitter.in_disc(v.start_jitter);
@@ -362,6 +425,9 @@ fn start_pose(o: &SearchOptions, seed: u64, i: usize, s: [f64; 3]) -> Pose {
         (s[0] + dx).clamp(0.0, o.region.width),
         (s[1] + dy).clamp(0.0, o.region.height),
     );
+    // In an irregular region, into the area (a start is checked to lie in
+    // it; its jitter may not).
+    let pos = area.map_or(pos, |a| a.clamp(pos));
     Pose {
         pos,
         heading: crate::geom::wrap_angle((s[2] + dh).to_radians()),
@@ -375,6 +441,7 @@ fn own_prior_maps<M: LearningMap>(
     o: &SearchOptions,
     geometry: &GridGeometry,
     target_p: &[f64],
+    inside: Option<&[bool]>,
     planning: &M,
     reads_map: bool,
     cancel: Option<&std::sync::atomic::AtomicBool>,
@@ -395,11 +462,26 @@ fn own_prior_maps<M: LearningMap>(
         let mut mo = o.map.clone();
         mo.polygons
             .extend(own.flat_map(|p| p.polygons.iter().cloned()));
-        let theta = prior::initial_certainty(geometry, &mo, target_p, cancel)?;
+        let mut theta = prior::initial_certainty(geometry, &mo, target_p, cancel)?;
+        if let Some(m) = inside {
+            // The common prior's value outside (see `Prior::new`).
+            if let Some(out) = m.iter().position(|&i| !i) {
+                mask_out(&mut theta, m, planning.certainty(out));
+            }
+        }
         let m = M::from_prior(geometry.clone(), theta, &o.map);
         maps.push(if reads_map { m.for_planning() } else { m });
     }
     Ok(maps)
+}
+
+/// `values` with every cell outside the area (`inside` false) set to `to`.
+fn mask_out(values: &mut [f64], inside: &[bool], to: f64) {
+    for (v, &i) in values.iter_mut().zip(inside) {
+        if !i {
+            *v = to;
+        }
+    }
 }
 
 /// The prior a team's knowledge starts from.
@@ -409,6 +491,7 @@ struct Maps<'a, M> {
     planned: Option<M>,
     geometry: &'a GridGeometry,
     target_p: &'a [f64],
+    inside: Option<&'a [bool]>,
 }
 
 /// The team's knowledge in `representation`, from the prior (with planning
@@ -427,6 +510,7 @@ fn team_knowledge<M: LearningMap>(
         planned,
         geometry,
         target_p,
+        inside,
     } = maps;
     let stop = || stop_if(cancel);
     Ok(if representation == Representation::Ledger {
@@ -459,7 +543,8 @@ fn team_knowledge<M: LearningMap>(
             if v.priors.is_empty() {
                 TeamKnowledge::dense(n, planning, comms)
             } else {
-                let maps = own_prior_maps(o, geometry, target_p, &planning, reads_map, cancel)?;
+                let maps =
+                    own_prior_maps(o, geometry, target_p, inside, &planning, reads_map, cancel)?;
                 TeamKnowledge::dense_each(maps, comms)
             }
         }

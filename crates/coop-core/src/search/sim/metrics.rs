@@ -316,7 +316,7 @@ impl<M: LearningMap> SearchSim<M> {
 
     /// Percentage of uncertainty over the region, on the team's combined map (section 4.2).
     pub fn uncertainty_pct(&self) -> f64 {
-        100.0 * self.uncertainty_sum / self.geometry.len() as f64
+        100.0 * self.uncertainty_sum / self.cells as f64
     }
 
     /// Percentage of target search gain collected (section 4.3); `None` without targets.

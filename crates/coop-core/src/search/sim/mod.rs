@@ -201,6 +201,8 @@ struct Params {
     redivide: Option<(bool, u64)>,
     /// Map-aware coverage's parameters, for a vehicle set to it.
     coverage: CoverageOptions,
+    /// In an irregular region, which cells lie in it: no other is sensed.
+    inside: Option<std::sync::Arc<Vec<bool>>>,
 }
 
 /// What a specialised vehicle has of its own.
@@ -248,6 +250,9 @@ pub struct SearchSim<M = AnyMap> {
     hazard: f64,
     hazard_streams: Vec<Stream>,
     first_visitor: FirstVisitors,
+    /// The cells of the region (in an irregular one, those in it): what
+    /// the uncertainty is a share of.
+    cells: usize,
     step: u64,
     /// Whether this step's messages are delivered.
     begun: bool,
@@ -320,6 +325,12 @@ impl<M: LearningMap> SearchSim<M> {
     /// The map layout.
     pub fn geometry(&self) -> &GridGeometry {
         &self.geometry
+    }
+
+    /// The irregular region (`region.boundary`, `region.holes`), where
+    /// there is one.
+    pub fn area(&self) -> Option<&crate::geom::Area> {
+        self.params.spec(0).kin.area()
     }
 
     /// The team's combined map: every visit by any vehicle applied at once.
@@ -928,6 +939,10 @@ fn decide_and_sense<M: LearningMap>(
     let sensed = &mut v.sensed;
     v.footprint
         .for_each_cell(geometry.cols, |c| sensed.push(c as u32));
+    if let Some(inside) = &p.inside {
+        // Cells outside an irregular region do not exist.
+        sensed.retain(|&c| inside[c as usize]);
+    }
     slot.sense(&v.footprint, &v.sensed);
     v.last_move = (from, next.pos);
     v.last_turn = crate::geom::wrap_angle(next.heading - v.pose.heading);

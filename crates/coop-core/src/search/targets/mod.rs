@@ -291,6 +291,9 @@ pub struct Setting<'a> {
     pub swath: f64,
     /// The comms model the target messages use.
     pub comms: &'a CommsOptions,
+    /// In an irregular region, which cells lie in it (a target map holds
+    /// no probability outside it at the start).
+    pub inside: Option<&'a [bool]>,
 }
 
 impl TargetWorld {
@@ -311,8 +314,12 @@ impl TargetWorld {
         let (g, comms) = (at.geometry, at.comms);
         let truth = Truth::new(o, g, prior, seed);
         let detected_at = vec![None; truth.targets.len()];
+        let mut map = TargetMap::uniform(g.len(), o.initial_probability);
+        if let Some(inside) = at.inside {
+            map.clear_outside(inside);
+        }
         let own = VehicleTargets {
-            map: TargetMap::uniform(g.len(), o.initial_probability),
+            map,
             reported: Vec::new(),
             pending: Vec::new(),
             claims: Vec::new(),
@@ -754,6 +761,7 @@ mod tests {
             geometry: g,
             swath: 8.0,
             comms,
+            inside: None,
         };
         TargetWorld::new(o, None, SubGoals::default(), at, &[], 0, "v", n)
     }
@@ -868,6 +876,7 @@ mod tests {
             geometry: &g,
             swath: 8.0,
             comms: &comms,
+            inside: None,
         };
         let goals = SubGoals { e1: true, ec1 };
         (TargetWorld::new(&o, Some(&e), goals, at, &[], 0, "v", 3), g)

@@ -49,6 +49,16 @@ impl TargetMap {
         Self { p: vec![p0; cells] }
     }
 
+    /// No probability on the cells outside an irregular region (`inside`
+    /// false).
+    pub fn clear_outside(&mut self, inside: &[bool]) {
+        for (p, &i) in self.p.iter_mut().zip(inside) {
+            if !i {
+                *p = 0.0;
+            }
+        }
+    }
+
     /// The probabilities, row-major.
     pub fn values(&self) -> &[f64] {
         &self.p

@@ -44,6 +44,7 @@ fn world(g: &GridGeometry, engage: Option<&EngageOptions>, goals: SubGoals) -> T
         geometry: g,
         swath: 8.0,
         comms: &comms,
+        inside: None,
     };
     let mut w = TargetWorld::new(&t, engage, goals, at, &[], 0, "a", 2);
     w.look(0, &[25 * 50 + 11, 34 * 50 + 30], 1);

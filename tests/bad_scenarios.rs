@@ -460,3 +460,80 @@ fn every_problem_of_a_file_is_reported_in_one_run() {
     assert!(err.contains("expected a number"), "{err}");
     assert!(!err.contains("f64"), "{err}");
 }
+
+#[test]
+fn a_bad_irregular_region_names_its_key_and_line() {
+    // The base region is 60 x 50; each case replaces `height = 50.0` with
+    // the region keys it gives.
+    let at = |extra: &str| with("height = 50.0", &format!("height = 50.0\n{extra}"));
+    for (extra, key, says) in [
+        (
+            "boundary = [[0, 0], [60, 0], [0, 50], [60, 50]]",
+            "region.boundary",
+            "not a simple polygon",
+        ),
+        ("boundary = [[0, 0], [60, 0]]", "region.boundary", "at least 3 vertices"),
+        (
+            "boundary = [[0, 0], [70, 0], [0, 50]]",
+            "region.boundary[1]",
+            "outside the region",
+        ),
+        (
+            "boundary = [[0, 0], [30, 0], [60, 0]]",
+            "region.boundary",
+            "not a simple polygon",
+        ),
+        (
+            "boundary = [[0, 0], [60, 0], [60, 50], [0, 50]]\nholes = [[[50, 10], [70, 10], [60, 20]]]",
+            "region.holes[0][1]",
+            "outside the region",
+        ),
+        (
+            "boundary = [[0, 0], [40, 0], [40, 50], [0, 50]]\nholes = [[[35, 10], [45, 10], [40, 20]]]",
+            "region.holes[0]",
+            "must lie inside region.boundary",
+        ),
+        (
+            "holes = [[[40, 10], [50, 10], [50, 20], [40, 20]], [[45, 15], [55, 15], [55, 25]]]",
+            "region.holes[1]",
+            "overlaps region.holes[0]",
+        ),
+        (
+            "holes = [[[5, 25], [15, 25], [15, 35], [5, 35]]]",
+            "vehicles.start[0]",
+            "in a hole",
+        ),
+        (
+            "boundary = [[20, 20], [59, 20], [59, 49], [20, 49]]",
+            "vehicles.start[0]",
+            "outside region.boundary",
+        ),
+        (
+            "boundary = [[0.1, 0.1], [0.4, 0.1], [0.2, 0.4]]",
+            "region.boundary",
+            "holds no cell centre",
+        ),
+    ] {
+        let t = at(extra);
+        let (path, line, message) = first_problem(&t);
+        assert_eq!(path, key, "{extra}: {message}");
+        assert!(message.contains(says), "{extra}: {message}");
+        let first = key.split('[').next().unwrap().rsplit('.').next().unwrap();
+        let needle = format!("{first} =");
+        if let Some(line) = line {
+            assert!(
+                t.lines().nth(line - 1).unwrap().contains(&needle),
+                "{extra}: line {line} is not the `{needle}` line"
+            );
+        }
+    }
+    // An RBF map or a decaying one cannot hold the cells outside.
+    let t = with("learning_rate = 0.5", "learning_rate = 0.5\nkind = \"rbf\"");
+    let t = t.replace(
+        "height = 50.0",
+        "height = 50.0\nholes = [[[40, 10], [50, 10], [50, 20]]]",
+    );
+    let (path, _, message) = first_problem(&t);
+    assert_eq!(path, "region.holes");
+    assert!(message.contains("map.kind"), "{message}");
+}

@@ -21,6 +21,7 @@ mod losses;
 mod maps;
 mod policies;
 mod rasters;
+mod regions;
 mod rollout;
 mod schema;
 mod specialised;

@@ -275,15 +275,15 @@ fn check_area(o: &SearchOptions, c: &mut Checker, region_ok: bool) {
                 return false;
             }
             let poly: Vec<Vec2> = vs.iter().map(|v| Vec2::new(v[0], v[1])).collect();
-            if polygon_area2(&poly).abs() <= 0.0 {
-                c.fail(&key, "encloses no area");
-                return false;
-            }
             if let Some((a, b)) = first_crossing(&poly, &poly) {
                 c.fail(
                     &key,
                     format!("is not a simple polygon: edges {a} and {b} cross"),
                 );
+                return false;
+            }
+            if polygon_area2(&poly).abs() <= 0.0 {
+                c.fail(&key, "encloses no area");
                 return false;
             }
             polys.push((key, poly));

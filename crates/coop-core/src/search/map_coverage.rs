@@ -137,7 +137,9 @@ pub struct MapCoverage {
     spans: Spans,
     stuck: u32,
     /// In an irregular region: the area, and per stretch (lane-major)
-    /// whether its middle lies in it (one outside is never flown).
+    /// whether a vehicle can fly its middle along the lane: in the area,
+    /// with a full-turn circle beside it inside (one it cannot is never
+    /// flown).
     area: Option<Arc<Area>>,
     in_area: Vec<bool>,
 }
@@ -326,10 +328,23 @@ impl MapCoverage {
         self.todo.clear();
         self.in_area.clear();
         if let Some(a) = &self.area {
+            // Flyable: the middle in the area, with a full-turn circle
+            // beside it inside the area and the rectangle (the boundary
+            // rule, for a vehicle flying along the lane).
+            let (w, h, r) = (self.region.0, self.region.1, self.radius);
+            let fits = |c: Vec2| {
+                c.x - r >= 0.0
+                    && c.x + r <= w
+                    && c.y - r >= 0.0
+                    && c.y + r <= h
+                    && a.circle_inside(c, r)
+            };
             for &x in &self.lanes {
                 for j in 0..self.pieces {
-                    let y = self.y_lo + self.piece * (j as f64 + 0.5);
-                    self.in_area.push(a.contains(Vec2::new(x, y)));
+                    let mid = Vec2::new(x, self.y_lo + self.piece * (j as f64 + 0.5));
+                    let side = Vec2::new(r, 0.0);
+                    self.in_area
+                        .push(a.contains(mid) && (fits(mid - side) || fits(mid + side)));
                 }
             }
         }

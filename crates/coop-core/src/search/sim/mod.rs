@@ -52,6 +52,14 @@ pub use representation::{
 };
 pub use rollout::{Horizon, RolloutKnowledge, RolloutOptions};
 
+impl Vehicle {
+    /// The cells its last move sensed (in an irregular region, only those
+    /// in it).
+    pub fn sensed(&self) -> &[u32] {
+        &self.sensed
+    }
+}
+
 /// Vehicle counts from which decisions run in parallel.
 pub(crate) const PARALLEL_FROM: usize = 32;
 

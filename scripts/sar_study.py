@@ -73,7 +73,14 @@ def main() -> None:
         import matplotlib.pyplot as plt
 
         names = list(table)
-        fig, ax = plt.subplots(figsize=(6, 3.2))
+        fig, (area_ax, ax) = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [1, 1.4]})
+        # Seed 0 of map-aware coverage with prediction: its paths over the
+        # final target-prior map, the coast and the rig's zone.
+        import coop.plot as cp
+
+        r = coop.run(coop.load(str(SCENARIO), {"targets.predict": True}))
+        cp.trajectories(r, "coverage", ax=area_ax, title="coverage, seed 0: paths, coast and no-fly zone")
+        area_ax.title.set_fontsize(8)
         w = 0.38
         for k, (predict, colour) in enumerate([(False, "#c6a27a"), (True, "#7a9cc6")]):
             ax.bar([i + (k - 0.5) * w for i in range(len(names))], [table[v][predict][0]["targets_detected"][0] for v in names], w, color=colour, label="predicted" if predict else "searched where last seen")

@@ -320,3 +320,23 @@ fn a_start_outside_the_area_is_moved_into_it() {
     let sim = SearchSim::new(&o2, "zamboni", 0);
     assert!(a.contains(sim.vehicles[0].pose.pos));
 }
+
+#[test]
+fn the_memory_estimate_counts_the_cells_of_the_area() {
+    use coop_core::run::memory_parts;
+    let o = scenario(true, Some("[[20.0, 15.0, 90.0]]"), "");
+    let cells = 200.0 * 200.0;
+    for at_once in [1, 2] {
+        let parts = memory_parts(&Scenario::Search(o.clone()), 10, false, at_once);
+        let (_, bytes) = parts
+            .iter()
+            .find(|(name, _)| name.contains("region.boundary"))
+            .expect("the mask is counted");
+        assert_eq!(*bytes, cells * at_once as f64);
+    }
+    let plain = scenario(false, Some("[[20.0, 15.0, 90.0]]"), "");
+    let parts = memory_parts(&Scenario::Search(plain), 10, false, 1);
+    assert!(!parts
+        .iter()
+        .any(|(name, _)| name.contains("region.boundary")));
+}

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import coop
@@ -194,3 +195,31 @@ def test_a_rollout_variant_runs_from_python_and_is_refused_as_a_builtin_vehicle(
             str(REPO / "scenarios/high_uncertainty_2.toml"),
             overrides={"variants": {"r": {"strategy": "rollout", "rollout": {"base": "external"}}}},
         )
+
+
+def test_an_irregular_region_from_python_keeps_every_vehicle_inside_and_nothing_outside_sensed():
+    """``region.boundary`` and ``region.holes`` given as overrides: every
+    trajectory point lies in the area, the cells outside end as they began
+    (known, never sensed), and a bad hole is refused naming its key."""
+    from matplotlib.path import Path as Polygon
+
+    boundary = [[0.0, 0.0], [200.0, 0.0], [200.0, 120.0], [110.0, 200.0], [0.0, 200.0]]
+    hole = [[120.0, 40.0], [160.0, 40.0], [160.0, 80.0], [120.0, 80.0]]
+    s = coop.load(
+        str(SCENARIOS / "high_uncertainty_2.toml"),
+        overrides={"region.boundary": boundary, "region.holes": [hole], "map.polygons": []},
+    )
+    r = coop.run(s, steps=400)
+    outer, inner = Polygon(boundary), Polygon(hole)
+    for name in r.variants:
+        xy = r[name].trajectories.reshape(-1, 2)
+        assert outer.contains_points(xy).all(), name
+        assert not inner.contains_points(xy).any(), name
+        m = r[name].final_map
+        centres = np.stack(np.meshgrid(np.arange(200) + 0.5, np.arange(200) + 0.5), -1).reshape(-1, 2)
+        outside = (~outer.contains_points(centres)) | inner.contains_points(centres)
+        assert (m.reshape(-1)[outside] == 1.0).all(), name
+        assert (m.reshape(-1)[~outside] < 1.0).any(), name
+    with pytest.raises(coop.ScenarioError) as e:
+        coop.load(str(SCENARIOS / "high_uncertainty_2.toml"), overrides={"region.holes": [[[190.0, 10.0], [230.0, 10.0], [200.0, 30.0]]]})
+    assert "region.holes[0][1]" in str(e.value)

@@ -91,6 +91,36 @@ def test_a_region_on_the_earth_logs_location_fixes_that_validate(tmp_path, run_c
     assert coop.run(str(REPO / "scenarios/high_uncertainty_5.toml"), steps=3)["cooperative"].trajectories_latlon is None
 
 
+def test_an_irregular_region_on_the_earth_logs_its_rings_as_fixes_that_validate(tmp_path, run_cli):
+    """With ``region.boundary`` and ``region.holes`` the outline topics carry
+    the rings instead of the corners: ``outline/0`` a fix per boundary
+    vertex, ``outline/1`` the hole's; and the scene draws both."""
+    validators = _foxglove_validators()
+    log = tmp_path / "area.mcap"
+    run_cli(
+        "run", str(REPO / "scenarios/high_uncertainty_5.toml"), "--steps", "5",
+        "--set", "region.origin={ lat = 43.65, lon = -70.25 }",
+        "--set", "region.boundary=[[0, 0], [200, 0], [200, 120], [110, 200], [0, 200]]",
+        "--set", "region.holes=[[[120, 40], [160, 40], [160, 80], [120, 80]]]",
+        "--set", "map.polygons=[]",
+        "-o", str(log),
+    )
+    rings, area = {}, 0
+    with open(log, "rb") as f:
+        for schema, channel, message in mcap_reader.make_reader(f).iter_messages():
+            m = json.loads(message.data)
+            if schema.name in validators:
+                errors = list(validators[schema.name].iter_errors(m))
+                assert not errors, f"{channel.topic}: {errors[0].message}"
+            if "/outline/" in channel.topic and channel.topic.startswith("/cooperative/"):
+                rings.setdefault(channel.topic, []).append(m)
+            if channel.topic == "/cooperative/agents":
+                area += sum(e["id"] == "area" for e in m["entities"])
+    assert sorted(rings) == ["/cooperative/outline/0", "/cooperative/outline/1"]
+    assert len(rings["/cooperative/outline/0"]) == 5 and len(rings["/cooperative/outline/1"]) == 4
+    assert area == 1
+
+
 @pytest.mark.parametrize("m", [1, 2, 3, 4])
 def test_swarm_scenes_validate_in_every_dimension(m, tmp_path, run_cli):
     heading = [1.0] + [0.0] * (m - 1)

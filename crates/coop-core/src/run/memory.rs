@@ -109,6 +109,19 @@ fn search_held(
         format!("`region` of {cols} x {rows} cells: the team's map, its prior and sums{held}"),
         per_cell * cells * at_once,
     ));
+    if r.boundary.is_some() || !r.holes.is_empty() {
+        // The cells in the area, a byte a cell, with each variant's prior;
+        // and while targets are drawn over them, a weight a cell.
+        let draw = if o.targets.is_some() && !targets {
+            8.0
+        } else {
+            0.0
+        };
+        parts.push((
+            "`region.boundary` / `region.holes`: which cells lie in the area".to_string(),
+            (1.0 + draw) * cells * at_once,
+        ));
+    }
     let rbf = o.map.kind == crate::map::MapKind::Rbf;
     let representation = Representation::of(o);
     let held = representation.bytes(o, steps) * at_once;

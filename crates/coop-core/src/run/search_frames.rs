@@ -430,7 +430,7 @@ pub fn fixes<M: LearningMap>(
     if sim.step_index() == 0 {
         if let Some(area) = sim.area() {
             // An irregular region's rings: the boundary on outline/0, each
-            // hole on the next, one fix a vertex.
+            // hole on the next, one fix a vertex, a nanosecond apart.
             for (r, ring) in std::iter::once(area.boundary())
                 .chain(area.holes().iter().map(Vec::as_slice))
                 .enumerate()
@@ -441,9 +441,11 @@ pub fn fixes<M: LearningMap>(
                     format!("hole {}", r - 1)
                 };
                 for (i, q) in ring.iter().enumerate() {
+                    // A topic's times increase: vertex i at t + i ns.
+                    let at = t + i as u64;
                     let data = location_fix(
                         geo,
-                        t,
+                        at,
                         &trails.frame,
                         (q.x, q.y, 0.0),
                         &trails.swath_color,
@@ -454,7 +456,7 @@ pub fn fixes<M: LearningMap>(
                     );
                     log.push(LogMessage {
                         topic: Topic::Outline(r as u8),
-                        log_time: t,
+                        log_time: at,
                         data,
                     });
                 }

@@ -120,6 +120,7 @@ def trajectories(
         vmax=1.5,
         interpolation="nearest",
     )
+    _outline(ax, sc)
     last = traj.shape[1] if steps is None else min(traj.shape[1], steps + 1)
     for i, c in enumerate(_colors(traj.shape[0])):
         xy = traj[i, :last]
@@ -136,6 +137,40 @@ def trajectories(
     if traj.shape[0] <= 8:
         ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
     return fig
+
+
+def _outline(ax: Any, sc: Any) -> None:
+    """The irregular region's boundary and holes (``region.boundary``,
+    ``region.holes``), where the scenario has them."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path
+
+    boundary = sc.get("region.boundary")
+    holes = sc.get("region.holes") or []
+    if boundary is None and not holes:
+        return
+    width, height = sc.get("region.width"), sc.get("region.height")
+    rect = [[0.0, 0.0], [width, 0.0], [width, height], [0.0, height]]
+    # What is not searched, greyed: the rectangle outside the boundary
+    # (a compound path, even-odd), and each hole.
+    def oriented(ring: Any, ccw: bool) -> List[Any]:
+        ring = [list(p) for p in ring]
+        area2 = sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(ring, ring[1:] + ring[:1]))
+        return ring if (area2 > 0) == ccw else ring[::-1]
+
+    # Counter-clockwise outside, clockwise the boundary, counter-clockwise
+    # the holes: filled by either fill rule.
+    rings = [rect, oriented(boundary, False)] if boundary is not None else []
+    rings += [oriented(h, True) for h in holes]
+    verts, codes = [], []
+    for ring in rings:
+        verts += [tuple(p) for p in ring] + [tuple(ring[0])]
+        codes += [Path.MOVETO] + [Path.LINETO] * (len(ring) - 1) + [Path.CLOSEPOLY]
+    grey = PathPatch(Path(verts, codes), facecolor="0.85", edgecolor="none", zorder=1.5)
+    ax.add_patch(grey)
+    for ring in ([boundary] if boundary is not None else []) + list(holes):
+        xy = np.asarray(list(ring) + [ring[0]], dtype=float)
+        ax.plot(xy[:, 0], xy[:, 1], color="0.25", lw=1.0)
 
 
 def _default_metric(r: "coop.Result") -> str:

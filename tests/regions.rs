@@ -232,6 +232,28 @@ fn every_strategy_stays_inside_over_random_starts() {
             }
         }
     }
+    // Rollout simulates its base within the same rule (a short horizon,
+    // over each pattern and map-aware coverage).
+    for base in ["zamboni", "coverage", "planner"] {
+        let extra = format!(
+            "[variants.rollout]\nstrategy = \"rollout\"\nrollout = {{ base = \"{base}\", horizon = 8 }}\n"
+        );
+        let o = scenario(true, None, &extra);
+        for seed in 0..2 {
+            let mut sim = SearchSim::new(&o, "rollout", seed);
+            for step in 0..150 {
+                for v in &sim.vehicles {
+                    assert!(
+                        a.contains(v.pose.pos),
+                        "rollout over {base}, seed {seed}, step {step}: vehicle {} at {:?}",
+                        v.id,
+                        v.pose.pos
+                    );
+                }
+                sim.step();
+            }
+        }
+    }
 }
 
 #[test]

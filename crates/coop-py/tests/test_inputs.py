@@ -220,6 +220,20 @@ def test_an_irregular_region_from_python_keeps_every_vehicle_inside_and_nothing_
         outside = (~outer.contains_points(centres)) | inner.contains_points(centres)
         assert (m.reshape(-1)[outside] == 1.0).all(), name
         assert (m.reshape(-1)[~outside] < 1.0).any(), name
+    # The plot greys what is not searched and draws both rings.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import coop.plot as cp
+
+    from matplotlib.path import Path as MplPath
+
+    ax = cp.trajectories(r, "cooperative").axes[0]
+    assert len(ax.patches) == 1
+    grey = ax.patches[0].get_path()
+    assert list(grey.codes).count(MplPath.MOVETO) == 3  # the rectangle, the boundary, the hole
+    rings = [line.get_xydata() for line in ax.lines if len(line.get_xydata()) in (5, 6)]
+    assert sorted(len(x) for x in rings) == [5, 6]  # each ring closed
     with pytest.raises(coop.ScenarioError) as e:
         coop.load(str(SCENARIOS / "high_uncertainty_2.toml"), overrides={"region.holes": [[[190.0, 10.0], [230.0, 10.0], [200.0, 30.0]]]})
     assert "region.holes[0][1]" in str(e.value)

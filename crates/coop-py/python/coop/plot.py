@@ -145,8 +145,9 @@ def _outline(ax: Any, sc: Any) -> None:
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path
 
-    boundary = sc.get("region.boundary")
-    holes = sc.get("region.holes") or []
+    # (An absent key is the default given: `get` raises where it is None.)
+    boundary = sc.get("region.boundary", []) or None
+    holes = sc.get("region.holes", [])
     if boundary is None and not holes:
         return
     width, height = sc.get("region.width"), sc.get("region.height")

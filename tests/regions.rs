@@ -362,3 +362,56 @@ fn the_memory_estimate_counts_the_cells_of_the_area() {
         .iter()
         .any(|(name, _)| name.contains("region.boundary")));
 }
+
+#[test]
+fn a_band_too_narrow_for_the_patterns_lanes_is_still_flown_inside() {
+    // A band 34 high, with a 20-unit swath: every lane's stretch, pulled
+    // in by half a swath and a turn radius (17.7) at both ends, is empty,
+    // but full turns (15.3 across) fit. The patterns fly straight on
+    // within the boundary rule instead of steering at nothing.
+    let text = r#"
+kind = "search"
+steps = 400
+[region]
+width = 200.0
+height = 200.0
+boundary = [[0.0, 83.0], [200.0, 83.0], [200.0, 117.0], [0.0, 117.0]]
+[map]
+learning_rate = 0.5
+[vehicles]
+count = 2
+speed = 2.0
+turn_limit_deg = 15.0
+headings = 3
+swath = 20.0
+start = [[20.0, 100.0, 0.0], [150.0, 100.0, 180.0]]
+[variants.zamboni]
+strategy = "zamboni"
+[variants.lawnmower]
+strategy = "lawnmower"
+[variants.coverage]
+strategy = "coverage"
+"#;
+    let Scenario::Search(o) = Scenario::load(text, &[]).unwrap() else {
+        unreachable!()
+    };
+    let a = o.region.area().unwrap();
+    for variant in ["zamboni", "lawnmower", "coverage"] {
+        let mut sim = SearchSim::new(&o, variant, 0);
+        let mut xs = Vec::new();
+        for _ in 0..400 {
+            sim.step();
+            for v in &sim.vehicles {
+                assert!(a.contains(v.pose.pos), "{variant}: {:?}", v.pose.pos);
+            }
+            xs.push(sim.vehicles[0].pose.pos.x);
+        }
+        // It moves along the band rather than circling where it started.
+        let span = xs.iter().cloned().fold(f64::MIN, f64::max)
+            - xs.iter().cloned().fold(f64::MAX, f64::min);
+        assert!(
+            span > 100.0,
+            "{variant}: vehicle 0 spans {span} of the band"
+        );
+    }
+}

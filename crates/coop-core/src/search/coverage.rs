@@ -904,6 +904,11 @@ impl Coverage {
             self.extend_in_area(pose);
             self.stalled = self.route.end - before <= 1e-9;
         }
+        if self.route.segs.is_empty() {
+            // No lane of the sector has a stretch wide enough to fly (a
+            // sliver of the area): straight on, within the boundary rule.
+            return kin.turn_toward(pose, 0.0, cands);
+        }
         let before = self.route.progress;
         let next = self.route.steer(kin, pose, cands, self.lookahead, reach);
         if self.route.progress - before < kin.step / 4.0 {

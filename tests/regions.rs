@@ -209,6 +209,29 @@ fn the_bound_counts_only_the_cells_inside() {
     );
 }
 
+/// Steps `variant` of `o` under `seed` for `steps` steps, checking that
+/// every pose of every vehicle lies in `a`.
+fn flies_inside(
+    o: &coop_core::scenario::SearchOptions,
+    variant: &str,
+    seed: u64,
+    steps: usize,
+    a: &coop_core::geom::Area,
+) {
+    let mut sim = SearchSim::new(o, variant, seed);
+    for step in 0..steps {
+        for v in &sim.vehicles {
+            assert!(
+                a.contains(v.pose.pos),
+                "{variant}, seed {seed}, step {step}: vehicle {} at {:?}",
+                v.id,
+                v.pose.pos
+            );
+        }
+        sim.step();
+    }
+}
+
 #[test]
 fn every_strategy_stays_inside_over_random_starts() {
     // Starts drawn anywhere in the rectangle (those outside are moved into
@@ -218,18 +241,7 @@ fn every_strategy_stays_inside_over_random_starts() {
     let a = area.region.area().expect("an area");
     for seed in 0..8 {
         for variant in VARIANTS {
-            let mut sim = SearchSim::new(&area, variant, seed);
-            for step in 0..600 {
-                for v in &sim.vehicles {
-                    assert!(
-                        a.contains(v.pose.pos),
-                        "{variant}, seed {seed}, step {step}: vehicle {} at {:?}",
-                        v.id,
-                        v.pose.pos
-                    );
-                }
-                sim.step();
-            }
+            flies_inside(&area, variant, seed, 600, &a);
         }
     }
     // Rollout simulates its base within the same rule (a short horizon,
@@ -240,18 +252,7 @@ fn every_strategy_stays_inside_over_random_starts() {
         );
         let o = scenario(true, None, &extra);
         for seed in 0..2 {
-            let mut sim = SearchSim::new(&o, "rollout", seed);
-            for step in 0..150 {
-                for v in &sim.vehicles {
-                    assert!(
-                        a.contains(v.pose.pos),
-                        "rollout over {base}, seed {seed}, step {step}: vehicle {} at {:?}",
-                        v.id,
-                        v.pose.pos
-                    );
-                }
-                sim.step();
-            }
+            flies_inside(&o, "rollout", seed, 150, &a);
         }
     }
 }
@@ -280,6 +281,11 @@ fn the_patterns_cover_the_area_without_the_cells_outside() {
             .enumerate()
             .filter(|&(c, &i)| i && map.certainty(c) == 0.0)
             .count() as f64;
+        // `--nocapture` shows the share (docs/framework.md quotes it).
+        eprintln!(
+            "{variant}: {:.1} % of the area unsensed",
+            100.0 * missed / cells
+        );
         assert!(
             missed / cells < most,
             "{variant}: {:.1} % of the area never sensed after {steps} steps",

@@ -98,19 +98,20 @@ pub struct Area {
 impl Area {
     /// The area inside `boundary` and outside every hole.
     pub fn new(boundary: Vec<Vec2>, holes: Vec<Vec<Vec2>>) -> Self {
-        let mut edges = Vec::new();
-        for poly in std::iter::once(&boundary).chain(&holes) {
-            let n = poly.len();
-            for i in 0..n {
-                edges.push((poly[i], poly[(i + 1) % n]));
-            }
-        }
         let mut a = Self {
             boundary,
             holes,
-            edges,
+            edges: Vec::new(),
             centre: Vec2::zeros(),
         };
+        let mut edges = Vec::new();
+        for ring in a.rings() {
+            let n = ring.len();
+            for i in 0..n {
+                edges.push((ring[i], ring[(i + 1) % n]));
+            }
+        }
+        a.edges = edges;
         let (lo, hi) = a.bounds();
         const SIDE: usize = 64;
         let mut best = (f64::NEG_INFINITY, (lo + hi) / 2.0);
@@ -140,6 +141,11 @@ impl Area {
     /// The holes' vertices.
     pub fn holes(&self) -> &[Vec<Vec2>] {
         &self.holes
+    }
+
+    /// The boundary, then each hole.
+    pub fn rings(&self) -> impl Iterator<Item = &[Vec2]> {
+        std::iter::once(self.boundary.as_slice()).chain(self.holes.iter().map(Vec::as_slice))
     }
 
     /// A point well inside the area.

@@ -133,10 +133,7 @@ pub fn agents<M: LearningMap>(
         if k % TRAIL_BLOCK == 0 {
             j.raw(",").entity_start(t, &trails.frame_json, "area", &[]);
             j.raw(r#"[],"cubes":[],"spheres":[],"cylinders":[],"lines":["#);
-            for (n, ring) in std::iter::once(area.boundary())
-                .chain(area.holes().iter().map(Vec::as_slice))
-                .enumerate()
-            {
+            for (n, ring) in area.rings().enumerate() {
                 if n > 0 {
                     j.raw(",");
                 }
@@ -431,10 +428,7 @@ pub fn fixes<M: LearningMap>(
         if let Some(area) = sim.area() {
             // An irregular region's rings: the boundary on outline/0, each
             // hole on the next, one fix a vertex, a nanosecond apart.
-            for (r, ring) in std::iter::once(area.boundary())
-                .chain(area.holes().iter().map(Vec::as_slice))
-                .enumerate()
-            {
+            for (r, ring) in area.rings().enumerate() {
                 let name = if r == 0 {
                     "boundary".to_string()
                 } else {

@@ -87,6 +87,21 @@ pub fn area_sectors(area: &Area, width: f64, n: usize) -> Vec<f64> {
     edges
 }
 
+/// Sector `rank` of `of` across a region `width` wide, as (left, right):
+/// equal strips, or in an irregular region strips of equal area.
+pub fn sector_bounds(area: Option<&Area>, width: f64, rank: usize, of: usize) -> (f64, f64) {
+    match area {
+        Some(a) => {
+            let edges = area_sectors(a, width, of);
+            (edges[rank], edges[rank + 1])
+        }
+        None => {
+            let sector = width / of.max(1) as f64;
+            (sector * rank as f64, sector * (rank + 1) as f64)
+        }
+    }
+}
+
 /// Which order the lanes are flown in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LaneOrder {
@@ -288,8 +303,6 @@ fn turn_extent(d: f64, r: f64) -> f64 {
     }
 }
 
-/// The shortest turn-straight-turn (Dubins CSC) path from `p0` to `p1`
-/// with turns of radius `r`.
 /// Where a Dubins path's turning circles must lie: the `w` x `h`
 /// rectangle, and in it the irregular region `area` where there is one.
 #[derive(Clone, Copy, Debug)]
@@ -299,6 +312,28 @@ pub(super) struct Within<'a> {
     pub(super) area: Option<&'a Area>,
 }
 
+impl Within<'_> {
+    /// Whether the circle of radius `r` around `c` lies where it must.
+    pub(super) fn fits(&self, c: Vec2, r: f64) -> bool {
+        c.x - r >= 0.0
+            && c.x + r <= self.w
+            && c.y - r >= 0.0
+            && c.y + r <= self.h
+            && self.area.map_or(true, |a| a.circle_inside(c, r))
+    }
+}
+
+/// The leg from `p0` to `p1`: the shortest Dubins path with its turning
+/// circles `within`, or where there is none any turn-straight-turn path
+/// (the boundary rule will bend it).
+pub(super) fn dubins_leg(p0: Pose, p1: Pose, r: f64, within: Within<'_>, out: &mut Vec<Seg>) {
+    if dubins(p0, p1, r, Some(within), true, out).is_none() {
+        dubins_csc(p0, p1, r, out);
+    }
+}
+
+/// The shortest turn-straight-turn (Dubins CSC) path from `p0` to `p1`
+/// with turns of radius `r`.
 pub(super) fn dubins_csc(p0: Pose, p1: Pose, r: f64, out: &mut Vec<Seg>) {
     if dubins(p0, p1, r, None, false, out).is_none() {
         out.push(Seg::Line {
@@ -334,15 +369,7 @@ fn dubins(
     full: bool,
     out: &mut Vec<Seg>,
 ) -> Option<f64> {
-    let inside = |c: Vec2| {
-        within.map_or(true, |Within { w, h, area }| {
-            c.x - r >= 0.0
-                && c.x + r <= w
-                && c.y - r >= 0.0
-                && c.y + r <= h
-                && area.map_or(true, |a| a.circle_inside(c, r))
-        })
-    };
+    let inside = |c: Vec2| within.map_or(true, |w| w.fits(c, r));
     let mut best: Option<(f64, [Seg; 3])> = None;
     for s0 in [1.0, -1.0] {
         for s1 in [1.0, -1.0] {
@@ -466,11 +493,10 @@ pub struct Coverage {
     region_width: f64,
     /// In an irregular region: the area, each lane's stretches inside it
     /// (by lane order, bottom to top), the pose the path built so far
-    /// ends at, and the steps without progress along it.
+    /// ends at.
     area: Option<Arc<Area>>,
     stretches: Vec<Vec<(f64, f64)>>,
     end_pose: Option<Pose>,
-    stuck: u32,
 }
 
 /// A reference path built piece by piece and followed by pure pursuit.
@@ -486,6 +512,9 @@ pub(super) struct Route {
     pub(super) end: f64,
     /// Pieces to append ([`Route::push`]).
     pub(super) buf: Vec<Seg>,
+    /// Steps in a row whose progress along the path was under a quarter
+    /// step (the boundary rule keeping the vehicle off it).
+    pub(super) stuck: u32,
 }
 
 impl Route {
@@ -545,7 +574,13 @@ impl Route {
                 break;
             }
         }
+        let before = self.progress;
         self.progress = best.1.max(self.progress);
+        if self.progress - before < kin.step / 4.0 {
+            self.stuck += 1;
+        } else {
+            self.stuck = 0;
+        }
         while let Some(first) = self.segs.front() {
             let len = first.len();
             if self.start + len < self.progress - kin.step {
@@ -650,7 +685,6 @@ impl Coverage {
             area: None,
             stretches: Vec::new(),
             end_pose: None,
-            stuck: 0,
         }
     }
 
@@ -702,16 +736,7 @@ impl Coverage {
     /// of the region from now on, from where the vehicle is (a Dubins path
     /// onto its first lane, as at the start).
     pub fn regroup(&mut self, rank: usize, of: usize) {
-        let (x0, x1) = match &self.area {
-            Some(a) => {
-                let edges = area_sectors(a, self.region_width, of);
-                (edges[rank], edges[rank + 1])
-            }
-            None => {
-                let sector = self.region_width / of.max(1) as f64;
-                (sector * rank as f64, sector * (rank + 1) as f64)
-            }
-        };
+        let (x0, x1) = sector_bounds(self.area.as_deref(), self.region_width, rank, of);
         *self = Coverage::new(
             self.order,
             x0,
@@ -783,18 +808,7 @@ impl Coverage {
                     h: self.height,
                     area: Some(&area),
                 };
-                if dubins(
-                    end,
-                    start,
-                    self.radius,
-                    Some(within),
-                    true,
-                    &mut self.route.buf,
-                )
-                .is_none()
-                {
-                    dubins_csc(end, start, self.radius, &mut self.route.buf);
-                }
+                dubins_leg(end, start, self.radius, within, &mut self.route.buf);
                 self.route.buf.push(Seg::Line {
                     a: start.pos,
                     b: Vec2::new(x, b),
@@ -887,12 +901,11 @@ impl Coverage {
             }
         }
         let reach = self.lookahead + 4.0 * kin.step;
-        if self.stuck > STUCK_STEPS {
+        if self.route.stuck > STUCK_STEPS {
             // The boundary rule keeps the vehicle off this piece: give it
             // up, and fly on to the next from where the vehicle is.
             self.route = Route::default();
             self.end_pose = None;
-            self.stuck = 0;
         }
         for _ in 0..MAX_PASSES_A_STEP {
             if self.stalled
@@ -909,14 +922,7 @@ impl Coverage {
             // sliver of the area): straight on, within the boundary rule.
             return kin.turn_toward(pose, 0.0, cands);
         }
-        let before = self.route.progress;
-        let next = self.route.steer(kin, pose, cands, self.lookahead, reach);
-        if self.route.progress - before < kin.step / 4.0 {
-            self.stuck += 1;
-        } else {
-            self.stuck = 0;
-        }
-        next
+        self.route.steer(kin, pose, cands, self.lookahead, reach)
     }
 }
 

@@ -48,7 +48,7 @@ use crate::geom::{heading_of, Area, Vec2};
 use crate::map::{SearchMap, Spans};
 
 use super::coverage::{
-    dubins_csc, dubins_within, zamboni_order, Route, Seg, Within, MAX_PASSES_A_STEP,
+    dubins_leg, dubins_within, zamboni_order, Route, Seg, Within, MAX_PASSES_A_STEP,
 };
 use super::policy::{Context, Move, Policy};
 use super::rivaling::KnownPath;
@@ -135,7 +135,6 @@ pub struct MapCoverage {
     /// The pose the path built so far ends at.
     end: Option<Pose>,
     spans: Spans,
-    stuck: u32,
     /// In an irregular region: the area, and per stretch (lane-major)
     /// whether a vehicle can fly its middle along the lane: in the area,
     /// with a full-turn circle beside it inside (one it cannot is never
@@ -188,7 +187,6 @@ impl MapCoverage {
             route: Route::default(),
             end: None,
             spans: Spans::default(),
-            stuck: 0,
             area: None,
             in_area: Vec::new(),
         }
@@ -331,14 +329,13 @@ impl MapCoverage {
             // Flyable: the middle in the area, with a full-turn circle
             // beside it inside the area and the rectangle (the boundary
             // rule, for a vehicle flying along the lane).
-            let (w, h, r) = (self.region.0, self.region.1, self.radius);
-            let fits = |c: Vec2| {
-                c.x - r >= 0.0
-                    && c.x + r <= w
-                    && c.y - r >= 0.0
-                    && c.y + r <= h
-                    && a.circle_inside(c, r)
+            let r = self.radius;
+            let within = Within {
+                w: self.region.0,
+                h: self.region.1,
+                area: Some(a),
             };
+            let fits = |c: Vec2| within.fits(c, r);
             for &x in &self.lanes {
                 for j in 0..self.pieces {
                     let mid = Vec2::new(x, self.y_lo + self.piece * (j as f64 + 0.5));
@@ -391,8 +388,8 @@ impl MapCoverage {
                 open[l * pieces + j] = n > 0.0 && 1.0 - m < self.skip_known;
             }
         }
-        // In an irregular region, a stretch whose middle lies outside it
-        // is never flown.
+        // In an irregular region, a stretch a vehicle cannot fly along the
+        // lane (`in_area`) is never flown.
         let flyable = |k: usize| self.in_area.get(k).copied().unwrap_or(true);
         for (k, o) in open.iter_mut().enumerate() {
             *o = *o && flyable(k);
@@ -580,10 +577,9 @@ impl MapCoverage {
             self.lay_sector(ctx.map);
         }
         let reach = self.lookahead + 4.0 * kin.step;
-        if self.stuck > STUCK_STEPS {
+        if self.route.stuck > STUCK_STEPS {
             self.route = Route::default();
             self.end = None;
-            self.stuck = 0;
         }
         for _ in 0..MAX_PASSES_A_STEP {
             if self.end.is_some() && self.route.end >= self.route.progress + reach {
@@ -594,21 +590,12 @@ impl MapCoverage {
                 break;
             };
             let before = self.route.end;
-            if dubins_within(
-                from,
-                start,
-                self.radius,
-                Some(Within {
-                    w: self.region.0,
-                    h: self.region.1,
-                    area: self.area.as_deref(),
-                }),
-                &mut self.route.buf,
-            )
-            .is_none()
-            {
-                dubins_csc(from, start, self.radius, &mut self.route.buf);
-            }
+            let within = Within {
+                w: self.region.0,
+                h: self.region.1,
+                area: self.area.as_deref(),
+            };
+            dubins_leg(from, start, self.radius, within, &mut self.route.buf);
             self.route.buf.push(Seg::Line {
                 a: start.pos,
                 b: stop.pos,
@@ -620,16 +607,8 @@ impl MapCoverage {
                 break;
             }
         }
-        let before = self.route.progress;
-        let next = self
-            .route
-            .steer(kin, pose, ctx.candidates, self.lookahead, reach);
-        if self.route.progress - before < kin.step / 4.0 {
-            self.stuck += 1;
-        } else {
-            self.stuck = 0;
-        }
-        next
+        self.route
+            .steer(kin, pose, ctx.candidates, self.lookahead, reach)
     }
 }
 

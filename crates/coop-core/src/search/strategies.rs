@@ -34,17 +34,13 @@ impl Build<'_> {
     /// region cut into equal vertical strips, one per vehicle).
     fn coverage(&self, order: LaneOrder) -> Box<dyn Policy> {
         let (o, i) = (self.o, self.i);
-        let n = o.vehicles.count as f64;
-        let sector = o.region.width / n;
-        let area = self.kin.area_arc();
-        // In an irregular region, sectors of equal area.
-        let (x0, x1) = match &area {
-            Some(a) => {
-                let edges = super::coverage::area_sectors(a, o.region.width, n as usize);
-                (edges[i], edges[i + 1])
-            }
-            None => (sector * i as f64, sector * (i + 1) as f64),
-        };
+        let area = self.kin.area().cloned();
+        let (x0, x1) = super::coverage::sector_bounds(
+            area.as_deref(),
+            o.region.width,
+            i,
+            o.vehicles.count as usize,
+        );
         Box::new(
             Coverage::new(
                 order,
@@ -148,7 +144,7 @@ strategies! {
             b.coverage.stretch,
             b.i,
             v.count as usize,
-        ).in_area(b.kin.area_arc()))
+        ).in_area(b.kin.area().cloned()))
     };
     /// The one-step S1 maximiser: the feasible move that senses the most
     /// uncertainty now (a lower bound on planning).

@@ -101,14 +101,10 @@ impl Kinematics {
         self
     }
 
-    /// The irregular region, where there is one.
-    pub fn area(&self) -> Option<&Area> {
-        self.area.as_deref()
-    }
-
-    /// The irregular region, shared, where there is one.
-    pub fn area_arc(&self) -> Option<Arc<Area>> {
-        self.area.clone()
+    /// The irregular region, where there is one (shared: clone it for a
+    /// policy that keeps it).
+    pub fn area(&self) -> Option<&Arc<Area>> {
+        self.area.as_ref()
     }
 
     /// Number of candidate headings m.
@@ -368,6 +364,9 @@ pub fn choose(
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
     #[test]
     fn homing_reaches_its_goal_from_anywhere() {
         // The chapter's vehicles (2 a step, 15 degrees: turn radius 7.66),
@@ -403,9 +402,6 @@ mod tests {
         // The farthest start is 127 away: 64 steps straight, plus turns.
         assert!(worst < 120, "{worst} steps");
     }
-
-    use super::*;
-    use std::f64::consts::FRAC_PI_2;
 
     fn kin() -> Kinematics {
         Kinematics::new(2.0, 1.0, 15f64.to_radians(), 3, 200.0, 200.0)

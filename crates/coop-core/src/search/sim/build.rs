@@ -14,7 +14,8 @@ pub struct Prior<M> {
     target_p: Vec<f64>,
     map: M,
     planning: Option<M>,
-    /// In an irregular region, which cells lie in it.
+    /// In an irregular region: the area, and which cells lie in it.
+    area: Option<Arc<crate::geom::Area>>,
     inside: Option<Arc<Vec<bool>>>,
 }
 
@@ -26,10 +27,10 @@ impl<M: LearningMap> Prior<M> {
     ) -> Result<Self, prior::Cancelled> {
         let geometry = GridGeometry::new(o.region.width, o.region.height, o.region.cell_size);
         let mut target_p = prior::target_field(&geometry, &o.map, cancel)?;
-        let inside = o
-            .region
-            .area()
-            .map(|a| Arc::new(prior::area_mask(&geometry, &a)));
+        let area = o.region.area().map(Arc::new);
+        let inside = area
+            .as_ref()
+            .map(|a| Arc::new(prior::area_mask(&geometry, a)));
         if let Some(m) = &inside {
             // No target lies outside: the field is the area's.
             mask_out(&mut target_p, m, 0.0);
@@ -37,28 +38,9 @@ impl<M: LearningMap> Prior<M> {
         let mut theta0 = prior::initial_certainty(&geometry, &o.map, &target_p, cancel)?;
         if let Some(m) = &inside {
             // Cells outside are known, and never sensed.
-            mask_out(&mut theta0, m, 1.0);
+            mask_out(&mut theta0, m, settled_certainty::<M>(&geometry, &o.map));
         }
-        let mut map = M::from_prior(geometry.clone(), theta0.clone(), &o.map);
-        if let Some(out) = inside.as_ref().and_then(|m| m.iter().position(|&i| !i)) {
-            // Outside, the certainty a visit leaves as it is: 1, or where
-            // the learning rule rounds 1 away, the value it settles on, so
-            // a vehicle's own map (which senses its whole footprint) holds
-            // the same bits there as the team's (which senses none of it).
-            let mut settled = 1.0;
-            for k in 1..=64 {
-                let next = map.certainty_after(out, k);
-                if next == settled {
-                    break;
-                }
-                settled = next;
-            }
-            if settled != 1.0 {
-                let m = inside.as_ref().expect("a mask");
-                mask_out(&mut theta0, m, settled);
-                map = M::from_prior(geometry, theta0, &o.map);
-            }
-        }
+        let map = M::from_prior(geometry, theta0, &o.map);
         // Read only with a target prior: otherwise all zeros, and not kept
         // (a sim's sums over it are then 0 either way).
         let target_p = if o.map.targets.is_some() {
@@ -70,6 +52,7 @@ impl<M: LearningMap> Prior<M> {
             target_p,
             map,
             planning: None,
+            area,
             inside,
         })
     }
@@ -114,6 +97,7 @@ impl Prior<AnyMap> {
                 target_p: self.target_p,
                 map,
                 planning: None,
+                area: self.area,
                 inside: self.inside,
             },
             map => Self { map, ..self }.with_planning(),
@@ -226,7 +210,7 @@ impl<M: LearningMap> SearchSim<M> {
         let v = &o.vehicles;
         let n = v.count as usize;
         let turn_limit = v.turn_limit_deg.to_radians();
-        let area = o.region.area().map(Arc::new);
+        let area = prior.area.clone();
         let kin_at = |speed: f64| {
             Kinematics::new(
                 speed,
@@ -258,6 +242,7 @@ impl<M: LearningMap> SearchSim<M> {
             map: prior_map,
             planning: planned,
             inside,
+            ..
         } = prior;
         let var = &o.variants[variant];
         let weights = var.weights.as_ref().unwrap_or(&o.planner.weights);
@@ -465,14 +450,30 @@ fn own_prior_maps<M: LearningMap>(
         let mut theta = prior::initial_certainty(geometry, &mo, target_p, cancel)?;
         if let Some(m) = inside {
             // The common prior's value outside (see `Prior::new`).
-            if let Some(out) = m.iter().position(|&i| !i) {
-                mask_out(&mut theta, m, planning.certainty(out));
-            }
+            mask_out(&mut theta, m, settled_certainty::<M>(geometry, &o.map));
         }
         let m = M::from_prior(geometry.clone(), theta, &o.map);
         maps.push(if reads_map { m.for_planning() } else { m });
     }
     Ok(maps)
+}
+
+/// The certainty a visit leaves as it is, which the cells outside an
+/// irregular region start at: 1, or where the learning rule rounds 1 away,
+/// the value it settles on (found on a one-cell map of the same options),
+/// so a vehicle's own map (which senses its whole footprint) holds the
+/// same bits there as the team's (which senses none of it).
+fn settled_certainty<M: LearningMap>(g: &GridGeometry, o: &crate::map::MapOptions) -> f64 {
+    let one = M::from_prior(GridGeometry::new(g.cell, g.cell, g.cell), vec![1.0], o);
+    let mut settled = 1.0;
+    for k in 1..=64 {
+        let next = one.certainty_after(0, k);
+        if next == settled {
+            break;
+        }
+        settled = next;
+    }
+    settled
 }
 
 /// `values` with every cell outside the area (`inside` false) set to `to`.

@@ -338,7 +338,7 @@ impl<M: LearningMap> SearchSim<M> {
     /// The irregular region (`region.boundary`, `region.holes`), where
     /// there is one.
     pub fn area(&self) -> Option<&crate::geom::Area> {
-        self.params.spec(0).kin.area()
+        self.params.spec(0).kin.area().map(|a| &**a)
     }
 
     /// The team's combined map: every visit by any vehicle applied at once.
